@@ -1,0 +1,107 @@
+//! `lafm bench train|infer`: training steps/s and per-chunk inference latency on a preset's shapes.
+
+use std::time::Instant;
+
+use candle_core::Device;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::config::Config;
+use crate::data::{self, Batch, Split};
+use crate::nn::{Ctx, VarStore, randn};
+use crate::policy::{Noise, Policy};
+use crate::text;
+use crate::train::optim::{AdamW, clip_factor};
+
+#[derive(Serialize)]
+pub struct BenchReport {
+    pub what: String,
+    pub preset: String,
+    pub method: crate::config::Method,
+    pub parameters: usize,
+    pub batch_size: usize,
+    pub iterations: usize,
+    pub median_s: f64,
+    pub min_s: f64,
+    /// train: steps/s and samples/s at the median; infer: ms per chunk.
+    pub steps_per_s: Option<f64>,
+    pub samples_per_s: Option<f64>,
+    pub ms_per_chunk: Option<f64>,
+    pub threads: usize,
+}
+
+fn setup(cfg: &Config, batch: usize) -> anyhow::Result<(VarStore, Policy, Batch)> {
+    let device = Device::Cpu;
+    let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon)?;
+    let spec = ds.spec().clone();
+    let table = text::embed_tasks(text::build(&cfg.model.text)?.as_ref(), &spec.tasks, &device)?;
+    let samples = (0..batch).map(|i| ds.get(i % ds.len())).collect::<anyhow::Result<Vec<_>>>()?;
+    let b = Batch::collate(&samples, &spec, &table, &device)?;
+    let mut vs = VarStore::default();
+    let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, &device)?;
+    Ok((vs, policy, b))
+}
+
+fn stats(times: &mut [f64]) -> (f64, f64) {
+    times.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    (times[times.len() / 2], times[0])
+}
+
+/// Full training steps (forward, backward, clipping, AdamW) after one warm-up step.
+pub fn train(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
+    let bs = cfg.train.batch_size;
+    let (vs, policy, batch) = setup(cfg, bs)?;
+    let mut opt = AdamW::new(&cfg.train);
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut times = Vec::new();
+    for i in 0..=iterations {
+        let t0 = Instant::now();
+        let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, &Device::Cpu)?;
+        let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
+        let grads = losses.total.backward()?;
+        let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
+        opt.step(&vs, &grads, cfg.train.lr, scale)?;
+        if i > 0 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    let (median, min) = stats(&mut times);
+    Ok(report("train", cfg, &vs, bs, iterations, median, min))
+}
+
+/// One chunk at batch 1: the encoder once, then 10 Euler steps of the decoder.
+pub fn infer(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
+    let (vs, policy, batch) = setup(cfg, 1)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut times = Vec::new();
+    for i in 0..=iterations {
+        let zeta = randn(&mut rng, &[1, cfg.model.horizon, policy.spec.action_dim], &Device::Cpu)?;
+        let t0 = Instant::now();
+        let out = policy.sample(&batch.obs, &zeta, 10, false)?;
+        out.actions.to_vec3::<f32>()?;
+        if i > 0 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    let (median, min) = stats(&mut times);
+    Ok(report("infer", cfg, &vs, 1, iterations, median, min))
+}
+
+fn report(what: &str, cfg: &Config, vs: &VarStore, bs: usize, iterations: usize, median: f64, min: f64) -> BenchReport {
+    let train = what == "train";
+    BenchReport {
+        what: what.into(),
+        preset: cfg.preset.clone(),
+        method: cfg.method,
+        parameters: vs.num_elements(),
+        batch_size: bs,
+        iterations,
+        median_s: median,
+        min_s: min,
+        steps_per_s: train.then(|| 1.0 / median),
+        samples_per_s: train.then(|| bs as f64 / median),
+        ms_per_chunk: (!train).then(|| median * 1e3),
+        threads: candle_core::utils::get_num_threads(),
+    }
+}

@@ -1,0 +1,301 @@
+//! Run configuration: serde structs, presets `tiny` and `paper` (paper Table 4), TOML files and
+//! `key=value` overrides.
+
+use anyhow::{Context, bail};
+use serde::{Deserialize, Serialize};
+
+/// Which policy to train (paper §2, §3.3).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum Method {
+    /// Latent-action-selected learned priors (Eq. 8).
+    Lafm,
+    /// Plain flow matching from N(0, I) (Eq. 1).
+    Fm,
+    /// FM plus the latent-action classifier whose predicted code conditions the decoder.
+    FmLac,
+}
+
+impl Method {
+    pub fn has_classifier(self) -> bool {
+        self != Method::Fm
+    }
+}
+
+/// Shape of each learned prior: one per action dimension (broadcast over H), or one per chunk element.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PriorShape {
+    Action,
+    Chunk,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BackboneConfig {
+    /// `conv_stem`: strided 3x3 convolutions + GELU; each cell of the last map is a token.
+    pub kind: String,
+    pub channels: Vec<usize>,
+    pub image_size: usize,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ModelConfig {
+    pub d_model: usize,
+    pub ff_dim: usize,
+    pub enc_layers: usize,
+    pub dec_layers: usize,
+    pub heads: usize,
+    pub dropout: f64,
+    /// Action chunk length H.
+    pub horizon: usize,
+    /// Number of latent-action codes C = number of priors K.
+    pub num_codes: usize,
+    pub prior_shape: PriorShape,
+    /// Width of the sinusoidal tau features fed to the DiT's timestep MLP.
+    pub time_embed_dim: usize,
+    pub backbone: BackboneConfig,
+    /// Frozen text encoder whose cached task embeddings feed the text token.
+    pub text: crate::text::TextConfig,
+    /// lambda1 (CE) and lambda2 (KL) of Eq. 8.
+    pub lambda_ce: f64,
+    pub lambda_kl: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TrainConfig {
+    pub steps: usize,
+    pub batch_size: usize,
+    pub lr: f64,
+    pub weight_decay: f64,
+    pub warmup_steps: usize,
+    pub betas: [f64; 2],
+    pub eps: f64,
+    /// Global-norm gradient clipping threshold (0 disables).
+    pub grad_clip: f64,
+    pub log_every: usize,
+    pub checkpoint_every: usize,
+    pub seed: u64,
+}
+
+/// Everything a run needs; stored as `config.json` in every checkpoint.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    pub preset: String,
+    pub method: Method,
+    pub dataset: String,
+    pub model: ModelConfig,
+    pub train: TrainConfig,
+}
+
+pub const PRESETS: [&str; 2] = ["tiny", "paper"];
+
+/// The preset as TOML text, so files and overrides merge over it key by key.
+pub fn preset_toml(name: &str) -> anyhow::Result<&'static str> {
+    match name {
+        "tiny" => Ok(TINY),
+        "paper" => Ok(PAPER),
+        _ => bail!("unknown preset '{name}' (known: {})", PRESETS.join(", ")),
+    }
+}
+
+const TINY: &str = r#"
+preset = "tiny"
+method = "lafm"
+dataset = "synthetic:modes"
+[model]
+d_model = 64
+ff_dim = 128
+enc_layers = 2
+dec_layers = 2
+heads = 4
+dropout = 0.0
+horizon = 10
+num_codes = 8
+prior_shape = "action"
+time_embed_dim = 64
+lambda_ce = 1e-3
+lambda_kl = 1e-3
+[model.backbone]
+kind = "conv_stem"
+channels = [16, 32, 64]
+image_size = 32
+[model.text]
+kind = "hash"
+dim = 32
+[train]
+steps = 1500
+batch_size = 64
+lr = 1e-3
+weight_decay = 1e-2
+warmup_steps = 100
+betas = [0.9, 0.999]
+eps = 1e-8
+grad_clip = 1.0
+log_every = 50
+checkpoint_every = 500
+seed = 0
+"#;
+
+/// Paper Table 4. The image backbone is the conv stem until ResNet18 lands (issue 6).
+const PAPER: &str = r#"
+preset = "paper"
+method = "lafm"
+dataset = "synthetic:modes"
+[model]
+d_model = 512
+ff_dim = 3200
+enc_layers = 8
+dec_layers = 8
+heads = 8
+dropout = 0.1
+horizon = 10
+num_codes = 512
+prior_shape = "action"
+time_embed_dim = 256
+lambda_ce = 1e-3
+lambda_kl = 1e-3
+[model.backbone]
+kind = "conv_stem"
+channels = [64, 128, 256, 512]
+image_size = 128
+[model.text]
+kind = "hash"
+dim = 768
+[train]
+steps = 200000
+batch_size = 448
+lr = 8e-5
+weight_decay = 1e-2
+warmup_steps = 10000
+betas = [0.9, 0.999]
+eps = 1e-8
+grad_clip = 1.0
+log_every = 100
+checkpoint_every = 5000
+seed = 0
+"#;
+
+impl Config {
+    /// Preset, then an optional TOML file, then `key.path=value` overrides; validated.
+    pub fn resolve(preset: &str, file: Option<&std::path::Path>, overrides: &[String]) -> anyhow::Result<Self> {
+        let mut value: toml::Value = toml::from_str(preset_toml(preset)?).expect("built-in preset parses");
+        if let Some(path) = file {
+            let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
+            let user: toml::Value =
+                toml::from_str(&text).with_context(|| format!("{}: not valid TOML", path.display()))?;
+            merge(&mut value, user);
+        }
+        for o in overrides {
+            apply_override(&mut value, o)?;
+        }
+        let cfg: Config = value.try_into().context("invalid configuration")?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Rejects values the model or trainer cannot run with, naming the field.
+    pub fn validate(&self) -> anyhow::Result<()> {
+        let m = &self.model;
+        let t = &self.train;
+        let mut bad = Vec::new();
+        let mut check = |ok: bool, msg: String| {
+            if !ok {
+                bad.push(msg)
+            }
+        };
+        check(m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,
+            format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads));
+        check(m.ff_dim > 0, "model.ff_dim must be > 0".into());
+        check(m.dec_layers > 0, "model.dec_layers must be > 0".into());
+        check((0.0..1.0).contains(&m.dropout), format!("model.dropout must be in [0, 1), got {}", m.dropout));
+        check(m.horizon > 0, "model.horizon must be > 0".into());
+        check(m.num_codes > 0, "model.num_codes must be > 0".into());
+        check(m.time_embed_dim >= 2 && m.time_embed_dim % 2 == 0, "model.time_embed_dim must be even and >= 2".into());
+        check(m.lambda_ce >= 0.0 && m.lambda_kl >= 0.0, "model.lambda_ce and model.lambda_kl must be >= 0".into());
+        check(m.backbone.kind == "conv_stem", format!(
+            "model.backbone.kind '{}' is not available (known: conv_stem)", m.backbone.kind));
+        check(!m.backbone.channels.is_empty(), "model.backbone.channels must not be empty".into());
+        let down = 1usize << m.backbone.channels.len();
+        check(m.backbone.image_size >= down && m.backbone.image_size % down == 0, format!(
+            "model.backbone.image_size ({}) must be a multiple of 2^len(channels) = {down}", m.backbone.image_size));
+        check(t.steps > 0, "train.steps must be > 0".into());
+        check(t.batch_size > 0, "train.batch_size must be > 0".into());
+        check(t.lr > 0.0 && t.lr.is_finite(), format!("train.lr must be a positive number, got {}", t.lr));
+        check(t.weight_decay >= 0.0, "train.weight_decay must be >= 0".into());
+        check(t.betas.iter().all(|b| (0.0..1.0).contains(b)), "train.betas must be in [0, 1)".into());
+        check(t.eps > 0.0, "train.eps must be > 0".into());
+        check(t.grad_clip >= 0.0, "train.grad_clip must be >= 0".into());
+        check(t.log_every > 0, "train.log_every must be > 0".into());
+        check(t.checkpoint_every > 0, "train.checkpoint_every must be > 0".into());
+        if !bad.is_empty() {
+            bail!("invalid configuration: {}", bad.join("; "));
+        }
+        Ok(())
+    }
+}
+
+fn merge(base: &mut toml::Value, over: toml::Value) {
+    match (base, over) {
+        (toml::Value::Table(b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                match b.get_mut(&k) {
+                    Some(slot) => merge(slot, v),
+                    None => {
+                        b.insert(k, v);
+                    }
+                }
+            }
+        }
+        (slot, v) => *slot = v,
+    }
+}
+
+/// `model.d_model=128`: the value is parsed as TOML (numbers, booleans, arrays) or taken as a string.
+fn apply_override(value: &mut toml::Value, spec: &str) -> anyhow::Result<()> {
+    let (path, raw) = spec.split_once('=').with_context(|| format!("override '{spec}' is not KEY=VALUE"))?;
+    let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()));
+    let mut slot = value;
+    let keys: Vec<&str> = path.split('.').collect();
+    for (i, key) in keys.iter().enumerate() {
+        let table = slot.as_table_mut().with_context(|| format!("override '{spec}': '{key}' is not a table"))?;
+        if !table.contains_key(*key) {
+            bail!("override '{spec}': unknown key '{}'", keys[..=i].join("."));
+        }
+        slot = table.get_mut(*key).unwrap();
+    }
+    *slot = parsed;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_resolve_and_overrides_apply() {
+        let c = Config::resolve("tiny", None, &["model.d_model=32".into(), "method=fm".into()]).unwrap();
+        assert_eq!(c.model.d_model, 32);
+        assert_eq!(c.method, Method::Fm);
+        let p = Config::resolve("paper", None, &[]).unwrap();
+        assert_eq!((p.model.d_model, p.model.ff_dim, p.train.batch_size), (512, 3200, 448));
+    }
+
+    #[test]
+    fn bad_values_are_named() {
+        let e = Config::resolve("tiny", None, &["model.heads=5".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("model.heads"), "{e:#}");
+        let e = Config::resolve("tiny", None, &["model.nope=1".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("unknown key 'model.nope'"), "{e:#}");
+        let e = Config::resolve("huge", None, &[]).unwrap_err();
+        assert!(format!("{e:#}").contains("unknown preset 'huge'"), "{e:#}");
+        let e = Config::resolve("tiny", None, &["train.lr=-1".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("train.lr"), "{e:#}");
+    }
+}

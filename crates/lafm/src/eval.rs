@@ -1,0 +1,63 @@
+//! Offline evaluation on held-out data: action L1, transport cost E||A - eps||^2 (Prop. 1) of the
+//! source actually sampled, the same under N(0, I) for reference, and CE accuracy.
+
+use candle_core::{DType, Tensor};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::data::{Batch, Dataset};
+use crate::nn::randn;
+use crate::train::checkpoint::Loaded;
+
+#[derive(Debug, Serialize)]
+pub struct OfflineReport {
+    pub method: crate::config::Method,
+    pub samples: usize,
+    pub denoising_steps: usize,
+    /// Mean |A_hat - A| over valid (unpadded) entries.
+    pub action_l1: f64,
+    /// Mean over items of sum_{valid h, a} (A - eps)^2, eps from the policy's own source.
+    pub transport_cost: f64,
+    /// The same with eps ~ N(0, I) (what plain FM transports from).
+    pub transport_cost_gaussian: f64,
+    pub ce_accuracy: Option<f64>,
+}
+
+/// Runs the sampler over the whole of `data` in batches of `batch_size`.
+pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, seed: u64) -> anyhow::Result<OfflineReport> {
+    anyhow::ensure!(steps > 0, "--steps must be >= 1");
+    anyhow::ensure!(data.spec() == &m.meta.spec, "the dataset's features differ from the ones this checkpoint was trained on");
+    let device = candle_core::Device::Cpu;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let spec = data.spec();
+    let (mut l1, mut cost, mut cost_g, mut valid_n, mut hits, mut n) = (0f64, 0f64, 0f64, 0f64, 0usize, 0usize);
+    let scalar = |t: Tensor| -> anyhow::Result<f64> { Ok(t.to_dtype(DType::F64)?.to_scalar::<f64>()?) };
+    for start in (0..data.len()).step_by(batch_size) {
+        let samples = (start..(start + batch_size).min(data.len())).map(|i| data.get(i)).collect::<anyhow::Result<Vec<_>>>()?;
+        let batch = Batch::collate(&samples, spec, &m.text_table, &device)?;
+        let b = samples.len();
+        let zeta = randn(&mut rng, &[b, spec.horizon, spec.action_dim], &device)?;
+        let out = m.policy.sample(&batch.obs, &zeta, steps, false)?;
+        let valid = batch.action_is_pad.affine(-1.0, 1.0)?.unsqueeze(2)?;
+        let masked = |t: Tensor| t.broadcast_mul(&valid)?.sum_all();
+        l1 += scalar(masked((&out.actions - &batch.actions)?.abs()?)?)?;
+        cost += scalar(masked((&batch.actions - &out.eps)?.sqr()?)?)?;
+        cost_g += scalar(masked((&batch.actions - &zeta)?.sqr()?)?)?;
+        valid_n += scalar(valid.sum_all()?)? * spec.action_dim as f64;
+        if let (Some(code), Some(labels)) = (&out.code, &batch.latent_action) {
+            hits += code.iter().zip(labels.to_vec1::<u32>()?).filter(|(c, l)| **c == *l).count();
+        }
+        n += b;
+    }
+    let has_cls = m.policy.classifier.is_some() && spec.num_labels.is_some();
+    Ok(OfflineReport {
+        method: m.meta.config.method,
+        samples: n,
+        denoising_steps: steps,
+        action_l1: l1 / valid_n,
+        transport_cost: cost / n as f64,
+        transport_cost_gaussian: cost_g / n as f64,
+        ce_accuracy: has_cls.then(|| hits as f64 / n as f64),
+    })
+}

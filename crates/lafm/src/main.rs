@@ -1,0 +1,289 @@
+//! The `lafm` command line.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, bail};
+use clap::{Args, Parser, Subcommand};
+
+use lafm::config::{Config, Method};
+use lafm::data::{self, Split};
+use lafm::train::{self, Outcome, RunOptions, checkpoint};
+
+#[derive(Parser)]
+#[command(name = "lafm", version, about = "Latent Action Guided Flow Matching policies")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Train tiny LAFM and FM policies on the built-in dataset, evaluate both, write a report.
+    Quickstart {
+        #[arg(long, default_value = "runs/quickstart")]
+        out: PathBuf,
+        /// Training steps per policy.
+        #[arg(long, default_value_t = 1500)]
+        steps: usize,
+    },
+    /// Train a policy.
+    Train(TrainArgs),
+    /// Sample chunks on held-out data and report action L1, transport cost and CE accuracy.
+    EvalOffline {
+        #[arg(long)]
+        checkpoint: PathBuf,
+        /// Defaults to the dataset the checkpoint was trained on.
+        #[arg(long)]
+        dataset: Option<String>,
+        /// Euler denoising steps.
+        #[arg(long, default_value_t = 10)]
+        steps: usize,
+        #[arg(long, default_value_t = 256)]
+        batch_size: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Print the report as JSON.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Benchmarks of the hot paths.
+    #[command(subcommand)]
+    Bench(BenchCmd),
+}
+
+#[derive(Args)]
+struct TrainArgs {
+    #[arg(long, default_value = "tiny")]
+    preset: String,
+    /// A TOML file merged over the preset.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// `key.path=value` overrides, applied after the file (e.g. --set model.d_model=128).
+    #[arg(long = "set")]
+    overrides: Vec<String>,
+    #[arg(long, value_enum)]
+    method: Option<Method>,
+    #[arg(long)]
+    dataset: Option<String>,
+    #[arg(long)]
+    steps: Option<usize>,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run folder (metrics.jsonl, checkpoint/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Continue the run in this folder from its last checkpoint.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    #[arg(long, default_value = "tiny")]
+    preset: String,
+    #[arg(long, value_enum, default_value = "lafm")]
+    method: Method,
+    /// Timed iterations after one warm-up.
+    #[arg(long, default_value_t = 5)]
+    iterations: usize,
+    /// Training batch size (default: the preset's).
+    #[arg(long)]
+    batch_size: Option<usize>,
+    /// `key.path=value` overrides of the preset.
+    #[arg(long = "set")]
+    overrides: Vec<String>,
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Subcommand)]
+enum BenchCmd {
+    /// Training steps/s (forward + backward + AdamW) at the preset's batch size.
+    Train(BenchArgs),
+    /// ms per chunk at batch 1: encoder once + 10 Euler steps.
+    Infer(BenchArgs),
+}
+
+static INTERRUPT: AtomicBool = AtomicBool::new(false);
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn install_interrupt_handler() -> anyhow::Result<()> {
+    ctrlc::set_handler(|| {
+        if INTERRUPT.swap(true, Ordering::SeqCst) {
+            eprintln!("second interrupt: exiting without a checkpoint");
+            std::process::exit(130);
+        }
+        eprintln!("interrupt: finishing this step and writing a checkpoint (Ctrl-C again to abort)");
+    })
+    .context("installing the Ctrl-C handler")
+}
+
+fn run(cli: Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        Command::Train(args) => {
+            install_interrupt_handler()?;
+            let (cfg, out, resume) = train_config(&args)?;
+            let opts = RunOptions { out: out.clone(), resume, show_progress: !args.quiet, interrupt: &INTERRUPT };
+            match train::run(&cfg, &opts)? {
+                Outcome::Finished { step } => {
+                    eprintln!("finished {step} steps; checkpoint in {}", out.join("checkpoint").display());
+                    Ok(ExitCode::SUCCESS)
+                }
+                Outcome::Interrupted { step } => {
+                    eprintln!("interrupted at step {step}; resume with: lafm train --resume {}", out.display());
+                    Ok(ExitCode::from(130))
+                }
+            }
+        }
+        Command::EvalOffline { checkpoint, dataset, steps, batch_size, seed, json } => {
+            let report = eval_offline(&checkpoint, dataset.as_deref(), steps, batch_size, seed)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&report)?);
+            } else {
+                println!("method            {:?}", report.method);
+                println!("samples           {}", report.samples);
+                println!("action_l1         {:.4}", report.action_l1);
+                println!("transport_cost    {:.4} (N(0, I): {:.4})", report.transport_cost, report.transport_cost_gaussian);
+                if let Some(a) = report.ce_accuracy {
+                    println!("ce_accuracy       {a:.4}");
+                }
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench(cmd) => {
+            let (args, is_train) = match &cmd {
+                BenchCmd::Train(a) => (a, true),
+                BenchCmd::Infer(a) => (a, false),
+            };
+            let mut overrides = args.overrides.clone();
+            overrides.push(format!("method=\"{}\"", method_name(args.method)));
+            if let Some(b) = args.batch_size {
+                overrides.push(format!("train.batch_size={b}"));
+            }
+            let cfg = Config::resolve(&args.preset, None, &overrides)?;
+            let r = if is_train { lafm::bench::train(&cfg, args.iterations)? } else { lafm::bench::infer(&cfg, args.iterations)? };
+            if args.json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else if is_train {
+                println!(
+                    "bench train preset={} method={:?} params={} batch={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s)",
+                    r.preset, r.method, r.parameters, r.batch_size, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s
+                );
+            } else {
+                println!(
+                    "bench infer preset={} method={:?} params={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
+                    r.preset, r.method, r.parameters, r.threads, r.ms_per_chunk.unwrap(), r.iterations, r.min_s * 1e3
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Quickstart { out, steps } => {
+            install_interrupt_handler()?;
+            quickstart(&out, steps)
+        }
+    }
+}
+
+fn method_name(m: Method) -> &'static str {
+    match m {
+        Method::Lafm => "lafm",
+        Method::Fm => "fm",
+        Method::FmLac => "fm_lac",
+    }
+}
+
+/// The configuration, run folder and resume flag for `lafm train`.
+fn train_config(args: &TrainArgs) -> anyhow::Result<(Config, PathBuf, bool)> {
+    if let Some(dir) = &args.resume {
+        if let Some(out) = &args.out {
+            if out != dir {
+                bail!("--out {} differs from --resume {}: a resumed run continues in its own folder", out.display(), dir.display());
+            }
+        }
+        let mut cfg = checkpoint::read_meta(&checkpoint::locate(dir)?)?.config;
+        let differs = |name: &str, given: bool| if given { Err(anyhow::anyhow!("--{name} cannot change when resuming (the checkpoint fixes it)")) } else { Ok(()) };
+        differs("method", args.method.is_some_and(|m| m != cfg.method))?;
+        differs("dataset", args.dataset.as_ref().is_some_and(|d| *d != cfg.dataset))?;
+        differs("seed", args.seed.is_some_and(|s| s != cfg.train.seed))?;
+        differs("config/--set", args.config.is_some() || !args.overrides.is_empty())?;
+        if let Some(s) = args.steps {
+            cfg.train.steps = s;
+            cfg.validate()?;
+        }
+        return Ok((cfg, dir.clone(), true));
+    }
+    let mut overrides = args.overrides.clone();
+    if let Some(m) = args.method {
+        overrides.push(format!("method=\"{}\"", method_name(m)));
+    }
+    if let Some(d) = &args.dataset {
+        overrides.push(format!("dataset={}", toml::Value::String(d.clone())));
+    }
+    if let Some(s) = args.steps {
+        overrides.push(format!("train.steps={s}"));
+    }
+    if let Some(s) = args.seed {
+        overrides.push(format!("train.seed={s}"));
+    }
+    let cfg = Config::resolve(&args.preset, args.config.as_deref(), &overrides)?;
+    let out = args.out.clone().context("--out DIR is required (or --resume DIR)")?;
+    Ok((cfg, out, false))
+}
+
+fn eval_offline(ckpt: &Path, dataset: Option<&str>, steps: usize, batch_size: usize, seed: u64) -> anyhow::Result<lafm::eval::OfflineReport> {
+    let loaded = checkpoint::load_policy(ckpt, &candle_core::Device::Cpu)?;
+    let cfg = &loaded.meta.config;
+    let name = dataset.unwrap_or(&cfg.dataset);
+    let data = data::open(name, Split::Val, cfg.model.backbone.image_size, cfg.model.horizon)?;
+    anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
+    lafm::eval::offline(&loaded, data.as_ref(), steps, batch_size, seed)
+}
+
+/// Trains tiny LAFM and FM on `synthetic:modes` with the same seed and steps, evaluates both.
+fn quickstart(out: &Path, steps: usize) -> anyhow::Result<ExitCode> {
+    use std::fmt::Write;
+    std::fs::create_dir_all(out)?;
+    let mut rows = Vec::new();
+    for method in [Method::Lafm, Method::Fm] {
+        let name = method_name(method);
+        let dir = out.join(name);
+        let overrides = vec![format!("method=\"{name}\""), format!("train.steps={steps}")];
+        let cfg = Config::resolve("tiny", None, &overrides)?;
+        let resume = checkpoint::locate(&dir).is_ok();
+        eprintln!("[quickstart] training {name} ({steps} steps) in {}{}", dir.display(), if resume { " (resuming)" } else { "" });
+        let opts = RunOptions { out: dir.clone(), resume, show_progress: true, interrupt: &INTERRUPT };
+        if let Outcome::Interrupted { step } = train::run(&cfg, &opts)? {
+            eprintln!("interrupted at step {step}; run `lafm quickstart --out {}` again to continue", out.display());
+            return Ok(ExitCode::from(130));
+        }
+        let r = eval_offline(&dir, None, 10, 256, 0)?;
+        rows.push((name, r));
+    }
+    let mut md = String::from("# lafm quickstart\n\ntiny preset, `synthetic:modes`, same seed and steps; held-out split, 10 Euler steps.\n\n");
+    md.push_str("| method | action L1 | transport cost | transport cost N(0,I) | CE accuracy |\n|---|---|---|---|---|\n");
+    for (name, r) in &rows {
+        let acc = r.ce_accuracy.map(|a| format!("{a:.3}")).unwrap_or_else(|| "-".into());
+        writeln!(md, "| {name} | {:.4} | {:.3} | {:.3} | {acc} |", r.action_l1, r.transport_cost, r.transport_cost_gaussian)?;
+    }
+    let ratio = rows[0].1.transport_cost / rows[1].1.transport_cost;
+    writeln!(md, "\nLAFM / FM transport cost: {ratio:.3}; action L1 ratio: {:.3}.", rows[0].1.action_l1 / rows[1].1.action_l1)?;
+    let report = out.join("report.md");
+    std::fs::write(&report, &md)?;
+    println!("{md}\nreport: {}\nruns: {}/lafm, {}/fm", report.display(), out.display(), out.display());
+    Ok(ExitCode::SUCCESS)
+}

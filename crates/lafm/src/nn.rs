@@ -1,0 +1,440 @@
+//! Our own layers, built from primitive candle ops only.
+//!
+//! candle-nn's fused softmax / layer-norm / rope silently cut the autograd graph (SPEC §6), so every
+//! training-path op lives here and has a finite-difference test (`tests/gradcheck.rs`).
+//! Parameter names follow PyTorch state-dict names (`in_proj_weight`, `linear1.weight`, ...).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::{Context, bail};
+use candle_core::{D, DType, Device, Result, Tensor, Var};
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+/// Every trainable tensor of a model, keyed by its PyTorch state-dict name.
+#[derive(Default)]
+pub struct VarStore {
+    vars: BTreeMap<String, Var>,
+}
+
+impl VarStore {
+    pub fn insert(&mut self, name: String, var: Var) {
+        assert!(self.vars.insert(name.clone(), var).is_none(), "parameter {name} registered twice");
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = (&String, &Var)> {
+        self.vars.iter()
+    }
+
+    pub fn get(&self, name: &str) -> Option<&Var> {
+        self.vars.get(name)
+    }
+
+    pub fn len(&self) -> usize {
+        self.vars.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.vars.is_empty()
+    }
+
+    pub fn num_elements(&self) -> usize {
+        self.vars.values().map(|v| v.elem_count()).sum()
+    }
+
+    pub fn tensors(&self) -> std::collections::HashMap<String, Tensor> {
+        self.vars.iter().map(|(k, v)| (k.clone(), v.as_tensor().clone())).collect()
+    }
+
+    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+        candle_core::safetensors::save(&self.tensors(), path)
+            .with_context(|| format!("writing {}", path.display()))
+    }
+
+    /// Loads every parameter from `path`; missing, unexpected or mis-shaped keys are one error.
+    pub fn load(&self, path: &Path) -> anyhow::Result<()> {
+        let file = path.display();
+        let loaded = candle_core::safetensors::load(path, &Device::Cpu)
+            .with_context(|| format!("{file}: not a readable safetensors file"))?;
+        self.assign(&loaded).with_context(|| format!("{file}: does not match this model"))
+    }
+
+    /// Copies `tensors` into the parameters, checking names and shapes first.
+    pub fn assign(&self, tensors: &std::collections::HashMap<String, Tensor>) -> anyhow::Result<()> {
+        let mut problems = Vec::new();
+        for (name, var) in &self.vars {
+            match tensors.get(name) {
+                None => problems.push(format!("missing key {name}")),
+                Some(t) if t.dims() != var.dims() => problems.push(format!(
+                    "{name}: shape {:?} in file, model expects {:?}",
+                    t.dims(),
+                    var.dims()
+                )),
+                Some(_) => {}
+            }
+        }
+        for name in tensors.keys() {
+            if !self.vars.contains_key(name) {
+                problems.push(format!("unexpected key {name}"));
+            }
+        }
+        if !problems.is_empty() {
+            bail!("{}", problems.join("; "));
+        }
+        for (name, var) in &self.vars {
+            let t = tensors[name].to_dtype(var.dtype())?.to_device(var.device())?;
+            var.set(&t)?;
+        }
+        Ok(())
+    }
+}
+
+/// Creates parameters under a dotted name prefix, drawing initial values from a seeded RNG.
+pub struct Builder<'a> {
+    vs: &'a mut VarStore,
+    rng: &'a mut ChaCha8Rng,
+    prefix: String,
+    pub device: Device,
+    pub dtype: DType,
+}
+
+impl<'a> Builder<'a> {
+    pub fn new(vs: &'a mut VarStore, rng: &'a mut ChaCha8Rng, device: Device, dtype: DType) -> Self {
+        Self { vs, rng, prefix: String::new(), device, dtype }
+    }
+
+    /// A builder for the sub-module `name` (`encoder` → `encoder.layers.0` ...).
+    pub fn pp<'b>(&'b mut self, name: impl std::fmt::Display) -> Builder<'b> {
+        let prefix =
+            if self.prefix.is_empty() { name.to_string() } else { format!("{}.{name}", self.prefix) };
+        Builder { vs: self.vs, rng: self.rng, prefix, device: self.device.clone(), dtype: self.dtype }
+    }
+
+    fn register(&mut self, name: &str, values: Vec<f64>, shape: &[usize]) -> Result<Tensor> {
+        let t = Tensor::from_vec(values, shape, &self.device)?.to_dtype(self.dtype)?;
+        let var = Var::from_tensor(&t)?;
+        let full = if self.prefix.is_empty() { name.to_string() } else { format!("{}.{name}", self.prefix) };
+        let t = var.as_tensor().clone();
+        self.vs.insert(full, var);
+        Ok(t)
+    }
+
+    pub fn uniform(&mut self, name: &str, shape: &[usize], bound: f64) -> Result<Tensor> {
+        let n = shape.iter().product();
+        let v = (0..n).map(|_| self.rng.random_range(-bound..bound)).collect();
+        self.register(name, v, shape)
+    }
+
+    pub fn normal(&mut self, name: &str, shape: &[usize], std: f64) -> Result<Tensor> {
+        let n = shape.iter().product();
+        let v = (0..n).map(|_| { let z: f64 = StandardNormal.sample(&mut *self.rng); std * z }).collect();
+        self.register(name, v, shape)
+    }
+
+    pub fn constant(&mut self, name: &str, shape: &[usize], value: f64) -> Result<Tensor> {
+        self.register(name, vec![value; shape.iter().product()], shape)
+    }
+}
+
+/// Per-forward state: train/eval mode and the RNG that draws dropout masks.
+pub struct Ctx<'a> {
+    pub train: bool,
+    pub rng: &'a mut ChaCha8Rng,
+}
+
+/// Standard-normal tensor from our seeded RNG (candle's CPU RNG cannot be seeded).
+pub fn randn(rng: &mut ChaCha8Rng, shape: &[usize], device: &Device) -> Result<Tensor> {
+    let n: usize = shape.iter().product();
+    let v: Vec<f32> = (0..n).map(|_| StandardNormal.sample(&mut *rng)).collect();
+    Tensor::from_vec(v, shape, device)
+}
+
+/// Inverted dropout with a mask from our RNG; identity in eval mode or when `p == 0`.
+pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
+    if !ctx.train || p == 0.0 {
+        return Ok(x.clone());
+    }
+    let keep = 1.0 / (1.0 - p);
+    let mask: Vec<f32> =
+        (0..x.elem_count()).map(|_| if ctx.rng.random::<f64>() < p { 0.0 } else { keep as f32 }).collect();
+    let mask = Tensor::from_vec(mask, x.dims(), x.device())?.to_dtype(x.dtype())?;
+    x.mul(&mask)
+}
+
+/// Softmax over the last dimension from exp/sum (the max shift is detached; softmax is shift-invariant).
+pub fn softmax(x: &Tensor) -> Result<Tensor> {
+    let shifted = x.broadcast_sub(&x.max_keepdim(D::Minus1)?.detach())?;
+    let e = shifted.exp()?;
+    e.broadcast_div(&e.sum_keepdim(D::Minus1)?)
+}
+
+/// log-softmax over the last dimension.
+pub fn log_softmax(x: &Tensor) -> Result<Tensor> {
+    let shifted = x.broadcast_sub(&x.max_keepdim(D::Minus1)?.detach())?;
+    let lse = shifted.exp()?.sum_keepdim(D::Minus1)?.log()?;
+    shifted.broadcast_sub(&lse)
+}
+
+/// Mean cross-entropy of `logits` [B, C] against integer `labels` [B] (u32).
+pub fn cross_entropy(logits: &Tensor, labels: &Tensor) -> Result<Tensor> {
+    let lp = log_softmax(logits)?;
+    let picked = lp.gather(&labels.unsqueeze(1)?, 1)?;
+    picked.mean_all()?.neg()
+}
+
+/// `y = x W^T + b`, PyTorch `nn.Linear` layout (`weight` [out, in]).
+#[derive(Clone)]
+pub struct Linear {
+    pub weight: Tensor,
+    pub bias: Option<Tensor>,
+}
+
+/// How a new layer's parameters start.
+#[derive(Clone, Copy, PartialEq)]
+pub enum Init {
+    /// PyTorch's default: U(-1/sqrt(fan_in), 1/sqrt(fan_in)) for weight and bias.
+    Default,
+    /// All zeros (adaLN-Zero modulation, DiT final layer).
+    Zero,
+}
+
+impl Linear {
+    pub fn new(b: &mut Builder, inp: usize, out: usize, init: Init) -> Result<Self> {
+        let bound = 1.0 / (inp as f64).sqrt();
+        let (weight, bias) = match init {
+            Init::Default => (b.uniform("weight", &[out, inp], bound)?, b.uniform("bias", &[out], bound)?),
+            Init::Zero => (b.constant("weight", &[out, inp], 0.0)?, b.constant("bias", &[out], 0.0)?),
+        };
+        Ok(Self { weight, bias: Some(bias) })
+    }
+
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        linear(x, &self.weight, self.bias.as_ref())
+    }
+}
+
+/// Applies weight [out, in] (and bias) to the last dimension of `x`.
+pub fn linear(x: &Tensor, w: &Tensor, b: Option<&Tensor>) -> Result<Tensor> {
+    let dims = x.dims().to_vec();
+    let inp = *dims.last().expect("linear input has no dims");
+    let rows = x.elem_count() / inp;
+    let y = x.reshape((rows, inp))?.matmul(&w.t()?)?;
+    let y = match b {
+        Some(b) => y.broadcast_add(b)?,
+        None => y,
+    };
+    let mut out = dims;
+    *out.last_mut().unwrap() = w.dim(0)?;
+    y.reshape(out)
+}
+
+/// Layer normalisation over the last dimension, with or without affine parameters.
+#[derive(Clone)]
+pub struct LayerNorm {
+    pub weight: Option<Tensor>,
+    pub bias: Option<Tensor>,
+    pub eps: f64,
+}
+
+impl LayerNorm {
+    pub fn new(b: &mut Builder, dim: usize, eps: f64) -> Result<Self> {
+        Ok(Self { weight: Some(b.constant("weight", &[dim], 1.0)?), bias: Some(b.constant("bias", &[dim], 0.0)?), eps })
+    }
+
+    /// `elementwise_affine=False` (DiT's adaLN norms).
+    pub fn plain(eps: f64) -> Self {
+        Self { weight: None, bias: None, eps }
+    }
+
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let mean = x.mean_keepdim(D::Minus1)?;
+        let xc = x.broadcast_sub(&mean)?;
+        let var = xc.sqr()?.mean_keepdim(D::Minus1)?;
+        let y = xc.broadcast_div(&(var + self.eps)?.sqrt()?)?;
+        let y = match &self.weight {
+            Some(w) => y.broadcast_mul(w)?,
+            None => y,
+        };
+        match &self.bias {
+            Some(b) => y.broadcast_add(b),
+            None => Ok(y),
+        }
+    }
+}
+
+/// Multi-head attention with PyTorch `nn.MultiheadAttention` parameters (packed `in_proj_weight`).
+#[derive(Clone)]
+pub struct MultiheadAttention {
+    pub in_proj_weight: Tensor,
+    pub in_proj_bias: Tensor,
+    pub out_proj: Linear,
+    pub heads: usize,
+    pub dropout: f64,
+}
+
+impl MultiheadAttention {
+    pub fn new(b: &mut Builder, dim: usize, heads: usize, dropout: f64) -> Result<Self> {
+        // torch: xavier_uniform_ on in_proj_weight, zero in_proj_bias and out_proj.bias.
+        let bound = (6.0 / (dim + 3 * dim) as f64).sqrt();
+        let in_proj_weight = b.uniform("in_proj_weight", &[3 * dim, dim], bound)?;
+        let in_proj_bias = b.constant("in_proj_bias", &[3 * dim], 0.0)?;
+        let mut ob = b.pp("out_proj");
+        let out_proj = Linear {
+            weight: ob.uniform("weight", &[dim, dim], 1.0 / (dim as f64).sqrt())?,
+            bias: Some(ob.constant("bias", &[dim], 0.0)?),
+        };
+        Ok(Self { in_proj_weight, in_proj_bias, out_proj, heads, dropout })
+    }
+
+    fn split_heads(&self, x: &Tensor) -> Result<Tensor> {
+        let (b, n, d) = x.dims3()?;
+        x.reshape((b, n, self.heads, d / self.heads))?.transpose(1, 2)?.contiguous()
+    }
+
+    /// Self-attention: one matmul for q, k and v.
+    pub fn self_attn(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let d = x.dim(D::Minus1)?;
+        let qkv = linear(x, &self.in_proj_weight, Some(&self.in_proj_bias))?;
+        let q = qkv.narrow(D::Minus1, 0, d)?;
+        let k = qkv.narrow(D::Minus1, d, d)?;
+        let v = qkv.narrow(D::Minus1, 2 * d, d)?;
+        self.attend(&q, &k, &v, ctx)
+    }
+
+    /// Cross-attention: queries from `x`, keys and values from `memory`.
+    pub fn cross_attn(&self, x: &Tensor, memory: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let d = x.dim(D::Minus1)?;
+        let w = &self.in_proj_weight;
+        let bias = &self.in_proj_bias;
+        let q = linear(x, &w.narrow(0, 0, d)?, Some(&bias.narrow(0, 0, d)?))?;
+        let kv = linear(memory, &w.narrow(0, d, 2 * d)?, Some(&bias.narrow(0, d, 2 * d)?))?;
+        self.attend(&q, &kv.narrow(D::Minus1, 0, d)?, &kv.narrow(D::Minus1, d, d)?, ctx)
+    }
+
+    fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let (b, n, d) = q.dims3()?;
+        let scale = 1.0 / ((d / self.heads) as f64).sqrt();
+        let (q, k, v) = (self.split_heads(q)?, self.split_heads(k)?, self.split_heads(v)?);
+        let scores = (q.matmul(&k.t()?)? * scale)?;
+        let p = dropout(&softmax(&scores)?, self.dropout, ctx)?;
+        let o = p.matmul(&v)?.transpose(1, 2)?.reshape((b, n, d))?;
+        self.out_proj.forward(&o)
+    }
+}
+
+/// `fc1 → GELU → dropout → fc2`.
+#[derive(Clone)]
+pub struct Mlp {
+    pub fc1: Linear,
+    pub fc2: Linear,
+    pub dropout: f64,
+}
+
+impl Mlp {
+    /// `names` are the two sub-module names (`linear1`/`linear2` in torch's encoder layer, `fc1`/`fc2` in DiT).
+    pub fn new(b: &mut Builder, names: [&str; 2], dim: usize, hidden: usize, dropout: f64) -> Result<Self> {
+        Ok(Self {
+            fc1: Linear::new(&mut b.pp(names[0]), dim, hidden, Init::Default)?,
+            fc2: Linear::new(&mut b.pp(names[1]), hidden, dim, Init::Default)?,
+            dropout,
+        })
+    }
+
+    pub fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let h = dropout(&self.fc1.forward(x)?.gelu_erf()?, self.dropout, ctx)?;
+        self.fc2.forward(&h)
+    }
+}
+
+/// Pre-norm transformer encoder layer, parameter-compatible with
+/// `torch.nn.TransformerEncoderLayer(norm_first=True, activation="gelu", batch_first=True)`.
+#[derive(Clone)]
+pub struct EncoderLayer {
+    pub self_attn: MultiheadAttention,
+    pub mlp: Mlp,
+    pub norm1: LayerNorm,
+    pub norm2: LayerNorm,
+    pub dropout: f64,
+}
+
+impl EncoderLayer {
+    pub fn new(b: &mut Builder, dim: usize, ff: usize, heads: usize, dropout: f64) -> Result<Self> {
+        Ok(Self {
+            self_attn: MultiheadAttention::new(&mut b.pp("self_attn"), dim, heads, dropout)?,
+            mlp: Mlp::new(b, ["linear1", "linear2"], dim, ff, dropout)?,
+            norm1: LayerNorm::new(&mut b.pp("norm1"), dim, 1e-5)?,
+            norm2: LayerNorm::new(&mut b.pp("norm2"), dim, 1e-5)?,
+            dropout,
+        })
+    }
+
+    pub fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let a = self.self_attn.self_attn(&self.norm1.forward(x)?, ctx)?;
+        let x = (x + dropout(&a, self.dropout, ctx)?)?;
+        let m = self.mlp.forward(&self.norm2.forward(&x)?, ctx)?;
+        &x + dropout(&m, self.dropout, ctx)?
+    }
+}
+
+/// DiT's sinusoidal timestep features: `[cos(t f), sin(t f)]`, `f_i = max_period^(-i/half)`.
+pub fn timestep_embedding(t: &Tensor, dim: usize, max_period: f64) -> Result<Tensor> {
+    let half = dim / 2;
+    let freqs: Vec<f32> =
+        (0..half).map(|i| (-(max_period.ln()) * i as f64 / half as f64).exp() as f32).collect();
+    let freqs = Tensor::from_vec(freqs, (1, half), t.device())?.to_dtype(t.dtype())?;
+    let args = t.unsqueeze(1)?.broadcast_mul(&freqs)?;
+    Tensor::cat(&[args.cos()?, args.sin()?], 1)
+}
+
+/// adaLN modulation: `x * (1 + scale) + shift`, with per-item shift/scale [B, d] broadcast over tokens.
+pub fn modulate(x: &Tensor, shift: &Tensor, scale: &Tensor) -> Result<Tensor> {
+    x.broadcast_mul(&(scale.unsqueeze(1)? + 1.0)?)?.broadcast_add(&shift.unsqueeze(1)?)
+}
+
+/// 2-D convolution with PyTorch `nn.Conv2d` layout (`weight` [out, in, k, k], `bias` [out]).
+#[derive(Clone)]
+pub struct Conv2d {
+    pub weight: Tensor,
+    pub bias: Option<Tensor>,
+    pub stride: usize,
+    pub padding: usize,
+}
+
+impl Conv2d {
+    pub fn new(b: &mut Builder, inp: usize, out: usize, k: usize, stride: usize, padding: usize) -> Result<Self> {
+        let bound = 1.0 / ((inp * k * k) as f64).sqrt();
+        Ok(Self {
+            weight: b.uniform("weight", &[out, inp, k, k], bound)?,
+            bias: Some(b.uniform("bias", &[out], bound)?),
+            stride,
+            padding,
+        })
+    }
+
+    pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        let y = x.conv2d(&self.weight, self.padding, self.stride, 1, 1)?;
+        match &self.bias {
+            Some(b) => y.broadcast_add(&b.reshape((1, b.elem_count(), 1, 1))?),
+            None => Ok(y),
+        }
+    }
+}
+
+/// Lookup table, PyTorch `nn.Embedding` layout (`weight` [num, dim]).
+#[derive(Clone)]
+pub struct Embedding {
+    pub weight: Tensor,
+}
+
+impl Embedding {
+    pub fn forward(&self, ids: &Tensor) -> Result<Tensor> {
+        self.weight.index_select(ids, 0)
+    }
+}
+
+/// Reads a saved safetensors file into a map (tests, fixtures, analyses).
+pub fn read_safetensors(path: &Path) -> anyhow::Result<std::collections::HashMap<String, Tensor>> {
+    candle_core::safetensors::load(path, &Device::Cpu).with_context(|| format!("reading {}", path.display()))
+}

@@ -1,0 +1,98 @@
+//! DiT decoder (paper §3.3; Peebles & Xie): H action tokens + positional embedding; tau enters via
+//! adaLN-Zero; each block is self-attention, cross-attention to the encoder memory, MLP.
+//! Parameter names follow the DiT reference (`t_embedder.mlp.0`, `adaLN_modulation.1`, `final_layer`).
+
+use candle_core::{D, Result, Tensor};
+
+use crate::config::ModelConfig;
+use crate::nn::{Builder, Ctx, Init, LayerNorm, Linear, Mlp, MultiheadAttention, modulate, timestep_embedding};
+
+/// tau in [0, 1] is scaled to DiT's timestep range before the sinusoidal features.
+const TAU_SCALE: f64 = 1000.0;
+const MAX_PERIOD: f64 = 10000.0;
+
+pub struct DitBlock {
+    pub attn: MultiheadAttention,
+    pub cross_attn: MultiheadAttention,
+    pub mlp: Mlp,
+    /// SiLU → Linear(d, 9d), zero-initialised: shift/scale/gate for the three sub-layers.
+    pub ada: Linear,
+    pub norm: LayerNorm,
+    pub dropout: f64,
+}
+
+impl DitBlock {
+    fn new(b: &mut Builder, cfg: &ModelConfig) -> Result<Self> {
+        let d = cfg.d_model;
+        Ok(Self {
+            attn: MultiheadAttention::new(&mut b.pp("attn"), d, cfg.heads, cfg.dropout)?,
+            cross_attn: MultiheadAttention::new(&mut b.pp("cross_attn"), d, cfg.heads, cfg.dropout)?,
+            mlp: Mlp::new(&mut b.pp("mlp"), ["fc1", "fc2"], d, cfg.ff_dim, cfg.dropout)?,
+            ada: Linear::new(&mut b.pp("adaLN_modulation.1"), d, 9 * d, Init::Zero)?,
+            norm: LayerNorm::plain(1e-6),
+            dropout: cfg.dropout,
+        })
+    }
+
+    fn forward(&self, x: &Tensor, c: &Tensor, memory: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let m = self.ada.forward(&c.silu()?)?.chunk(9, D::Minus1)?;
+        let gate = |g: &Tensor, y: Tensor| y.broadcast_mul(&g.unsqueeze(1)?);
+        let h = self.attn.self_attn(&modulate(&self.norm.forward(x)?, &m[0], &m[1])?, ctx)?;
+        let x = (x + gate(&m[2], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;
+        let h = self.cross_attn.cross_attn(&modulate(&self.norm.forward(&x)?, &m[3], &m[4])?, memory, ctx)?;
+        let x = (&x + gate(&m[5], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;
+        let h = self.mlp.forward(&modulate(&self.norm.forward(&x)?, &m[6], &m[7])?, ctx)?;
+        &x + gate(&m[8], crate::nn::dropout(&h, self.dropout, ctx)?)?
+    }
+}
+
+pub struct Dit {
+    pub action_in: Linear,
+    pub pos_embed: Tensor,
+    pub t_mlp: [Linear; 2],
+    pub time_embed_dim: usize,
+    pub blocks: Vec<DitBlock>,
+    pub final_ada: Linear,
+    pub final_norm: LayerNorm,
+    pub final_linear: Linear,
+}
+
+impl Dit {
+    pub fn new(b: &mut Builder, cfg: &ModelConfig, action_dim: usize) -> Result<Self> {
+        let d = cfg.d_model;
+        let action_in = Linear::new(&mut b.pp("action_in"), action_dim, d, Init::Default)?;
+        let pos_embed = b.normal("pos_embed", &[1, cfg.horizon, d], 0.02)?;
+        let t_mlp = [
+            Linear::new(&mut b.pp("t_embedder.mlp.0"), cfg.time_embed_dim, d, Init::Default)?,
+            Linear::new(&mut b.pp("t_embedder.mlp.2"), d, d, Init::Default)?,
+        ];
+        let blocks = (0..cfg.dec_layers)
+            .map(|i| DitBlock::new(&mut b.pp(format!("blocks.{i}")), cfg))
+            .collect::<Result<Vec<_>>>()?;
+        let mut fb = b.pp("final_layer");
+        let final_ada = Linear::new(&mut fb.pp("adaLN_modulation.1"), d, 2 * d, Init::Zero)?;
+        let final_linear = Linear::new(&mut fb.pp("linear"), d, action_dim, Init::Zero)?;
+        Ok(Self {
+            action_in,
+            pos_embed,
+            t_mlp,
+            time_embed_dim: cfg.time_embed_dim,
+            blocks,
+            final_ada,
+            final_norm: LayerNorm::plain(1e-6),
+            final_linear,
+        })
+    }
+
+    /// Velocity v_theta(A^tau, o, tau): x [B, H, A], tau [B], memory [B, M, d] → [B, H, A].
+    pub fn forward(&self, x: &Tensor, tau: &Tensor, memory: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let t = timestep_embedding(&(tau * TAU_SCALE)?, self.time_embed_dim, MAX_PERIOD)?;
+        let c = self.t_mlp[1].forward(&self.t_mlp[0].forward(&t)?.silu()?)?;
+        let mut h = self.action_in.forward(x)?.broadcast_add(&self.pos_embed)?;
+        for block in &self.blocks {
+            h = block.forward(&h, &c, memory, ctx)?;
+        }
+        let m = self.final_ada.forward(&c.silu()?)?.chunk(2, D::Minus1)?;
+        self.final_linear.forward(&modulate(&self.final_norm.forward(&h)?, &m[0], &m[1])?)
+    }
+}

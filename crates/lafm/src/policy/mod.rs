@@ -1,0 +1,154 @@
+//! The policy: encoder → latent-action classifier → prior → flow → DiT decoder → loss (paper §2–3).
+
+pub mod dit;
+pub mod encoder;
+pub mod flow;
+pub mod priors;
+
+use candle_core::{D, DType, Device, Result, Tensor};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use crate::config::{Method, ModelConfig};
+use crate::data::{Batch, DatasetSpec, Observation};
+use crate::nn::{Builder, Ctx, Embedding, Init, Linear, VarStore, cross_entropy, randn, softmax};
+use dit::Dit;
+use encoder::{Encoded, Encoder};
+use priors::PriorLibrary;
+
+pub struct Policy {
+    pub method: Method,
+    pub cfg: ModelConfig,
+    pub spec: DatasetSpec,
+    pub encoder: Encoder,
+    /// Prompt-token state → C logits (lafm, fm_lac).
+    pub classifier: Option<Linear>,
+    /// Learned priors (lafm).
+    pub priors: Option<PriorLibrary>,
+    /// Embedding of the predicted code, appended to the decoder memory (fm_lac).
+    pub latent_embed: Option<Embedding>,
+    pub decoder: Dit,
+}
+
+/// The noise a training step draws: zeta ~ N(0, I) [B, H, A] and tau [B].
+pub struct Noise {
+    pub zeta: Tensor,
+    pub tau: Tensor,
+}
+
+impl Noise {
+    pub fn draw(rng: &mut ChaCha8Rng, b: usize, h: usize, a: usize, device: &Device) -> Result<Self> {
+        let zeta = randn(rng, &[b, h, a], device)?;
+        let tau = Tensor::from_vec(flow::sample_tau(rng, b), b, device)?;
+        Ok(Self { zeta, tau })
+    }
+}
+
+/// Loss terms of Eq. 8 for one batch.
+pub struct Losses {
+    pub total: Tensor,
+    pub fm: Tensor,
+    pub ce: Option<Tensor>,
+    pub kl: Option<Tensor>,
+    /// Fraction of items whose argmax code equals the label.
+    pub accuracy: Option<f32>,
+}
+
+/// One sampled chunk per item.
+pub struct Sampled {
+    pub actions: Tensor,
+    /// The source sample eps the flow started from.
+    pub eps: Tensor,
+    /// Argmax code per item (lafm, fm_lac).
+    pub code: Option<Vec<u32>>,
+    /// Every A^tau along the Euler path, when asked for.
+    pub path: Vec<Tensor>,
+}
+
+impl Policy {
+    /// Builds a freshly initialised policy and registers its parameters in `vs`.
+    pub fn new(vs: &mut VarStore, method: Method, cfg: &ModelConfig, spec: &DatasetSpec, seed: u64, device: &Device) -> Result<Self> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut b = Builder::new(vs, &mut rng, device.clone(), DType::F32);
+        let d = cfg.d_model;
+        let encoder = Encoder::new(&mut b, cfg, spec)?;
+        let classifier = match method.has_classifier() {
+            true => Some(Linear::new(&mut b.pp("classifier"), d, cfg.num_codes, Init::Default)?),
+            false => None,
+        };
+        let priors = match method {
+            Method::Lafm => Some(PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.horizon, spec.action_dim)?),
+            _ => None,
+        };
+        let latent_embed = match method {
+            Method::FmLac => Some(Embedding { weight: b.pp("latent_embed").normal("weight", &[cfg.num_codes, d], 1.0)? }),
+            _ => None,
+        };
+        let decoder = Dit::new(&mut b.pp("decoder"), cfg, spec.action_dim)?;
+        Ok(Self { method, cfg: cfg.clone(), spec: spec.clone(), encoder, classifier, priors, latent_embed, decoder })
+    }
+
+    fn logits(&self, enc: &Encoded) -> Result<Option<Tensor>> {
+        self.classifier.as_ref().map(|c| c.forward(&enc.prompt()?)).transpose()
+    }
+
+    /// The source eps: the argmax code's prior for lafm, zeta itself (N(0, I)) otherwise.
+    fn source(&self, code: Option<&Tensor>, zeta: &Tensor) -> Result<Tensor> {
+        match (&self.priors, code) {
+            (Some(p), Some(k)) => p.sample(k, zeta),
+            _ => Ok(zeta.clone()),
+        }
+    }
+
+    /// Decoder memory: encoder tokens, plus the predicted code's embedding for fm_lac.
+    fn memory(&self, enc: &Encoded, code: Option<&Tensor>) -> Result<Tensor> {
+        match (&self.latent_embed, code) {
+            (Some(e), Some(k)) => Tensor::cat(&[enc.memory.clone(), e.forward(k)?.unsqueeze(1)?], 1),
+            _ => Ok(enc.memory.clone()),
+        }
+    }
+
+    /// L = L_AFM + lambda1 L_CE + lambda2 R_KL (Eq. 8); plain FM has only the first term.
+    pub fn loss(&self, batch: &Batch, noise: &Noise, ctx: &mut Ctx) -> Result<Losses> {
+        let enc = self.encoder.forward(&batch.obs, ctx)?;
+        let logits = self.logits(&enc)?;
+        let code = logits.as_ref().map(|l| l.argmax(D::Minus1)).transpose()?;
+        let eps = self.source(code.as_ref(), &noise.zeta)?;
+        let (x_tau, u) = flow::interpolate(&batch.actions, &eps, &noise.tau)?;
+        let v = self.decoder.forward(&x_tau, &noise.tau, &self.memory(&enc, code.as_ref())?, ctx)?;
+        // Masked mean over valid (item, step, dim) entries.
+        let valid = batch.action_is_pad.affine(-1.0, 1.0)?.unsqueeze(2)?;
+        let a = batch.actions.dim(2)? as f64;
+        let fm = ((v - u)?.sqr()?.broadcast_mul(&valid)?.sum_all()? / (valid.sum_all()? * a)?)?;
+        let (mut total, mut ce, mut kl, mut accuracy) = (fm.clone(), None, None, None);
+        if let Some(logits) = &logits {
+            let labels = batch.latent_action.as_ref().ok_or_else(|| {
+                candle_core::Error::Msg(format!("method {:?} needs latent-action labels; the dataset has none", self.method))
+            })?;
+            let c = cross_entropy(logits, labels)?;
+            total = (total + (&c * self.cfg.lambda_ce)?)?;
+            ce = Some(c);
+            let hits = code.as_ref().unwrap().eq(labels)?.to_dtype(DType::F32)?.mean_all()?;
+            accuracy = Some(hits.to_scalar::<f32>()?);
+            if let Some(p) = &self.priors {
+                let r = p.kl(&softmax(logits)?)?;
+                total = (total + (&r * self.cfg.lambda_kl)?)?;
+                kl = Some(r);
+            }
+        }
+        Ok(Losses { total, fm, ce, kl, accuracy })
+    }
+
+    /// Samples one chunk per item: the encoder runs once, then `steps` Euler steps of the decoder.
+    pub fn sample(&self, obs: &Observation, zeta: &Tensor, steps: usize, keep_path: bool) -> Result<Sampled> {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let mut ctx = Ctx { train: false, rng: &mut rng };
+        let enc = self.encoder.forward(obs, &mut ctx)?;
+        let code = self.logits(&enc)?.map(|l| l.argmax(D::Minus1)).transpose()?;
+        let eps = self.source(code.as_ref(), zeta)?;
+        let memory = self.memory(&enc, code.as_ref())?;
+        let (actions, path) = flow::euler(&eps, steps, keep_path, |x, tau| self.decoder.forward(x, tau, &memory, &mut ctx))?;
+        let code = code.map(|k| k.to_vec1::<u32>()).transpose()?;
+        Ok(Sampled { actions, eps, code, path })
+    }
+}

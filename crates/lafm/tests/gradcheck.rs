@@ -1,0 +1,234 @@
+//! Finite-difference gradient checks, in f64, for every op of our `nn` layer and the policy parts.
+
+use candle_core::{DType, Device, Result, Tensor, Var};
+use lafm::config::PriorShape;
+use lafm::nn::*;
+use lafm::policy::{flow, priors::PriorLibrary};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const H: f64 = 1e-6;
+
+fn rand_var(rng: &mut ChaCha8Rng, shape: &[usize]) -> Var {
+    let n: usize = shape.iter().product();
+    let v: Vec<f64> = (0..n).map(|_| rng.random_range(-1.0..1.0)).collect();
+    Var::from_tensor(&Tensor::from_vec(v, shape, &Device::Cpu).unwrap()).unwrap()
+}
+
+/// Compares autograd with central differences for up to 40 entries of each var.
+/// The scalar is `sum(f() * R)` with a fixed random R so that every output entry matters.
+fn check(name: &str, vars: &[Var], f: impl Fn() -> Result<Tensor>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let out = f().unwrap();
+    let r = Tensor::from_vec(
+        (0..out.elem_count()).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>(),
+        out.dims(),
+        &Device::Cpu,
+    )
+    .unwrap();
+    let scalar = || -> f64 { f().unwrap().mul(&r).unwrap().sum_all().unwrap().to_scalar::<f64>().unwrap() };
+    let loss = out.mul(&r).unwrap().sum_all().unwrap();
+    let grads = loss.backward().unwrap();
+    for (vi, var) in vars.iter().enumerate() {
+        let g = grads
+            .get(var.as_tensor())
+            .unwrap_or_else(|| panic!("{name}: input {vi} received no gradient (graph cut)"))
+            .flatten_all()
+            .unwrap()
+            .to_vec1::<f64>()
+            .unwrap();
+        let base = var.as_tensor().flatten_all().unwrap().to_vec1::<f64>().unwrap();
+        let picks: Vec<usize> =
+            if base.len() <= 40 { (0..base.len()).collect() } else { (0..40).map(|_| rng.random_range(0..base.len())).collect() };
+        for i in picks {
+            let mut p = base.clone();
+            p[i] += H;
+            var.set(&Tensor::from_vec(p.clone(), var.dims(), &Device::Cpu).unwrap()).unwrap();
+            let lp = scalar();
+            p[i] -= 2.0 * H;
+            var.set(&Tensor::from_vec(p, var.dims(), &Device::Cpu).unwrap()).unwrap();
+            let lm = scalar();
+            var.set(&Tensor::from_vec(base.clone(), var.dims(), &Device::Cpu).unwrap()).unwrap();
+            let num = (lp - lm) / (2.0 * H);
+            let err = (num - g[i]).abs() / num.abs().max(1.0);
+            assert!(err < 1e-5, "{name}: input {vi}[{i}] autograd {} vs numeric {num} (rel err {err:e})", g[i]);
+        }
+    }
+}
+
+/// Builds layers in f64; returns the store so the test can list every parameter.
+fn builder_run<T>(seed: u64, f: impl FnOnce(&mut Builder) -> Result<T>) -> (T, Vec<Var>) {
+    let mut vs = VarStore::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let layer = f(&mut Builder::new(&mut vs, &mut rng, Device::Cpu, DType::F64)).unwrap();
+    // Randomise zero/one-initialised parameters so no check runs at a degenerate point.
+    let mut rng = ChaCha8Rng::seed_from_u64(seed + 1);
+    let vars: Vec<Var> = vs.iter().map(|(_, v)| v.clone()).collect();
+    for v in &vars {
+        let t = rand_var(&mut rng, v.dims());
+        v.set(&(t.as_tensor() * 0.5).unwrap()).unwrap();
+    }
+    (layer, vars)
+}
+
+fn eval_ctx<R>(f: impl FnOnce(&mut Ctx) -> R) -> R {
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    f(&mut Ctx { train: false, rng: &mut rng })
+}
+
+#[test]
+fn linear() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let x = rand_var(&mut rng, &[2, 3, 5]);
+    let (l, mut vars) = builder_run(1, |b| Linear::new(b, 5, 4, Init::Default));
+    vars.push(x.clone());
+    check("linear", &vars, || l.forward(x.as_tensor()));
+}
+
+#[test]
+fn layer_norm_affine_and_plain() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let x = rand_var(&mut rng, &[3, 4, 6]);
+    let (ln, mut vars) = builder_run(2, |b| LayerNorm::new(b, 6, 1e-5));
+    vars.push(x.clone());
+    check("layer_norm", &vars, || ln.forward(x.as_tensor()));
+    check("layer_norm(plain)", &[x.clone()], || LayerNorm::plain(1e-6).forward(x.as_tensor()));
+}
+
+#[test]
+fn softmax_log_softmax_cross_entropy() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let x = rand_var(&mut rng, &[4, 7]);
+    check("softmax", &[x.clone()], || softmax(&(x.as_tensor() * 3.0)?));
+    check("log_softmax", &[x.clone()], || log_softmax(&(x.as_tensor() * 3.0)?));
+    let labels = Tensor::new(&[0u32, 6, 3, 3], &Device::Cpu).unwrap();
+    check("cross_entropy", &[x.clone()], || cross_entropy(&(x.as_tensor() * 3.0)?, &labels));
+}
+
+#[test]
+fn multihead_self_and_cross_attention() {
+    let mut rng = ChaCha8Rng::seed_from_u64(4);
+    let x = rand_var(&mut rng, &[2, 5, 8]);
+    let m = rand_var(&mut rng, &[2, 3, 8]);
+    let (attn, mut vars) = builder_run(4, |b| MultiheadAttention::new(b, 8, 2, 0.0));
+    vars.push(x.clone());
+    check("self_attn", &vars, || eval_ctx(|c| attn.self_attn(x.as_tensor(), c)));
+    vars.push(m.clone());
+    check("cross_attn", &vars, || eval_ctx(|c| attn.cross_attn(x.as_tensor(), m.as_tensor(), c)));
+}
+
+#[test]
+fn gelu_mlp_and_encoder_layer() {
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let x = rand_var(&mut rng, &[2, 4, 8]);
+    let (mlp, mut vars) = builder_run(5, |b| Mlp::new(b, ["fc1", "fc2"], 8, 16, 0.0));
+    vars.push(x.clone());
+    check("mlp", &vars, || eval_ctx(|c| mlp.forward(x.as_tensor(), c)));
+    let (layer, mut vars) = builder_run(6, |b| EncoderLayer::new(b, 8, 16, 2, 0.0));
+    vars.push(x.clone());
+    check("encoder_layer", &vars, || eval_ctx(|c| layer.forward(x.as_tensor(), c)));
+}
+
+#[test]
+fn dropout_is_differentiable_and_scaled() {
+    let mut rng = ChaCha8Rng::seed_from_u64(6);
+    let x = rand_var(&mut rng, &[4, 50]);
+    // The same mask each call: reseed the dropout RNG inside the closure.
+    check("dropout", &[x.clone()], || {
+        let mut r = ChaCha8Rng::seed_from_u64(9);
+        dropout(x.as_tensor(), 0.3, &mut Ctx { train: true, rng: &mut r })
+    });
+    let ones = Tensor::ones((200, 200), DType::F64, &Device::Cpu).unwrap();
+    let mut r = ChaCha8Rng::seed_from_u64(9);
+    let y = dropout(&ones, 0.3, &mut Ctx { train: true, rng: &mut r }).unwrap();
+    let mean = y.mean_all().unwrap().to_scalar::<f64>().unwrap();
+    assert!((mean - 1.0).abs() < 0.03, "inverted dropout keeps the mean: {mean}");
+    let zeros = y.eq(0.0).unwrap().to_dtype(DType::F64).unwrap().mean_all().unwrap().to_scalar::<f64>().unwrap();
+    assert!((zeros - 0.3).abs() < 0.02, "drop rate {zeros}");
+}
+
+#[test]
+fn timestep_embedding_and_modulate() {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let t = rand_var(&mut rng, &[3]);
+    check("timestep_embedding", &[t.clone()], || timestep_embedding(&(t.as_tensor() * 3.0)?, 8, 100.0));
+    let x = rand_var(&mut rng, &[3, 4, 6]);
+    let shift = rand_var(&mut rng, &[3, 6]);
+    let scale = rand_var(&mut rng, &[3, 6]);
+    check("modulate", &[x.clone(), shift.clone(), scale.clone()], || modulate(x.as_tensor(), shift.as_tensor(), scale.as_tensor()));
+}
+
+#[test]
+fn conv2d_and_embedding() {
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let x = rand_var(&mut rng, &[2, 3, 8, 8]);
+    let (conv, mut vars) = builder_run(8, |b| Conv2d::new(b, 3, 4, 3, 2, 1));
+    vars.push(x.clone());
+    check("conv2d", &vars, || conv.forward(x.as_tensor()));
+    let w = rand_var(&mut rng, &[5, 3]);
+    let ids = Tensor::new(&[4u32, 0, 4], &Device::Cpu).unwrap();
+    check("embedding", &[w.clone()], || Embedding { weight: w.as_tensor().clone() }.forward(&ids));
+}
+
+#[test]
+fn prior_sampling_and_kl() {
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for shape in [PriorShape::Action, PriorShape::Chunk] {
+        let (p, vars) = builder_run(9, |b| PriorLibrary::new(b, 5, shape, 3, 2));
+        let zeta = rand_var(&mut rng, &[4, 3, 2]);
+        let k = Tensor::new(&[1u32, 4, 1, 0], &Device::Cpu).unwrap();
+        let mut all = vars.clone();
+        all.push(zeta.clone());
+        check("prior sample", &all, || p.sample(&k, zeta.as_tensor()));
+        let logits = rand_var(&mut rng, &[4, 5]);
+        let mut all = vars.clone();
+        all.push(logits.clone());
+        check("prior kl", &all, || p.kl(&softmax(logits.as_tensor())?));
+    }
+}
+
+#[test]
+fn prior_kl_matches_closed_form() {
+    let (p, _) = builder_run(10, |b| PriorLibrary::new(b, 2, PriorShape::Action, 3, 2));
+    let mu = p.mu.weight.to_vec2::<f64>().unwrap();
+    let ls = p.log_sigma.weight.to_vec2::<f64>().unwrap();
+    let kl = p.kl_per_code().unwrap().to_vec1::<f64>().unwrap();
+    for k in 0..2 {
+        let want: f64 = (0..2).map(|d| 0.5 * (mu[k][d].powi(2) + (2.0 * ls[k][d]).exp() - 1.0 - 2.0 * ls[k][d])).sum();
+        assert!((kl[k] - want).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn flow_interpolation() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let a = rand_var(&mut rng, &[3, 2, 2]);
+    let eps = rand_var(&mut rng, &[3, 2, 2]);
+    let tau = Tensor::new(&[0.0f64, 0.5, 0.999], &Device::Cpu).unwrap();
+    check("interpolate x", &[a.clone(), eps.clone()], || Ok(flow::interpolate(a.as_tensor(), eps.as_tensor(), &tau)?.0));
+    check("interpolate u", &[a.clone(), eps.clone()], || Ok(flow::interpolate(a.as_tensor(), eps.as_tensor(), &tau)?.1));
+}
+
+#[test]
+fn tau_follows_scaled_beta() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let t = flow::sample_tau(&mut rng, 200_000);
+    let mean = t.iter().map(|&x| x as f64).sum::<f64>() / t.len() as f64;
+    // E[Beta(1, 1.5)] = 1 / 2.5 = 0.4, scaled by 0.999.
+    assert!((mean - 0.3996).abs() < 0.003, "mean {mean}");
+    assert!(t.iter().all(|&x| (0.0..=0.999).contains(&x)));
+    let below = t.iter().filter(|&&x| x < 0.5 * 0.999).count() as f64 / t.len() as f64;
+    // P(u < 0.5) = 1 - 0.5^1.5.
+    assert!((below - (1.0 - 0.5f64.powf(1.5))).abs() < 0.005, "P(u<0.5) {below}");
+}
+
+#[test]
+fn euler_integrates_a_constant_field_exactly() {
+    let eps = Tensor::zeros((2, 3, 1), DType::F64, &Device::Cpu).unwrap();
+    for steps in [1, 2, 10] {
+        let (x, path) = flow::euler(&eps, steps, true, |x, _| x.ones_like()?.affine(2.0, 0.0)).unwrap();
+        assert_eq!(path.len(), steps + 1);
+        let v = x.flatten_all().unwrap().to_vec1::<f64>().unwrap();
+        assert!(v.iter().all(|&e| (e - 2.0).abs() < 1e-12), "{steps} steps: {v:?}");
+    }
+}

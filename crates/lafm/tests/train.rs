@@ -1,0 +1,205 @@
+//! Training engine: gradients reach every parameter, resume is bit-exact, bad input is refused.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::Command;
+use std::sync::atomic::AtomicBool;
+
+use candle_core::{Device, Tensor};
+use lafm::config::Config;
+use lafm::data::{self, Batch, Split};
+use lafm::nn::{Ctx, VarStore, read_safetensors};
+use lafm::policy::{Noise, Policy};
+use lafm::text;
+use lafm::train::{self, Outcome, RunOptions, optim};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+/// A configuration small enough for a test to train in a second or two.
+fn small(extra: &[&str]) -> Config {
+    let mut o: Vec<String> = [
+        "model.d_model=32", "model.ff_dim=64", "model.enc_layers=1", "model.dec_layers=1",
+        "model.backbone.channels=[8,16]", "model.backbone.image_size=16", "model.dropout=0.1",
+        "train.batch_size=8", "train.steps=24", "train.warmup_steps=4", "train.log_every=4", "train.checkpoint_every=8",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    o.extend(extra.iter().map(|s| s.to_string()));
+    Config::resolve("tiny", None, &o).unwrap()
+}
+
+fn lafm_bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_lafm"))
+}
+
+#[test]
+fn every_parameter_receives_a_gradient() {
+    for extra in [&["method=\"lafm\""][..], &["method=\"lafm\"", "model.prior_shape=\"chunk\""], &["method=\"fm\""], &["method=\"fm_lac\""]] {
+        let cfg = small(extra);
+        let dev = Device::Cpu;
+        let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon).unwrap();
+        let spec = ds.spec().clone();
+        let table = text::embed_tasks(text::build(&cfg.model.text).unwrap().as_ref(), &spec.tasks, &dev).unwrap();
+        let samples: Vec<_> = (0..16).map(|i| ds.get(i).unwrap()).collect();
+        let batch = Batch::collate(&samples, &spec, &table, &dev).unwrap();
+        let mut vs = VarStore::default();
+        let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, 0, &dev).unwrap();
+        let mut opt = optim::AdamW::new(&cfg.train);
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        // adaLN-Zero and the zero final layer block gradients to earlier layers until they move:
+        // after two updates every parameter must take part.
+        let mut missing = Vec::new();
+        for step in 0..3 {
+            let noise = Noise::draw(&mut rng, 16, spec.horizon, spec.action_dim, &dev).unwrap();
+            let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng }).unwrap();
+            let grads = losses.total.backward().unwrap();
+            missing = vs
+                .iter()
+                .filter(|(_, v)| {
+                    grads.get(v.as_tensor()).is_none_or(|g| g.abs().unwrap().sum_all().unwrap().to_scalar::<f32>().unwrap() == 0.0)
+                })
+                .map(|(n, _)| n.clone())
+                .collect();
+            if step < 2 {
+                opt.step(&vs, &grads, 1e-2, 1.0).unwrap();
+            }
+        }
+        assert!(missing.is_empty(), "{:?} {:?}: no gradient for {missing:?}", cfg.method, cfg.model.prior_shape);
+    }
+}
+
+fn weights(run: &Path) -> HashMap<String, Tensor> {
+    read_safetensors(&run.join("checkpoint/model.safetensors")).unwrap()
+}
+
+fn assert_same_weights(a: &Path, b: &Path) {
+    let (wa, wb) = (weights(a), weights(b));
+    assert_eq!(wa.len(), wb.len());
+    for (k, ta) in &wa {
+        let (va, vb) = (ta.flatten_all().unwrap().to_vec1::<f32>().unwrap(), wb[k].flatten_all().unwrap().to_vec1::<f32>().unwrap());
+        assert!(va == vb, "{k} differs between {} and {}", a.display(), b.display());
+    }
+}
+
+#[test]
+fn interrupted_then_resumed_equals_uninterrupted() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = small(&[]);
+    let never = AtomicBool::new(false);
+    let full = tmp.path().join("full");
+    let opts = |out: &Path, resume: bool, flag| RunOptions { out: out.to_path_buf(), resume, show_progress: false, interrupt: flag };
+    assert_eq!(train::run(&cfg, &opts(&full, false, &never)).unwrap(), Outcome::Finished { step: 24 });
+
+    // An interrupt raised before the first step stops after step 1 with a checkpoint.
+    let split = tmp.path().join("split");
+    let now = AtomicBool::new(true);
+    assert_eq!(train::run(&cfg, &opts(&split, false, &now)).unwrap(), Outcome::Interrupted { step: 1 });
+    assert_eq!(train::run(&cfg, &opts(&split, true, &never)).unwrap(), Outcome::Finished { step: 24 });
+    assert_same_weights(&full, &split);
+    let lines = std::fs::read_to_string(split.join("metrics.jsonl")).unwrap();
+    let full_lines = std::fs::read_to_string(full.join("metrics.jsonl")).unwrap();
+    assert_eq!(lines.lines().count(), full_lines.lines().count(), "metrics continue without gaps or repeats");
+}
+
+#[test]
+fn ctrl_c_on_the_cli_checkpoints_and_resume_matches() {
+    let tmp = tempfile::tempdir().unwrap();
+    let set = ["model.d_model=32", "model.enc_layers=1", "model.dec_layers=1", "model.backbone.image_size=16", "model.backbone.channels=[8,16]", "train.batch_size=8", "train.log_every=1", "train.checkpoint_every=1000"];
+    let args = |out: &Path| {
+        let mut a: Vec<String> = vec!["train".into(), "--quiet".into(), "--steps".into(), "400".into(), "--out".into(), out.display().to_string()];
+        for s in set {
+            a.push("--set".into());
+            a.push(s.into());
+        }
+        a
+    };
+    let full = tmp.path().join("full");
+    assert!(lafm_bin().args(args(&full)).status().unwrap().success());
+
+    let cut = tmp.path().join("cut");
+    let mut child = lafm_bin().args(args(&cut)).spawn().unwrap();
+    let metrics = cut.join("metrics.jsonl");
+    let t0 = std::time::Instant::now();
+    while std::fs::read_to_string(&metrics).map(|s| s.lines().count()).unwrap_or(0) < 5 {
+        assert!(t0.elapsed().as_secs() < 120, "training never started");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    unsafe { libc::kill(child.id() as i32, libc::SIGINT) };
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130), "interrupt exits with 130 after checkpointing");
+    let state: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(cut.join("checkpoint/state.json")).unwrap()).unwrap();
+    let stopped = state["step"].as_u64().unwrap();
+    assert!(stopped > 0 && stopped < 400, "stopped at {stopped}");
+    let out = lafm_bin().args(["train", "--quiet", "--resume", &cut.display().to_string()]).output().unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_same_weights(&full, &cut);
+}
+
+#[test]
+fn refuses_to_overwrite_a_run() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = small(&["train.steps=2"]);
+    let never = AtomicBool::new(false);
+    let opts = RunOptions { out: tmp.path().to_path_buf(), resume: false, show_progress: false, interrupt: &never };
+    train::run(&cfg, &opts).unwrap();
+    let before = std::fs::read(tmp.path().join("checkpoint/model.safetensors")).unwrap();
+    let err = train::run(&cfg, &opts).unwrap_err();
+    assert!(format!("{err:#}").contains("already holds a training run"), "{err:#}");
+    assert_eq!(before, std::fs::read(tmp.path().join("checkpoint/model.safetensors")).unwrap());
+}
+
+#[test]
+fn divergence_stops_with_a_clear_error_and_keeps_the_last_good_checkpoint() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = small(&["train.lr=1e12", "train.grad_clip=0", "train.warmup_steps=0", "train.steps=200", "train.checkpoint_every=1"]);
+    let never = AtomicBool::new(false);
+    let opts = RunOptions { out: tmp.path().to_path_buf(), resume: false, show_progress: false, interrupt: &never };
+    let err = train::run(&cfg, &opts).unwrap_err();
+    assert!(format!("{err:#}").contains("training diverged at step"), "{err:#}");
+    let state: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(tmp.path().join("checkpoint/state.json")).unwrap()).unwrap();
+    assert!(state["step"].as_u64().unwrap() >= 1);
+    assert!(lafm::train::checkpoint::load_policy(tmp.path(), &Device::Cpu).is_ok(), "last checkpoint stays loadable");
+}
+
+fn cli_err(args: &[&str]) -> String {
+    let out = lafm_bin().args(args).output().unwrap();
+    assert!(!out.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&out.stderr).to_string();
+    assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    err
+}
+
+#[test]
+fn bad_input_gives_one_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path().display().to_string();
+    assert!(cli_err(&["train", "--preset", "huge", "--out", &d]).contains("unknown preset 'huge'"));
+    assert!(cli_err(&["train", "--set", "model.heads=7", "--out", &d]).contains("model.heads"));
+    assert!(cli_err(&["train", "--dataset", "synthetic:nope", "--out", &d]).contains("unknown synthetic dataset"));
+    assert!(cli_err(&["eval-offline", "--checkpoint", &format!("{d}/missing")]).contains("no such file"));
+    assert!(cli_err(&["eval-offline", "--checkpoint", &d]).contains("no checkpoint here"));
+
+    // A real checkpoint, then damaged copies of it.
+    let cfg = small(&["train.steps=1"]);
+    let never = AtomicBool::new(false);
+    let run = tmp.path().join("run");
+    train::run(&cfg, &RunOptions { out: run.clone(), resume: false, show_progress: false, interrupt: &never }).unwrap();
+    let ck = run.join("checkpoint");
+    let model = std::fs::read(ck.join("model.safetensors")).unwrap();
+    std::fs::write(ck.join("model.safetensors"), &model[..model.len() / 2]).unwrap();
+    let e = cli_err(&["eval-offline", "--checkpoint", &run.display().to_string()]);
+    assert!(e.contains("model.safetensors") && e.contains("not a readable safetensors"), "{e}");
+    std::fs::write(ck.join("model.safetensors"), &model).unwrap();
+
+    let meta = std::fs::read_to_string(ck.join("config.json")).unwrap();
+    std::fs::write(ck.join("config.json"), meta.replace("\"d_model\": 32", "\"d_model\": 64")).unwrap();
+    let e = cli_err(&["eval-offline", "--checkpoint", &run.display().to_string()]);
+    assert!(e.contains("does not match this model") && e.contains("shape"), "{e}");
+    std::fs::write(ck.join("config.json"), meta.replace("\"dropout\": 0.1", "\"dropout\": 3.0")).unwrap();
+    assert!(cli_err(&["eval-offline", "--checkpoint", &run.display().to_string()]).contains("model.dropout"));
+    std::fs::write(ck.join("config.json"), "{").unwrap();
+    assert!(cli_err(&["eval-offline", "--checkpoint", &run.display().to_string()]).contains("config.json"));
+    assert_eq!(std::fs::read(ck.join("model.safetensors")).unwrap(), model, "nothing was overwritten");
+}
