@@ -29,6 +29,8 @@ pub struct BenchReport {
     pub samples_per_s: Option<f64>,
     pub ms_per_chunk: Option<f64>,
     pub threads: usize,
+    /// train: median seconds of forward, backward, clipping + AdamW.
+    pub phases_s: Option<[f64; 3]>,
 }
 
 fn setup(cfg: &Config, batch: usize) -> anyhow::Result<(VarStore, Policy, Batch)> {
@@ -54,20 +56,28 @@ pub fn train(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
     let (vs, policy, batch) = setup(cfg, bs)?;
     let mut opt = AdamW::new(&cfg.train);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut times = Vec::new();
+    let (mut times, mut phases) = (Vec::new(), [Vec::new(), Vec::new(), Vec::new()]);
     for i in 0..=iterations {
         let t0 = Instant::now();
         let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, &Device::Cpu)?;
         let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
+        losses.total.to_scalar::<f32>()?;
+        let t1 = Instant::now();
         let grads = losses.total.backward()?;
+        let t2 = Instant::now();
         let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
         opt.step(&vs, &grads, cfg.train.lr, scale)?;
         if i > 0 {
             times.push(t0.elapsed().as_secs_f64());
+            phases[0].push((t1 - t0).as_secs_f64());
+            phases[1].push((t2 - t1).as_secs_f64());
+            phases[2].push(t2.elapsed().as_secs_f64());
         }
     }
     let (median, min) = stats(&mut times);
-    Ok(report("train", cfg, &vs, bs, iterations, median, min))
+    let mut r = report("train", cfg, &vs, bs, iterations, median, min);
+    r.phases_s = Some(phases.map(|mut p| stats(&mut p).0));
+    Ok(r)
 }
 
 /// One chunk at batch 1: the encoder once, then 10 Euler steps of the decoder.
@@ -103,5 +113,6 @@ fn report(what: &str, cfg: &Config, vs: &VarStore, bs: usize, iterations: usize,
         samples_per_s: train.then(|| bs as f64 / median),
         ms_per_chunk: (!train).then(|| median * 1e3),
         threads: candle_core::utils::get_num_threads(),
+        phases_s: None,
     }
 }

@@ -181,8 +181,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else if is_train {
                 println!(
-                    "bench train preset={} method={:?} params={} batch={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s)",
-                    r.preset, r.method, r.parameters, r.batch_size, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s
+                    "bench train preset={} method={:?} params={} batch={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
+                    r.preset, r.method, r.parameters, r.batch_size, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s,
+                    r.phases_s.unwrap()[0], r.phases_s.unwrap()[1], r.phases_s.unwrap()[2]
                 );
             } else {
                 println!(
