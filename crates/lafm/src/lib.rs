@@ -11,3 +11,4 @@ pub mod nn;
 pub mod policy;
 pub mod text;
 pub mod train;
+pub mod viz;

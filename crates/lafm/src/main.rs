@@ -51,6 +51,60 @@ enum Command {
     /// Benchmarks of the hot paths.
     #[command(subcommand)]
     Bench(BenchCmd),
+    /// The paper's analyses (Fig. 5-6, Prop. 1) as PNG plots plus JSON/CSV numbers.
+    #[command(subcommand)]
+    Analyze(AnalyzeCmd),
+}
+
+#[derive(Subcommand)]
+enum AnalyzeCmd {
+    /// t-SNE of the learned prior means, sized/coloured by trace(Sigma), with code usage.
+    Priors {
+        #[arg(long)]
+        checkpoint: PathBuf,
+        /// Dataset whose labels give code usage (default: the training dataset).
+        #[arg(long)]
+        dataset: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Vector-field plot (App. A): PCA of targets, noise, Euler paths, predictions; one panel per checkpoint.
+    Flow {
+        /// Repeat to put checkpoints side by side (e.g. LAFM and FM).
+        #[arg(long, required = true)]
+        checkpoint: Vec<PathBuf>,
+        #[arg(long)]
+        dataset: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 512)]
+        items: usize,
+        #[arg(long, default_value_t = 10)]
+        steps: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
+    /// Loss terms, CE accuracy, lr, grad-norm over steps from metrics.jsonl; runs overlaid.
+    Curves {
+        /// Run folders (repeat to overlay).
+        #[arg(long, required = true)]
+        checkpoint: Vec<PathBuf>,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Transport cost E||A - eps||^2 under the learned priors vs N(0, I), per latent code (Prop. 1).
+    Transport {
+        #[arg(long)]
+        checkpoint: PathBuf,
+        #[arg(long)]
+        dataset: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
 }
 
 #[derive(Args)]
@@ -191,6 +245,42 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     r.preset, r.method, r.parameters, r.threads, r.ms_per_chunk.unwrap(), r.iterations, r.min_s * 1e3
                 );
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Analyze(cmd) => {
+            let out = match cmd {
+                AnalyzeCmd::Priors { checkpoint, dataset, out, seed } => {
+                    let rows = lafm::viz::priors(&checkpoint, dataset.as_deref(), &out, seed)?;
+                    println!("{:>5} {:>8} {:>10} {:>12}", "code", "usage", "|mu_k|", "tr(Sigma_k)");
+                    for r in &rows {
+                        println!("{:>5} {:>8} {:>10.4} {:>12.4}", r.code, r.usage, r.mean_norm, r.trace_sigma);
+                    }
+                    out
+                }
+                AnalyzeCmd::Flow { checkpoint, dataset, out, items, steps, seed } => {
+                    let r = lafm::viz::flow(&checkpoint, dataset.as_deref(), &out, items, steps, seed)?;
+                    for p in &r.panels {
+                        println!("{:?} ({}): action L1 {:.4}, transport cost {:.3}", p.method, p.checkpoint.display(), p.action_l1, p.transport_cost);
+                    }
+                    println!("PCA explained variance: PC1 {:.3}, PC2 {:.3}", r.explained_variance_ratio[0], r.explained_variance_ratio.get(1).copied().unwrap_or(0.0));
+                    out
+                }
+                AnalyzeCmd::Curves { checkpoint, out } => {
+                    let n = lafm::viz::curves(&checkpoint, &out)?;
+                    println!("{n} panels from {} run(s)", checkpoint.len());
+                    out
+                }
+                AnalyzeCmd::Transport { checkpoint, dataset, out, seed } => {
+                    let rows = lafm::viz::transport(&checkpoint, dataset.as_deref(), &out, seed)?;
+                    println!("{:>5} {:>7} {:>14} {:>10} {:>7}", "code", "items", "learned prior", "N(0, I)", "ratio");
+                    for r in &rows {
+                        let code = r.code.map(|c| c.to_string()).unwrap_or_else(|| "all".into());
+                        println!("{code:>5} {:>7} {:>14.3} {:>10.3} {:>7.3}", r.items, r.learned_prior, r.standard_normal, r.learned_prior / r.standard_normal);
+                    }
+                    out
+                }
+            };
+            println!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
         Command::Quickstart { out, steps } => {

@@ -1,0 +1,139 @@
+//! `lafm analyze`: the numbers behind the plots, and every command on real synthetic:modes runs.
+
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use lafm::config::Config;
+use lafm::train::{self, RunOptions};
+use lafm::viz::{self, stats};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+#[test]
+fn pca_recovers_known_variances() {
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let n = Normal::new(0.0, 1.0).unwrap();
+    // Independent axes with variances 9, 4, 1, rotated by 45 degrees in the first two.
+    let rows: Vec<Vec<f64>> = (0..20000)
+        .map(|_| {
+            let (a, b, c): (f64, f64, f64) = (3.0 * n.sample(&mut rng), 2.0 * n.sample(&mut rng), n.sample(&mut rng));
+            let s = std::f64::consts::FRAC_1_SQRT_2;
+            vec![s * (a - b), s * (a + b), c]
+        })
+        .collect();
+    let p = stats::Pca::fit(&rows).unwrap();
+    let r = &p.explained_variance_ratio;
+    assert!((r.iter().sum::<f64>() - 1.0).abs() < 1e-9);
+    for (got, want) in r.iter().zip([9.0 / 14.0, 4.0 / 14.0, 1.0 / 14.0]) {
+        assert!((got - want).abs() < 0.01, "{r:?}");
+    }
+    // The first component is the 45-degree direction.
+    let c = &p.components[0];
+    assert!((c[0].abs() - c[1].abs()).abs() < 0.02 && c[2].abs() < 0.02, "{c:?}");
+}
+
+#[test]
+fn tsne_keeps_clusters_together() {
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let n = Normal::new(0.0, 0.3).unwrap();
+    let centres: Vec<Vec<f64>> = (0..3).map(|c| (0..10).map(|d| if d % 3 == c { 4.0 } else { 0.0 }).collect()).collect();
+    let (mut pts, mut labels) = (Vec::new(), Vec::new());
+    for (c, centre) in centres.iter().enumerate() {
+        for _ in 0..30 {
+            pts.push(centre.iter().map(|x| x + n.sample(&mut rng)).collect::<Vec<f64>>());
+            labels.push(c);
+        }
+    }
+    let y = stats::tsne(&pts, 0).unwrap();
+    assert_eq!(y, stats::tsne(&pts, 0).unwrap(), "seeded t-SNE is deterministic");
+    // Fraction of each point's 5 nearest embedded neighbours from its own cluster.
+    let mut same = 0;
+    for i in 0..y.len() {
+        let mut idx: Vec<usize> = (0..y.len()).filter(|&j| j != i).collect();
+        let d = |j: usize| (y[i].0 - y[j].0).powi(2) + (y[i].1 - y[j].1).powi(2);
+        idx.sort_by(|&a, &b| d(a).total_cmp(&d(b)));
+        same += idx[..5].iter().filter(|&&j| labels[j] == labels[i]).count();
+    }
+    let purity = same as f64 / (5 * y.len()) as f64;
+    assert!(purity > 0.95, "neighbour purity {purity}");
+    assert!(stats::tsne(&pts[..3], 0).is_err(), "too few points is an error, not a panic");
+}
+
+#[test]
+fn expected_transport_matches_monte_carlo() {
+    let mut rng = ChaCha8Rng::seed_from_u64(2);
+    let n = Normal::new(0.0, 1.0).unwrap();
+    let a = [0.5f32, -1.0, 2.0, 0.0];
+    let mu = [0.3f32, -0.5, 1.0, 0.2];
+    let sigma = [0.5f32, 0.2, 1.5, 1.0];
+    let s2: Vec<f32> = sigma.iter().map(|s| s * s).collect();
+    let valid = [true, true, true, false];
+    let exact = stats::expected_transport(&a, &mu, &s2, &valid);
+    let direct: f64 = (0..3).map(|d| ((a[d] - mu[d]) as f64).powi(2) + (s2[d] as f64)).sum();
+    assert!((exact - direct).abs() < 1e-9);
+    let m = 200_000;
+    let mc: f64 = (0..m)
+        .map(|_| (0..3).map(|d| (a[d] as f64 - (mu[d] as f64 + sigma[d] as f64 * n.sample(&mut rng))).powi(2)).sum::<f64>())
+        .sum::<f64>()
+        / m as f64;
+    assert!((mc - exact).abs() / exact < 0.01, "monte carlo {mc} vs closed form {exact}");
+}
+
+fn train_small(out: &Path, method: &str) {
+    let o: Vec<String> = [
+        &format!("method=\"{method}\"")[..], "model.d_model=32", "model.ff_dim=64", "model.enc_layers=1", "model.dec_layers=1",
+        "model.backbone.channels=[8,16]", "model.backbone.image_size=16", "train.batch_size=16", "train.steps=30",
+        "train.warmup_steps=5", "train.log_every=5", "train.lr=3e-3",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    let cfg = Config::resolve("tiny", None, &o).unwrap();
+    let never = AtomicBool::new(false);
+    train::run(&cfg, &RunOptions { out: out.to_path_buf(), resume: false, show_progress: false, interrupt: &never }).unwrap();
+}
+
+fn png_ok(path: &Path) {
+    let bytes = std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n", "{} is a PNG", path.display());
+    assert!(bytes.len() > 10_000, "{} is suspiciously small", path.display());
+}
+
+#[test]
+fn every_analysis_runs_on_synthetic_checkpoints() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (lafm, fm, out) = (tmp.path().join("lafm"), tmp.path().join("fm"), tmp.path().join("out"));
+    train_small(&lafm, "lafm");
+    train_small(&fm, "fm");
+
+    let rows = viz::priors(&lafm, None, &out, 0).unwrap();
+    assert_eq!(rows.len(), 8);
+    assert_eq!(rows.iter().map(|r| r.usage).sum::<usize>(), 4096, "every training frame is counted once");
+    assert!(rows[4..].iter().all(|r| r.usage == 0), "synthetic:modes labels only codes 0..4");
+    assert!(rows.iter().all(|r| r.trace_sigma.is_finite() && r.trace_sigma > 0.0 && r.tsne.0.is_finite()));
+    png_ok(&out.join("priors.png"));
+    let e = viz::priors(&fm, None, &out, 0).unwrap_err();
+    assert!(format!("{e:#}").contains("no learned priors"), "{e:#}");
+
+    let flow = viz::flow(&[lafm.clone(), fm.clone()], None, &out, 64, 10, 0).unwrap();
+    assert_eq!(flow.panels.len(), 2);
+    let ev = &flow.explained_variance_ratio;
+    assert!((ev.iter().sum::<f64>() - 1.0).abs() < 1e-9 && ev.windows(2).all(|w| w[0] >= w[1]));
+    png_ok(&out.join("flow.png"));
+
+    assert_eq!(viz::curves(&[lafm.clone(), fm.clone()], &out).unwrap(), 8);
+    png_ok(&out.join("curves.png"));
+    assert!(std::fs::read_to_string(out.join("curves.csv")).unwrap().lines().count() == 1 + 2 * 6);
+
+    // FM transports from N(0, I): its "learned" cost is the standard one.
+    let t_fm = viz::transport(&fm, None, &out, 0).unwrap();
+    assert!(t_fm.iter().all(|r| r.learned_prior == r.standard_normal));
+    let t = viz::transport(&lafm, None, &out, 0).unwrap();
+    png_ok(&out.join("transport.png"));
+    let all = t.iter().find(|r| r.code.is_none()).unwrap();
+    assert_eq!(all.items, 512);
+    assert_eq!(t.iter().filter(|r| r.code.is_some()).map(|r| r.items).sum::<usize>(), 512);
+    // One Monte-Carlo draw per item over 512 items agrees with the closed form to a few percent.
+    assert!((all.learned_prior_sampled - all.learned_prior).abs() / all.learned_prior < 0.05, "{} vs {}", all.learned_prior_sampled, all.learned_prior);
+}
