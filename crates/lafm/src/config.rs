@@ -75,6 +75,9 @@ pub struct TrainConfig {
     pub eps: f64,
     /// Global-norm gradient clipping threshold (0 disables).
     pub grad_clip: f64,
+    /// Learning-rate multiplier for the prior tables (`priors.*`); 1 is the paper's single lr.
+    #[serde(default = "one")]
+    pub prior_lr_scale: f64,
     pub log_every: usize,
     pub checkpoint_every: usize,
     pub seed: u64,
@@ -89,6 +92,10 @@ pub struct Config {
     pub dataset: String,
     pub model: ModelConfig,
     pub train: TrainConfig,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 pub const PRESETS: [&str; 2] = ["tiny", "paper"];
@@ -135,6 +142,7 @@ warmup_steps = 100
 betas = [0.9, 0.999]
 eps = 1e-8
 grad_clip = 1.0
+prior_lr_scale = 1.0
 log_every = 50
 checkpoint_every = 500
 seed = 0
@@ -174,6 +182,7 @@ warmup_steps = 10000
 betas = [0.9, 0.999]
 eps = 1e-8
 grad_clip = 1.0
+prior_lr_scale = 1.0
 log_every = 100
 checkpoint_every = 5000
 seed = 0
@@ -229,6 +238,7 @@ impl Config {
         check(t.betas.iter().all(|b| (0.0..1.0).contains(b)), "train.betas must be in [0, 1)".into());
         check(t.eps > 0.0, "train.eps must be > 0".into());
         check(t.grad_clip >= 0.0, "train.grad_clip must be >= 0".into());
+        check(t.prior_lr_scale > 0.0 && t.prior_lr_scale.is_finite(), "train.prior_lr_scale must be > 0".into());
         check(t.log_every > 0, "train.log_every must be > 0".into());
         check(t.checkpoint_every > 0, "train.checkpoint_every must be > 0".into());
         if !bad.is_empty() {

@@ -373,6 +373,12 @@ fn quickstart(out: &Path, steps: usize) -> anyhow::Result<ExitCode> {
     }
     let ratio = rows[0].1.transport_cost / rows[1].1.transport_cost;
     writeln!(md, "\nLAFM / FM transport cost: {ratio:.3}; action L1 ratio: {:.3}.", rows[0].1.action_l1 / rows[1].1.action_l1)?;
+    let runs = [out.join("lafm"), out.join("fm")];
+    let plots = out.join("plots");
+    lafm::viz::flow(&runs, None, &plots, 512, 10, 0)?;
+    lafm::viz::curves(&runs, &plots)?;
+    lafm::viz::priors(&runs[0], None, &plots, 0)?;
+    md.push_str("\n![vector fields](plots/flow.png)\n\n![training curves](plots/curves.png)\n\n![learned priors](plots/priors.png)\n");
     let report = out.join("report.md");
     std::fs::write(&report, &md)?;
     println!("{md}\nreport: {}\nruns: {}/lafm, {}/fm", report.display(), out.display(), out.display());

@@ -17,11 +17,12 @@ pub struct AdamW {
     betas: [f64; 2],
     eps: f64,
     weight_decay: f64,
+    prior_lr_scale: f64,
 }
 
 impl AdamW {
     pub fn new(cfg: &TrainConfig) -> Self {
-        Self { m: BTreeMap::new(), v: BTreeMap::new(), t: 0, betas: cfg.betas, eps: cfg.eps, weight_decay: cfg.weight_decay }
+        Self { m: BTreeMap::new(), v: BTreeMap::new(), t: 0, betas: cfg.betas, eps: cfg.eps, weight_decay: cfg.weight_decay, prior_lr_scale: cfg.prior_lr_scale }
     }
 
     /// One update with learning rate `lr`; each gradient is multiplied by `grad_scale` (clipping).
@@ -33,6 +34,7 @@ impl AdamW {
         let c2 = 1.0 - b2.powi(self.t as i32);
         for (name, var) in vs.iter() {
             let Some(g) = grads.get(var.as_tensor()) else { continue };
+            let lr = if name.starts_with("priors.") { lr * self.prior_lr_scale } else { lr };
             let g = (g * grad_scale)?;
             let m = match self.m.get(name) {
                 Some(m) => ((m * b1)? + (&g * (1.0 - b1))?)?,
@@ -130,5 +132,14 @@ mod tests {
         for (g, w) in got.iter().zip(want) {
             assert!((g - w as f32).abs() < 1e-6, "{got:?} vs {want:?}");
         }
+        // The prior tables take prior_lr_scale times the learning rate.
+        c.prior_lr_scale = 10.0;
+        let mut vs = VarStore::default();
+        let prior = candle_core::Var::new(&[1.0f32], &candle_core::Device::Cpu).unwrap();
+        vs.insert("priors.mu.weight".into(), prior.clone());
+        let grads = (prior.as_tensor() * 2.0).unwrap().sum_all().unwrap().backward().unwrap();
+        AdamW::new(&c).step(&vs, &grads, 0.01, 1.0).unwrap();
+        let got = prior.as_tensor().to_vec1::<f32>().unwrap()[0];
+        assert!((got - (1.0 * (1.0 - 0.01) - 0.1)).abs() < 1e-6, "{got}");
     }
 }
