@@ -1,16 +1,18 @@
 #!/usr/bin/env bash
 # LAFM vs FM (and FM+LAC) on synthetic:modes, tiny preset, same steps and seeds; prints a table.
-# Usage: experiments/synthetic_modes.sh [OUT=runs/synthetic_modes] [STEPS=1500] [SEEDS="0 1 2"]
+# Usage: [METHODS="lafm fm"] [SET="key=value ..."] experiments/synthetic_modes.sh [OUT] [STEPS] [SEEDS]
+# (defaults: runs/synthetic_modes, 1500, "0 1 2"; SET holds --set overrides applied to every method)
 set -euo pipefail
 out=${1:-runs/synthetic_modes}; steps=${2:-1500}; seeds=${3:-0 1 2}; methods=${METHODS:-lafm fm}
 lafm=${LAFM:-target/release/lafm}
+sets=(); for kv in ${SET:-}; do sets+=(--set "$kv"); done
 [ -x "$lafm" ] || cargo build --release
 mkdir -p "$out"
 for seed in $seeds; do
   # One process per method, one thread each, side by side (2 cores).
   for m in $methods; do
     run="$out/${m}_s$seed"
-    if [ -e "$run/checkpoint" ]; then resume=(--resume "$run"); else resume=(--method "$m" --dataset synthetic:modes --steps "$steps" --seed "$seed" --out "$run"); fi
+    if [ -e "$run/checkpoint" ]; then resume=(--resume "$run"); else resume=(--method "$m" --dataset synthetic:modes --steps "$steps" --seed "$seed" --out "$run" "${sets[@]}"); fi
     RAYON_NUM_THREADS=1 "$lafm" train --preset tiny "${resume[@]}" --quiet 2> "$run.log" &
   done
   wait
