@@ -4,5 +4,7 @@ set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 venv=${LAFM_REF_VENV:-$here/../../.venv-ref}
 [ -x "$venv/bin/python" ] || python3 -m venv "$venv"
-"$venv/bin/pip" install -q -r "$here/requirements.txt"
+grep -v '^torchvision' "$here/requirements.txt" > "$venv/requirements-no-tv.txt"
+"$venv/bin/pip" install -q -r "$venv/requirements-no-tv.txt"
+"$venv/bin/pip" install -q --no-deps "$(grep '^torchvision' "$here/requirements.txt")"
 echo "$venv"

@@ -42,6 +42,7 @@ fn setup(cfg: &Config, batch: usize) -> anyhow::Result<(VarStore, Policy, Batch)
     let b = Batch::collate(&samples, &spec, &table, &device)?;
     let mut vs = VarStore::default();
     let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, &device)?;
+    crate::policy::encoder::load_pretrained(&vs, &cfg.model.backbone, spec.cameras.len())?;
     Ok((vs, policy, b))
 }
 

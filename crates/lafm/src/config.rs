@@ -30,13 +30,36 @@ pub enum PriorShape {
     Chunk,
 }
 
+/// How ResNet18's BatchNorm layers behave in training.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BatchNormMode {
+    /// Batch statistics in training (running statistics updated), running statistics in eval.
+    #[default]
+    Batch,
+    /// Running statistics and affine parameters fixed (torchvision `FrozenBatchNorm2d`).
+    Frozen,
+}
+
+/// The image backbone, the same for every camera (each camera has its own copy).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BackboneConfig {
-    /// `conv_stem`: strided 3x3 convolutions + GELU; each cell of the last map is a token.
+    /// `conv_stem`: strided 3x3 convolutions + GELU; `resnet18`: torchvision ResNet18 without
+    /// `fc` (paper App. C). Each cell of the last feature map is a token.
     pub kind: String,
+    /// conv_stem only: output channels of each stride-2 convolution. resnet18 ignores it (its
+    /// widths are fixed at 64-128-256-512).
+    #[serde(default)]
     pub channels: Vec<usize>,
     pub image_size: usize,
+    /// resnet18 only: torchvision weights (`.pth` state dict or `.safetensors`) loaded when a
+    /// run starts; without it the backbone is randomly initialised (with a warning).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub weights: Option<std::path::PathBuf>,
+    /// resnet18 only.
+    #[serde(default)]
+    pub batch_norm: BatchNormMode,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -140,7 +163,10 @@ checkpoint_every = 500
 seed = 0
 "#;
 
-/// Paper Table 4. The image backbone is the conv stem until ResNet18 lands (issue 6).
+/// Paper Table 4 with App. C's ResNet18 at 128x128, the LIBERO image size (Table 3, SPEC §3/§5):
+/// (128/32)^2 = 16 tokens per camera. Set `model.backbone.weights` to torchvision's
+/// `resnet18-f37072fd.pth` for the ImageNet initialisation. The text encoder stays `hash` until a
+/// model folder is given (`model.text.kind="bert"`, `model.text.path`, `model.text.dim`).
 const PAPER: &str = r#"
 preset = "paper"
 method = "lafm"
@@ -159,8 +185,7 @@ time_embed_dim = 256
 lambda_ce = 1e-3
 lambda_kl = 1e-3
 [model.backbone]
-kind = "conv_stem"
-channels = [64, 128, 256, 512]
+kind = "resnet18"
 image_size = 128
 [model.text]
 kind = "hash"
@@ -216,12 +241,19 @@ impl Config {
         check(m.num_codes > 0, "model.num_codes must be > 0".into());
         check(m.time_embed_dim >= 2 && m.time_embed_dim % 2 == 0, "model.time_embed_dim must be even and >= 2".into());
         check(m.lambda_ce >= 0.0 && m.lambda_kl >= 0.0, "model.lambda_ce and model.lambda_kl must be >= 0".into());
-        check(m.backbone.kind == "conv_stem", format!(
-            "model.backbone.kind '{}' is not available (known: conv_stem)", m.backbone.kind));
-        check(!m.backbone.channels.is_empty(), "model.backbone.channels must not be empty".into());
-        let down = 1usize << m.backbone.channels.len();
-        check(m.backbone.image_size >= down && m.backbone.image_size % down == 0, format!(
-            "model.backbone.image_size ({}) must be a multiple of 2^len(channels) = {down}", m.backbone.image_size));
+        let bb = &m.backbone;
+        match bb.kind.as_str() {
+            "conv_stem" => {
+                check(!bb.channels.is_empty(), "model.backbone.channels must not be empty for conv_stem".into());
+                let down = 1usize << bb.channels.len().min(16);
+                check(bb.image_size >= down && bb.image_size % down == 0, format!(
+                    "model.backbone.image_size ({}) must be a multiple of 2^len(channels) = {down}", bb.image_size));
+                check(bb.weights.is_none(), "model.backbone.weights applies to resnet18 only".into());
+            }
+            "resnet18" => check(bb.image_size >= 32 && bb.image_size % 32 == 0, format!(
+                "model.backbone.image_size ({}) must be a multiple of 32 for resnet18", bb.image_size)),
+            other => check(false, format!("model.backbone.kind '{other}' is not available (known: conv_stem, resnet18)")),
+        }
         check(t.steps > 0, "train.steps must be > 0".into());
         check(t.batch_size > 0, "train.batch_size must be > 0".into());
         check(t.lr > 0.0 && t.lr.is_finite(), format!("train.lr must be a positive number, got {}", t.lr));
@@ -254,6 +286,17 @@ fn merge(base: &mut toml::Value, over: toml::Value) {
     }
 }
 
+/// Keys a preset may leave out that an override can still set.
+const OPTIONAL_KEYS: [&str; 7] = [
+    "model.backbone.channels",
+    "model.backbone.weights",
+    "model.backbone.batch_norm",
+    "model.text.path",
+    "model.text.pooling",
+    "model.text.normalize",
+    "model.text.cache",
+];
+
 /// `model.d_model=128`: the value is parsed as TOML (numbers, booleans, arrays) or taken as a string.
 fn apply_override(value: &mut toml::Value, spec: &str) -> anyhow::Result<()> {
     let (path, raw) = spec.split_once('=').with_context(|| format!("override '{spec}' is not KEY=VALUE"))?;
@@ -265,6 +308,9 @@ fn apply_override(value: &mut toml::Value, spec: &str) -> anyhow::Result<()> {
     let keys: Vec<&str> = path.split('.').collect();
     for (i, key) in keys.iter().enumerate() {
         let table = slot.as_table_mut().with_context(|| format!("override '{spec}': '{key}' is not a table"))?;
+        if !table.contains_key(*key) && i + 1 == keys.len() && OPTIONAL_KEYS.contains(&path) {
+            table.insert(key.to_string(), toml::Value::Boolean(false));
+        }
         if !table.contains_key(*key) {
             bail!("override '{spec}': unknown key '{}'", keys[..=i].join("."));
         }
@@ -285,6 +331,22 @@ mod tests {
         assert_eq!(c.method, Method::Fm);
         let p = Config::resolve("paper", None, &[]).unwrap();
         assert_eq!((p.model.d_model, p.model.ff_dim, p.train.batch_size), (512, 3200, 448));
+        assert_eq!((p.model.backbone.kind.as_str(), p.model.backbone.image_size), ("resnet18", 128));
+        let w = Config::resolve("paper", None, &["model.backbone.weights=/w/resnet18.pth".into(), "model.backbone.batch_norm=frozen".into()]).unwrap();
+        assert_eq!(w.model.backbone.weights.as_deref(), Some(std::path::Path::new("/w/resnet18.pth")));
+        assert_eq!(w.model.backbone.batch_norm, BatchNormMode::Frozen);
+    }
+
+    #[test]
+    fn backbone_rules_are_named() {
+        let e = Config::resolve("paper", None, &["model.backbone.image_size=100".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("multiple of 32 for resnet18"), "{e:#}");
+        let e = Config::resolve("tiny", None, &["model.backbone.weights=x.pth".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("model.backbone.weights applies to resnet18 only"), "{e:#}");
+        let e = Config::resolve("paper", None, &["model.backbone.kind=conv_stem".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("model.backbone.channels must not be empty for conv_stem"), "{e:#}");
+        let e = Config::resolve("tiny", None, &["model.backbone.kind=vit".into()]).unwrap_err();
+        assert!(format!("{e:#}").contains("'vit' is not available"), "{e:#}");
     }
 
     #[test]

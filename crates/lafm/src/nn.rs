@@ -13,19 +13,33 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-/// Every trainable tensor of a model, keyed by its PyTorch state-dict name.
+/// Every tensor of a model, keyed by its PyTorch state-dict name: trainable parameters, and
+/// buffers (BatchNorm running statistics) that are saved and loaded but get no gradient and no
+/// optimizer update.
 #[derive(Default)]
 pub struct VarStore {
     vars: BTreeMap<String, Var>,
+    buffers: BTreeMap<String, Var>,
 }
 
 impl VarStore {
     pub fn insert(&mut self, name: String, var: Var) {
+        assert!(!self.buffers.contains_key(&name), "parameter {name} registered twice");
         assert!(self.vars.insert(name.clone(), var).is_none(), "parameter {name} registered twice");
     }
 
+    pub fn insert_buffer(&mut self, name: String, var: Var) {
+        assert!(!self.vars.contains_key(&name), "buffer {name} registered twice");
+        assert!(self.buffers.insert(name.clone(), var).is_none(), "buffer {name} registered twice");
+    }
+
+    /// The trainable parameters.
     pub fn iter(&self) -> impl Iterator<Item = (&String, &Var)> {
         self.vars.iter()
+    }
+
+    pub fn buffers(&self) -> impl Iterator<Item = (&String, &Var)> {
+        self.buffers.iter()
     }
 
     pub fn get(&self, name: &str) -> Option<&Var> {
@@ -44,8 +58,9 @@ impl VarStore {
         self.vars.values().map(|v| v.elem_count()).sum()
     }
 
+    /// Parameters and buffers, as saved in `model.safetensors`.
     pub fn tensors(&self) -> std::collections::HashMap<String, Tensor> {
-        self.vars.iter().map(|(k, v)| (k.clone(), v.as_tensor().clone())).collect()
+        self.vars.iter().chain(&self.buffers).map(|(k, v)| (k.clone(), v.as_tensor().clone())).collect()
     }
 
     pub fn save(&self, path: &Path) -> anyhow::Result<()> {
@@ -61,11 +76,26 @@ impl VarStore {
         self.assign(&loaded).with_context(|| format!("{file}: does not match this model"))
     }
 
-    /// Copies `tensors` into the parameters, checking names and shapes first.
+    /// Copies `tensors` into the parameters and buffers, checking names and shapes first.
     pub fn assign(&self, tensors: &std::collections::HashMap<String, Tensor>) -> anyhow::Result<()> {
+        self.assign_under("", tensors)
+    }
+
+    /// Like [`VarStore::assign`] for the entries under `prefix` (`image_encoders.0.backbone`), with
+    /// names in `tensors` relative to it; every such entry must be given, nothing else.
+    pub fn assign_under(&self, prefix: &str, tensors: &std::collections::HashMap<String, Tensor>) -> anyhow::Result<()> {
+        let entries: BTreeMap<&str, &Var> = self
+            .vars
+            .iter()
+            .chain(&self.buffers)
+            .filter_map(|(k, v)| match prefix {
+                "" => Some((k.as_str(), v)),
+                p => k.strip_prefix(p).and_then(|r| r.strip_prefix('.')).map(|r| (r, v)),
+            })
+            .collect();
         let mut problems = Vec::new();
-        for (name, var) in &self.vars {
-            match tensors.get(name) {
+        for (name, var) in &entries {
+            match tensors.get(*name) {
                 None => problems.push(format!("missing key {name}")),
                 Some(t) if t.dims() != var.dims() => problems.push(format!(
                     "{name}: shape {:?} in file, model expects {:?}",
@@ -75,15 +105,13 @@ impl VarStore {
                 Some(_) => {}
             }
         }
-        for name in tensors.keys() {
-            if !self.vars.contains_key(name) {
-                problems.push(format!("unexpected key {name}"));
-            }
-        }
+        let mut unexpected: Vec<&String> = tensors.keys().filter(|k| !entries.contains_key(k.as_str())).collect();
+        unexpected.sort();
+        problems.extend(unexpected.into_iter().map(|k| format!("unexpected key {k}")));
         if !problems.is_empty() {
             bail!("{}", problems.join("; "));
         }
-        for (name, var) in &self.vars {
+        for (name, var) in entries {
             let t = tensors[name].to_dtype(var.dtype())?.to_device(var.device())?;
             var.set(&t)?;
         }
@@ -135,6 +163,20 @@ impl<'a> Builder<'a> {
 
     pub fn constant(&mut self, name: &str, shape: &[usize], value: f64) -> Result<Tensor> {
         self.register(name, vec![value; shape.iter().product()], shape)
+    }
+
+    /// A non-trainable buffer holding `t` (BatchNorm statistics); update it with `Var::set`.
+    pub fn buffer(&mut self, name: &str, t: Tensor) -> Result<Var> {
+        let var = Var::from_tensor(&t)?;
+        let full = if self.prefix.is_empty() { name.to_string() } else { format!("{}.{name}", self.prefix) };
+        self.vs.insert_buffer(full, var.clone());
+        Ok(var)
+    }
+
+    /// A buffer of the builder's dtype filled with `value`.
+    pub fn buffer_constant(&mut self, name: &str, shape: &[usize], value: f64) -> Result<Var> {
+        let t = (Tensor::ones(shape, self.dtype, &self.device)? * value)?;
+        self.buffer(name, t)
     }
 }
 
@@ -413,6 +455,12 @@ impl Conv2d {
         })
     }
 
+    /// Bias-free, torchvision ResNet init: `kaiming_normal_(mode="fan_out", nonlinearity="relu")`.
+    pub fn kaiming(b: &mut Builder, inp: usize, out: usize, k: usize, stride: usize, padding: usize) -> Result<Self> {
+        let std = (2.0 / (out * k * k) as f64).sqrt();
+        Ok(Self { weight: b.normal("weight", &[out, inp, k, k], std)?, bias: None, stride, padding })
+    }
+
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
         let y = x.conv2d(&self.weight, self.padding, self.stride, 1, 1)?;
         match &self.bias {
@@ -420,6 +468,117 @@ impl Conv2d {
             None => Ok(y),
         }
     }
+}
+
+/// `nn.BatchNorm2d` (eps 1e-5, momentum 0.1): `weight`, `bias`, buffers `running_mean`,
+/// `running_var`, `num_batches_tracked`. Train mode normalises with the batch statistics and
+/// updates the running ones (unbiased variance, as torch); eval mode uses the running ones.
+/// Frozen: always the running statistics, never updated, and `weight`/`bias` are buffers too
+/// (torchvision's `FrozenBatchNorm2d`).
+#[derive(Clone)]
+pub struct BatchNorm2d {
+    pub weight: Tensor,
+    pub bias: Tensor,
+    pub running_mean: Var,
+    pub running_var: Var,
+    pub num_batches_tracked: Var,
+    pub frozen: bool,
+    pub eps: f64,
+    pub momentum: f64,
+}
+
+impl BatchNorm2d {
+    pub fn new(b: &mut Builder, channels: usize, frozen: bool) -> Result<Self> {
+        let (weight, bias) = if frozen {
+            (b.buffer_constant("weight", &[channels], 1.0)?.as_tensor().detach(), b.buffer_constant("bias", &[channels], 0.0)?.as_tensor().detach())
+        } else {
+            (b.constant("weight", &[channels], 1.0)?, b.constant("bias", &[channels], 0.0)?)
+        };
+        let running_mean = b.buffer_constant("running_mean", &[channels], 0.0)?;
+        let running_var = b.buffer_constant("running_var", &[channels], 1.0)?;
+        let num_batches_tracked = b.buffer("num_batches_tracked", Tensor::new(0i64, &b.device)?)?;
+        Ok(Self { weight, bias, running_mean, running_var, num_batches_tracked, frozen, eps: 1e-5, momentum: 0.1 })
+    }
+
+    pub fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
+        let c = x.dim(1)?;
+        let per_channel = |t: &Tensor| t.reshape((1, c, 1, 1));
+        let (xc, var) = if ctx.train && !self.frozen {
+            let mean = x.mean_keepdim((0, 2, 3))?;
+            let xc = x.broadcast_sub(&mean)?;
+            let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
+            let n = (x.elem_count() / c) as f64;
+            let m = self.momentum;
+            let rm = ((self.running_mean.as_tensor() * (1.0 - m))? + (mean.detach().flatten_all()? * m)?)?;
+            let unbiased = (var.detach().flatten_all()? * (n / (n - 1.0).max(1.0)))?;
+            let rv = ((self.running_var.as_tensor() * (1.0 - m))? + (unbiased * m)?)?;
+            self.running_mean.set(&rm)?;
+            self.running_var.set(&rv)?;
+            let count = self.num_batches_tracked.as_tensor().to_scalar::<i64>()?;
+            self.num_batches_tracked.set(&Tensor::new(count + 1, x.device())?)?;
+            (xc, var)
+        } else {
+            let rm = per_channel(&self.running_mean.as_tensor().detach())?;
+            (x.broadcast_sub(&rm)?, per_channel(&self.running_var.as_tensor().detach())?)
+        };
+        let scale = (per_channel(&self.weight)?.broadcast_div(&(var + self.eps)?.sqrt()?))?;
+        xc.broadcast_mul(&scale)?.broadcast_add(&per_channel(&self.bias)?)
+    }
+}
+
+/// `nn.MaxPool2d(k, stride s, padding p)` from shifted strided views (candle's `max_pool2d`
+/// backward is wrong, SPEC §6). Padding is -inf; the gradient goes to the first maximum of each
+/// window in row-major order, as in torch.
+pub fn max_pool2d(x: &Tensor, k: usize, s: usize, p: usize) -> Result<Tensor> {
+    // Separable: columns first, then rows, keeps torch's row-major tie-break.
+    max_pool_dim(&max_pool_dim(x, 3, k, s, p)?, 2, k, s, p)
+}
+
+fn max_pool_dim(x: &Tensor, dim: usize, k: usize, s: usize, p: usize) -> Result<Tensor> {
+    let len = x.dim(dim)?;
+    if len + 2 * p < k || 2 * p > k {
+        candle_core::bail!("max_pool2d: kernel {k} padding {p} does not fit size {len}");
+    }
+    let out = (len + 2 * p - k) / s + 1;
+    // Padded length rows * s, viewed as [rows, s]: offset d is rows d/s.., column d%s.
+    let rows = out + (k - 1) / s;
+    let total = rows * s;
+    let pad = |n: usize| -> Result<Tensor> {
+        let mut shape = x.dims().to_vec();
+        shape[dim] = n;
+        Tensor::full(f32::NEG_INFINITY, shape, x.device())?.to_dtype(x.dtype())
+    };
+    let mut parts = Vec::new();
+    if p > 0 {
+        parts.push(pad(p)?);
+    }
+    parts.push(x.narrow(dim, 0, len.min(total - p))?);
+    if total > p + len {
+        parts.push(pad(total - p - len)?);
+    }
+    let mut shape = x.dims().to_vec();
+    shape[dim] = rows;
+    shape.insert(dim + 1, s);
+    let split = Tensor::cat(&parts, dim)?.reshape(shape)?;
+    let views =
+        (0..k).map(|d| split.narrow(dim, d / s, out)?.narrow(dim + 1, d % s, 1)?.squeeze(dim + 1)).collect::<Result<Vec<_>>>()?;
+    let mut max = views[0].detach();
+    for v in &views[1..] {
+        max = max.maximum(&v.detach())?;
+    }
+    let zero = max.zeros_like()?;
+    let mut taken = zero.ne(&zero)?;
+    let mut y: Option<Tensor> = None;
+    for v in &views {
+        let hit = v.detach().eq(&max)?;
+        let term = hit.gt(&taken)?.where_cond(v, &zero)?;
+        taken = taken.maximum(&hit)?;
+        y = Some(match y {
+            None => term,
+            Some(acc) => (acc + term)?,
+        });
+    }
+    Ok(y.expect("kernel >= 1"))
 }
 
 /// Lookup table, PyTorch `nn.Embedding` layout (`weight` [num, dim]).

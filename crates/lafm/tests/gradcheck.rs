@@ -232,3 +232,84 @@ fn euler_integrates_a_constant_field_exactly() {
         assert!(v.iter().all(|&e| (e - 2.0).abs() < 1e-12), "{steps} steps: {v:?}");
     }
 }
+
+#[test]
+fn batch_norm_train_eval_and_frozen() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let x = rand_var(&mut rng, &[3, 4, 3, 2]);
+    let (bn, mut vars) = builder_run(13, |b| BatchNorm2d::new(b, 4, false));
+    vars.push(x.clone());
+    let run = |train: bool| {
+        let mut r = ChaCha8Rng::seed_from_u64(0);
+        bn.forward(x.as_tensor(), &Ctx { train, rng: &mut r })
+    };
+    check("batch_norm(train)", &vars, || run(true));
+    // Eval uses the running statistics: make the variance positive first.
+    bn.running_var.set(&(bn.running_var.as_tensor().abs().unwrap() + 0.5).unwrap()).unwrap();
+    check("batch_norm(eval)", &vars, || run(false));
+    let (frozen, _) = builder_run(14, |b| BatchNorm2d::new(b, 4, true));
+    frozen.running_var.set(&(frozen.running_var.as_tensor().abs().unwrap() + 0.5).unwrap()).unwrap();
+    check("batch_norm(frozen)", &[x.clone()], || {
+        let mut r = ChaCha8Rng::seed_from_u64(0);
+        frozen.forward(x.as_tensor(), &Ctx { train: true, rng: &mut r })
+    });
+}
+
+#[test]
+fn batch_norm_running_statistics_follow_torch() {
+    // torch: running = 0.9 running + 0.1 batch, with the unbiased batch variance.
+    let x = Tensor::from_vec((0..16).map(|i| ((i * 7) % 5) as f64).collect::<Vec<_>>(), (2, 2, 2, 2), &Device::Cpu).unwrap();
+    let mut vs = VarStore::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let bn = BatchNorm2d::new(&mut Builder::new(&mut vs, &mut rng, Device::Cpu, DType::F64), 2, false).unwrap();
+    bn.forward(&x, &Ctx { train: true, rng: &mut rng }).unwrap();
+    let xs = x.permute((1, 0, 2, 3)).unwrap().flatten_from(1).unwrap().to_vec2::<f64>().unwrap();
+    let rm = bn.running_mean.as_tensor().to_vec1::<f64>().unwrap();
+    let rv = bn.running_var.as_tensor().to_vec1::<f64>().unwrap();
+    for c in 0..2 {
+        let mean = xs[c].iter().sum::<f64>() / 8.0;
+        let var = xs[c].iter().map(|a| (a - mean).powi(2)).sum::<f64>() / 7.0;
+        assert!((rm[c] - 0.1 * mean).abs() < 1e-12 && (rv[c] - (0.9 + 0.1 * var)).abs() < 1e-12, "channel {c}");
+    }
+    assert_eq!(bn.num_batches_tracked.as_tensor().to_scalar::<i64>().unwrap(), 1);
+    assert_eq!(vs.len(), 2, "weight and bias are the only trainable tensors");
+    assert_eq!(vs.buffers().count(), 3);
+}
+
+#[test]
+fn max_pool2d_gradients_and_torch_tie_break() {
+    let mut rng = ChaCha8Rng::seed_from_u64(15);
+    let x = rand_var(&mut rng, &[2, 3, 7, 6]);
+    for (k, s, p) in [(3, 2, 1), (2, 2, 0), (3, 1, 1), (3, 3, 0)] {
+        check(&format!("max_pool2d(k{k} s{s} p{p})"), &[x.clone()], || max_pool2d(x.as_tensor(), k, s, p));
+    }
+    // Forward against a direct loop for the ResNet stem's pool.
+    let y = max_pool2d(x.as_tensor(), 3, 2, 1).unwrap();
+    assert_eq!(y.dims(), &[2, 3, 4, 3]);
+    let flat = x.as_tensor().flatten_all().unwrap().to_vec1::<f64>().unwrap();
+    let yv = y.flatten_all().unwrap().to_vec1::<f64>().unwrap();
+    for n in 0..6 {
+        for (oi, oj) in (0..4).flat_map(|i| (0..3).map(move |j| (i, j))) {
+            let mut m = f64::NEG_INFINITY;
+            for di in 0..3 {
+                for dj in 0..3 {
+                    let (i, j) = ((2 * oi + di) as isize - 1, (2 * oj + dj) as isize - 1);
+                    if (0..7).contains(&i) && (0..6).contains(&j) {
+                        m = m.max(flat[n * 42 + i as usize * 6 + j as usize]);
+                    }
+                }
+            }
+            assert_eq!(yv[n * 12 + oi * 3 + oj], m);
+        }
+    }
+    // Ties (ReLU zeros): the whole gradient goes to the first maximum in row-major order.
+    let z = Var::from_tensor(&Tensor::zeros((1, 1, 4, 4), DType::F64, &Device::Cpu).unwrap()).unwrap();
+    let g = max_pool2d(z.as_tensor(), 3, 2, 1).unwrap().sum_all().unwrap().backward().unwrap();
+    let g = g.get(z.as_tensor()).unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap();
+    let mut want = vec![0.0; 16];
+    // Windows start at rows/cols -1 and 1: first valid cells (0,0), (0,1), (1,0), (1,1).
+    for idx in [0, 1, 4, 5] {
+        want[idx] = 1.0;
+    }
+    assert_eq!(g, want);
+}

@@ -35,7 +35,8 @@ fn lafm_bin() -> Command {
 
 #[test]
 fn every_parameter_receives_a_gradient() {
-    for extra in [&["method=\"lafm\""][..], &["method=\"lafm\"", "model.prior_shape=\"chunk\""], &["method=\"fm\""], &["method=\"fm_lac\""]] {
+    let resnet = ["method=\"lafm\"", "model.backbone.kind=\"resnet18\"", "model.backbone.image_size=32"];
+    for extra in [&["method=\"lafm\""][..], &["method=\"lafm\"", "model.prior_shape=\"chunk\""], &["method=\"fm\""], &["method=\"fm_lac\""], &resnet] {
         let cfg = small(extra);
         let dev = Device::Cpu;
         let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon).unwrap();

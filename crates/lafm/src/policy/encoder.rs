@@ -3,12 +3,13 @@
 
 use candle_core::{Result, Tensor};
 
-use crate::config::{BackboneConfig, ModelConfig};
+use super::resnet::{self, ResNet18};
+use crate::config::{BackboneConfig, BatchNormMode, ModelConfig};
 use crate::data::{DatasetSpec, Observation};
-use crate::nn::{Builder, Conv2d, Ctx, EncoderLayer, Init, LayerNorm, Linear};
+use crate::nn::{Builder, Conv2d, Ctx, EncoderLayer, Init, LayerNorm, Linear, VarStore};
 
-/// An image feature extractor whose last feature map's spatial cells become encoder tokens.
-/// ResNet18 (issue 6) implements this next to the conv stem.
+/// An image feature extractor whose last feature map's spatial cells become encoder tokens
+/// ([`ConvStem`], [`ResNet18`]).
 pub trait ImageBackbone: Send + Sync {
     /// [B, 3, S, S] in [0, 1] → [B, channels, h, w].
     fn forward(&self, images: &Tensor, ctx: &mut Ctx) -> Result<Tensor>;
@@ -54,6 +55,29 @@ impl ImageBackbone for ConvStem {
     }
 }
 
+/// The configured backbone for one camera, registered under `b`'s prefix.
+pub fn backbone(b: &mut Builder, cfg: &BackboneConfig) -> Result<Box<dyn ImageBackbone>> {
+    Ok(match cfg.kind.as_str() {
+        "conv_stem" => Box::new(ConvStem::new(b, cfg)?),
+        "resnet18" => Box::new(ResNet18::new(b, cfg.image_size, cfg.batch_norm == BatchNormMode::Frozen)?),
+        other => candle_core::bail!("model.backbone.kind '{other}' is not available (known: conv_stem, resnet18)"),
+    })
+}
+
+/// Loads `model.backbone.weights` into every camera's backbone when a run starts; a resnet18
+/// without weights stays randomly initialised and says so.
+pub fn load_pretrained(vs: &VarStore, cfg: &BackboneConfig, cameras: usize) -> anyhow::Result<()> {
+    let prefixes: Vec<String> = (0..cameras).map(|i| format!("image_encoders.{i}.backbone")).collect();
+    match (&cfg.weights, cfg.kind.as_str()) {
+        (Some(path), _) => resnet::load_torchvision(vs, &prefixes, path),
+        (None, "resnet18") => {
+            eprintln!("warning: model.backbone.weights is not set: ResNet18 starts from random weights, not ImageNet");
+            Ok(())
+        }
+        (None, _) => Ok(()),
+    }
+}
+
 /// One camera: backbone + projection of each feature cell to d (`image_encoders.{i}`).
 pub struct ImageEncoder {
     pub backbone: Box<dyn ImageBackbone>,
@@ -89,7 +113,7 @@ impl Encoder {
         let mut image_encoders = Vec::new();
         for i in 0..spec.cameras.len() {
             let mut ib = b.pp(format!("image_encoders.{i}"));
-            let backbone: Box<dyn ImageBackbone> = Box::new(ConvStem::new(&mut ib.pp("backbone"), &cfg.backbone)?);
+            let backbone = backbone(&mut ib.pp("backbone"), &cfg.backbone)?;
             let proj = Linear::new(&mut ib.pp("proj"), backbone.out_channels(), d, Init::Default)?;
             image_encoders.push(ImageEncoder { backbone, proj });
         }

@@ -4,6 +4,7 @@ pub mod dit;
 pub mod encoder;
 pub mod flow;
 pub mod priors;
+pub mod resnet;
 
 use candle_core::{D, DType, Device, Result, Tensor};
 use rand::SeedableRng;

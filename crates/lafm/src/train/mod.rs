@@ -144,6 +144,8 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
         opt.load_state(state.step, tensors, &vs).with_context(|| format!("{}", opt_path.display()))?;
         trim_metrics(&metrics_path, state.step)?;
         eprintln!("resuming {} from step {}", out.display(), state.step);
+    } else {
+        crate::policy::encoder::load_pretrained(&vs, &cfg.model.backbone, spec.cameras.len())?;
     }
     fs::write(out.join("config.json"), serde_json::to_string_pretty(&meta)?)?;
     let mut metrics = fs::OpenOptions::new().create(true).append(true).open(&metrics_path)?;

@@ -1,0 +1,131 @@
+//! ResNet18 image backbone (paper App. C: ImageNet-pretrained, fine-tuned) with torchvision's
+//! parameter names, so `resnet18-*.pth` state dicts load 1:1. No `avgpool`/`fc`: the 512-channel
+//! stride-32 feature map's cells are the encoder's image tokens (SPEC §2).
+
+use std::collections::HashMap;
+use std::path::Path;
+
+use anyhow::Context;
+use candle_core::{Device, Result, Tensor};
+
+use super::encoder::ImageBackbone;
+use crate::nn::{BatchNorm2d, Builder, Conv2d, Ctx, VarStore, max_pool2d};
+
+/// ImageNet statistics applied to the [0, 1] input (torchvision's `ResNet18_Weights` transform).
+pub const IMAGENET_MEAN: [f64; 3] = [0.485, 0.456, 0.406];
+pub const IMAGENET_STD: [f64; 3] = [0.229, 0.224, 0.225];
+
+/// torchvision `BasicBlock`: conv3x3 → BN → ReLU → conv3x3 → BN, + identity or `downsample`.
+pub struct BasicBlock {
+    conv1: Conv2d,
+    bn1: BatchNorm2d,
+    conv2: Conv2d,
+    bn2: BatchNorm2d,
+    downsample: Option<(Conv2d, BatchNorm2d)>,
+}
+
+impl BasicBlock {
+    fn new(b: &mut Builder, inp: usize, out: usize, stride: usize, frozen_bn: bool) -> Result<Self> {
+        let downsample = if stride != 1 || inp != out {
+            let mut d = b.pp("downsample");
+            Some((Conv2d::kaiming(&mut d.pp("0"), inp, out, 1, stride, 0)?, BatchNorm2d::new(&mut d.pp("1"), out, frozen_bn)?))
+        } else {
+            None
+        };
+        Ok(Self {
+            conv1: Conv2d::kaiming(&mut b.pp("conv1"), inp, out, 3, stride, 1)?,
+            bn1: BatchNorm2d::new(&mut b.pp("bn1"), out, frozen_bn)?,
+            conv2: Conv2d::kaiming(&mut b.pp("conv2"), out, out, 3, 1, 1)?,
+            bn2: BatchNorm2d::new(&mut b.pp("bn2"), out, frozen_bn)?,
+            downsample,
+        })
+    }
+
+    fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
+        let h = self.bn1.forward(&self.conv1.forward(x)?, ctx)?.relu()?;
+        let h = self.bn2.forward(&self.conv2.forward(&h)?, ctx)?;
+        let skip = match &self.downsample {
+            Some((conv, bn)) => bn.forward(&conv.forward(x)?, ctx)?,
+            None => x.clone(),
+        };
+        (h + skip)?.relu()
+    }
+}
+
+pub struct ResNet18 {
+    conv1: Conv2d,
+    bn1: BatchNorm2d,
+    /// `layer1` .. `layer4`, two blocks each.
+    layers: Vec<Vec<BasicBlock>>,
+    mean: Tensor,
+    std: Tensor,
+    tokens: usize,
+}
+
+impl ResNet18 {
+    /// Random torchvision init (kaiming-normal convs, BN weight 1 / bias 0); `image_size` % 32 == 0.
+    pub fn new(b: &mut Builder, image_size: usize, frozen_bn: bool) -> Result<Self> {
+        let conv1 = Conv2d::kaiming(&mut b.pp("conv1"), 3, 64, 7, 2, 3)?;
+        let bn1 = BatchNorm2d::new(&mut b.pp("bn1"), 64, frozen_bn)?;
+        let mut layers = Vec::new();
+        let mut inp = 64;
+        for (i, out) in [64, 128, 256, 512].into_iter().enumerate() {
+            let stride = if i == 0 { 1 } else { 2 };
+            let mut lb = b.pp(format!("layer{}", i + 1));
+            let blocks = vec![
+                BasicBlock::new(&mut lb.pp("0"), inp, out, stride, frozen_bn)?,
+                BasicBlock::new(&mut lb.pp("1"), out, out, 1, frozen_bn)?,
+            ];
+            layers.push(blocks);
+            inp = out;
+        }
+        let stat = |v: [f64; 3]| Tensor::new(&v, &b.device)?.to_dtype(b.dtype)?.reshape((1, 3, 1, 1));
+        let side = image_size / 32;
+        Ok(Self { conv1, bn1, layers, mean: stat(IMAGENET_MEAN)?, std: stat(IMAGENET_STD)?, tokens: side * side })
+    }
+}
+
+impl ImageBackbone for ResNet18 {
+    fn forward(&self, images: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        let x = images.broadcast_sub(&self.mean)?.broadcast_div(&self.std)?;
+        let x = self.bn1.forward(&self.conv1.forward(&x)?, ctx)?.relu()?;
+        let mut x = max_pool2d(&x, 3, 2, 1)?;
+        for block in self.layers.iter().flatten() {
+            x = block.forward(&x, ctx)?;
+        }
+        Ok(x)
+    }
+
+    fn out_channels(&self) -> usize {
+        512
+    }
+
+    fn num_tokens(&self) -> usize {
+        self.tokens
+    }
+}
+
+/// Reads a state dict from a PyTorch `.pth`/`.pt` (zip + pickle) or a `.safetensors` file.
+pub fn read_state_dict(path: &Path) -> anyhow::Result<HashMap<String, Tensor>> {
+    let file = path.display();
+    anyhow::ensure!(path.is_file(), "{file}: no such file");
+    let is_safetensors = path.extension().is_some_and(|e| e == "safetensors");
+    if is_safetensors {
+        candle_core::safetensors::load(path, &Device::Cpu).with_context(|| format!("{file}: not a readable safetensors file"))
+    } else {
+        let all = candle_core::pickle::read_all(path).with_context(|| format!("{file}: not a readable PyTorch state dict"))?;
+        anyhow::ensure!(!all.is_empty(), "{file}: holds no tensors (expected a state dict)");
+        Ok(all.into_iter().collect())
+    }
+}
+
+/// Loads torchvision ResNet18 weights into every backbone under `prefixes`
+/// (`image_encoders.{i}.backbone`); `fc.*` in the file is ignored, anything else must match.
+pub fn load_torchvision(vs: &VarStore, prefixes: &[String], path: &Path) -> anyhow::Result<()> {
+    let mut sd = read_state_dict(path)?;
+    sd.retain(|k, _| !k.starts_with("fc."));
+    for prefix in prefixes {
+        vs.assign_under(prefix, &sd).with_context(|| format!("model.backbone.weights {}: not torchvision ResNet18 weights", path.display()))?;
+    }
+    Ok(())
+}
