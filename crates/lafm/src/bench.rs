@@ -37,7 +37,7 @@ fn setup(cfg: &Config, batch: usize) -> anyhow::Result<(VarStore, Policy, Batch)
     let device = Device::Cpu;
     let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon)?;
     let spec = ds.spec().clone();
-    let table = text::embed_tasks(text::build(&cfg.model.text)?.as_ref(), &spec.tasks, &device)?;
+    let table = text::embed_tasks(text::build(&cfg.model.text)?.as_ref(), &spec.tasks, cfg.model.text.cache.as_deref(), &device)?;
     let samples = (0..batch).map(|i| ds.get(i % ds.len())).collect::<anyhow::Result<Vec<_>>>()?;
     let b = Batch::collate(&samples, &spec, &table, &device)?;
     let mut vs = VarStore::default();
@@ -79,6 +79,27 @@ pub fn train(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
     let mut r = report("train", cfg, &vs, bs, iterations, median, min);
     r.phases_s = Some(phases.map(|mut p| stats(&mut p).0));
     Ok(r)
+}
+
+/// ResNet18 features of one [1, 3, size, size] image in eval mode: (median, best) seconds.
+pub fn resnet(size: usize, iterations: usize) -> anyhow::Result<(f64, f64)> {
+    use crate::policy::encoder::ImageBackbone;
+    anyhow::ensure!(size >= 32 && size % 32 == 0, "--size {size} must be a multiple of 32");
+    anyhow::ensure!(iterations > 0, "--iterations must be >= 1");
+    let mut vs = VarStore::default();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let net = crate::policy::resnet::ResNet18::new(
+        &mut crate::nn::Builder::new(&mut vs, &mut rng, Device::Cpu, candle_core::DType::F32), size, false)?;
+    let x = candle_core::Tensor::rand(0f32, 1f32, (1, 3, size, size), &Device::Cpu)?;
+    let mut times = Vec::new();
+    for i in 0..=iterations {
+        let t0 = Instant::now();
+        net.forward(&x, &mut Ctx { train: false, rng: &mut rng })?.sum_all()?.to_scalar::<f32>()?;
+        if i > 0 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    Ok(stats(&mut times))
 }
 
 /// One chunk at batch 1: the encoder once, then 10 Euler steps of the decoder.

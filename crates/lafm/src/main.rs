@@ -51,6 +51,30 @@ enum Command {
     /// Benchmarks of the hot paths.
     #[command(subcommand)]
     Bench(BenchCmd),
+    /// Frozen text encoders.
+    #[command(subcommand)]
+    Text(TextCmd),
+}
+
+#[derive(Subcommand)]
+enum TextCmd {
+    /// Embeds task strings with a BERT-family model folder (as `model.text.kind = "bert"` does).
+    Embed {
+        /// Hugging Face folder: config.json, tokenizer.json, model.safetensors | pytorch_model.bin.
+        #[arg(long)]
+        model: PathBuf,
+        /// Default: the folder's sentence-transformers pooling, else mean.
+        #[arg(long, value_enum)]
+        pooling: Option<lafm::text::Pooling>,
+        /// L2-normalise (default: when the folder's modules.json has a Normalize module).
+        #[arg(long)]
+        normalize: Option<bool>,
+        #[arg(required = true)]
+        texts: Vec<String>,
+        /// Print `[{"text", "embedding"}]` as JSON.
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Args)]
@@ -107,6 +131,14 @@ enum BenchCmd {
     Train(BenchArgs),
     /// ms per chunk at batch 1: encoder once + 10 Euler steps.
     Infer(BenchArgs),
+    /// ms per image of the ResNet18 backbone alone (batch 1, eval mode, random weights).
+    Resnet {
+        /// Input sizes (multiples of 32).
+        #[arg(long = "size", default_values_t = [128, 224])]
+        sizes: Vec<usize>,
+        #[arg(long, default_value_t = 20)]
+        iterations: usize,
+    },
 }
 
 static INTERRUPT: AtomicBool = AtomicBool::new(false);
@@ -165,31 +197,31 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
-        Command::Bench(cmd) => {
-            let (args, is_train) = match &cmd {
-                BenchCmd::Train(a) => (a, true),
-                BenchCmd::Infer(a) => (a, false),
-            };
-            let mut overrides = args.overrides.clone();
-            overrides.push(format!("method=\"{}\"", method_name(args.method)));
-            if let Some(b) = args.batch_size {
-                overrides.push(format!("train.batch_size={b}"));
+        Command::Bench(BenchCmd::Resnet { sizes, iterations }) => {
+            for size in sizes {
+                let (median, min) = lafm::bench::resnet(size, iterations)?;
+                println!(
+                    "bench resnet lafm resnet18 {size}x{size} batch 1 threads {}: {:.2} ms per image (median of {iterations}, best {:.2} ms)",
+                    candle_core::utils::get_num_threads(), median * 1e3, min * 1e3
+                );
             }
-            let cfg = Config::resolve(&args.preset, None, &overrides)?;
-            let r = if is_train { lafm::bench::train(&cfg, args.iterations)? } else { lafm::bench::infer(&cfg, args.iterations)? };
-            if args.json {
-                println!("{}", serde_json::to_string_pretty(&r)?);
-            } else if is_train {
-                println!(
-                    "bench train preset={} method={:?} params={} batch={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
-                    r.preset, r.method, r.parameters, r.batch_size, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s,
-                    r.phases_s.unwrap()[0], r.phases_s.unwrap()[1], r.phases_s.unwrap()[2]
-                );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench(BenchCmd::Train(args)) => bench_policy(&args, true),
+        Command::Bench(BenchCmd::Infer(args)) => bench_policy(&args, false),
+        Command::Text(TextCmd::Embed { model, pooling, normalize, texts, json }) => {
+            use lafm::text::TextEncoder;
+            let enc = lafm::text::bert::BertText::load(&model, pooling, normalize)?;
+            let emb = enc.embed(&texts)?;
+            if json {
+                let rows: Vec<_> = texts.iter().zip(&emb).map(|(t, e)| serde_json::json!({"text": t, "embedding": e})).collect();
+                println!("{}", serde_json::to_string(&rows)?);
             } else {
-                println!(
-                    "bench infer preset={} method={:?} params={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
-                    r.preset, r.method, r.parameters, r.threads, r.ms_per_chunk.unwrap(), r.iterations, r.min_s * 1e3
-                );
+                for (t, e) in texts.iter().zip(&emb) {
+                    let norm = e.iter().map(|x| x * x).sum::<f32>().sqrt();
+                    let head: Vec<String> = e.iter().take(4).map(|x| format!("{x:.4}")).collect();
+                    println!("{t}\tdim {} norm {norm:.4} [{}, ...]", e.len(), head.join(", "));
+                }
             }
             Ok(ExitCode::SUCCESS)
         }
@@ -198,6 +230,32 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             quickstart(&out, steps)
         }
     }
+}
+
+/// `lafm bench train|infer`.
+fn bench_policy(args: &BenchArgs, is_train: bool) -> anyhow::Result<ExitCode> {
+    let mut overrides = args.overrides.clone();
+    overrides.push(format!("method=\"{}\"", method_name(args.method)));
+    if let Some(b) = args.batch_size {
+        overrides.push(format!("train.batch_size={b}"));
+    }
+    let cfg = Config::resolve(&args.preset, None, &overrides)?;
+    let r = if is_train { lafm::bench::train(&cfg, args.iterations)? } else { lafm::bench::infer(&cfg, args.iterations)? };
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else if is_train {
+        println!(
+            "bench train preset={} method={:?} params={} batch={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
+            r.preset, r.method, r.parameters, r.batch_size, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s,
+            r.phases_s.unwrap()[0], r.phases_s.unwrap()[1], r.phases_s.unwrap()[2]
+        );
+    } else {
+        println!(
+            "bench infer preset={} method={:?} params={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
+            r.preset, r.method, r.parameters, r.threads, r.ms_per_chunk.unwrap(), r.iterations, r.min_s * 1e3
+        );
+    }
+    Ok(ExitCode::SUCCESS)
 }
 
 fn method_name(m: Method) -> &'static str {

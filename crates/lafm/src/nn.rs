@@ -597,3 +597,17 @@ impl Embedding {
 pub fn read_safetensors(path: &Path) -> anyhow::Result<std::collections::HashMap<String, Tensor>> {
     candle_core::safetensors::load(path, &Device::Cpu).with_context(|| format!("reading {}", path.display()))
 }
+
+/// Reads a state dict from a PyTorch `.pth`/`.pt` (zip + pickle) or a `.safetensors` file.
+pub fn read_state_dict(path: &Path) -> anyhow::Result<std::collections::HashMap<String, Tensor>> {
+    let file = path.display();
+    anyhow::ensure!(path.is_file(), "{file}: no such file");
+    let is_safetensors = path.extension().is_some_and(|e| e == "safetensors");
+    if is_safetensors {
+        candle_core::safetensors::load(path, &Device::Cpu).with_context(|| format!("{file}: not a readable safetensors file"))
+    } else {
+        let all = candle_core::pickle::read_all(path).with_context(|| format!("{file}: not a readable PyTorch state dict"))?;
+        anyhow::ensure!(!all.is_empty(), "{file}: holds no tensors (expected a state dict)");
+        Ok(all.into_iter().collect())
+    }
+}

@@ -6,9 +6,9 @@ use std::collections::{BTreeSet, HashMap};
 use std::path::PathBuf;
 
 use candle_core::{DType, Device, Tensor};
-use lafm::nn::{Builder, Ctx, VarStore, read_safetensors};
+use lafm::nn::{Builder, Ctx, VarStore, read_safetensors, read_state_dict};
 use lafm::policy::encoder::ImageBackbone;
-use lafm::policy::resnet::{ResNet18, load_torchvision, read_state_dict};
+use lafm::policy::resnet::{ResNet18, load_torchvision};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 

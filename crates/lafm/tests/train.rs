@@ -41,7 +41,7 @@ fn every_parameter_receives_a_gradient() {
         let dev = Device::Cpu;
         let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon).unwrap();
         let spec = ds.spec().clone();
-        let table = text::embed_tasks(text::build(&cfg.model.text).unwrap().as_ref(), &spec.tasks, &dev).unwrap();
+        let table = text::embed_tasks(text::build(&cfg.model.text).unwrap().as_ref(), &spec.tasks, None, &dev).unwrap();
         let samples: Vec<_> = (0..16).map(|i| ds.get(i).unwrap()).collect();
         let batch = Batch::collate(&samples, &spec, &table, &dev).unwrap();
         let mut vs = VarStore::default();

@@ -2,14 +2,13 @@
 //! parameter names, so `resnet18-*.pth` state dicts load 1:1. No `avgpool`/`fc`: the 512-channel
 //! stride-32 feature map's cells are the encoder's image tokens (SPEC §2).
 
-use std::collections::HashMap;
 use std::path::Path;
 
 use anyhow::Context;
-use candle_core::{Device, Result, Tensor};
+use candle_core::{Result, Tensor};
 
 use super::encoder::ImageBackbone;
-use crate::nn::{BatchNorm2d, Builder, Conv2d, Ctx, VarStore, max_pool2d};
+use crate::nn::{BatchNorm2d, Builder, Conv2d, Ctx, VarStore, max_pool2d, read_state_dict};
 
 /// ImageNet statistics applied to the [0, 1] input (torchvision's `ResNet18_Weights` transform).
 pub const IMAGENET_MEAN: [f64; 3] = [0.485, 0.456, 0.406];
@@ -102,20 +101,6 @@ impl ImageBackbone for ResNet18 {
 
     fn num_tokens(&self) -> usize {
         self.tokens
-    }
-}
-
-/// Reads a state dict from a PyTorch `.pth`/`.pt` (zip + pickle) or a `.safetensors` file.
-pub fn read_state_dict(path: &Path) -> anyhow::Result<HashMap<String, Tensor>> {
-    let file = path.display();
-    anyhow::ensure!(path.is_file(), "{file}: no such file");
-    let is_safetensors = path.extension().is_some_and(|e| e == "safetensors");
-    if is_safetensors {
-        candle_core::safetensors::load(path, &Device::Cpu).with_context(|| format!("{file}: not a readable safetensors file"))
-    } else {
-        let all = candle_core::pickle::read_all(path).with_context(|| format!("{file}: not a readable PyTorch state dict"))?;
-        anyhow::ensure!(!all.is_empty(), "{file}: holds no tensors (expected a state dict)");
-        Ok(all.into_iter().collect())
     }
 }
 

@@ -130,6 +130,9 @@ pub fn load_policy(path: &Path, device: &Device) -> anyhow::Result<Loaded> {
     let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &meta.spec, cfg.train.seed, device)?;
     vs.load(&dir.join("model.safetensors"))?;
     let enc = text::build(&cfg.model.text)?;
-    let text_table = text::embed_tasks(enc.as_ref(), &meta.spec.tasks, device)?;
+    // The run's cache (beside checkpoint/) unless the config names one.
+    let run_cache = dir.parent().map(|run| run.join("text_cache.json")).filter(|p| p.is_file());
+    let cache = cfg.model.text.cache.clone().or(run_cache);
+    let text_table = text::embed_tasks(enc.as_ref(), &meta.spec.tasks, cache.as_deref(), device)?;
     Ok(Loaded { dir, meta, vs, policy, text_table })
 }

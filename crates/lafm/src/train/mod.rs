@@ -122,7 +122,8 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
         anyhow::ensure!(n <= cfg.model.num_codes, "dataset labels go up to {n} but model.num_codes is {}", cfg.model.num_codes);
     }
     let text_enc = text::build(&cfg.model.text)?;
-    let text_table = text::embed_tasks(text_enc.as_ref(), &spec.tasks, &device)?;
+    let cache = cfg.model.text.cache.clone().unwrap_or_else(|| out.join("text_cache.json"));
+    let text_table = text::embed_tasks(text_enc.as_ref(), &spec.tasks, Some(&cache), &device)?;
 
     let mut vs = VarStore::default();
     let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, &device)?;
