@@ -163,8 +163,8 @@ checkpoint_every = 500
 seed = 0
 "#;
 
-/// Paper Table 4 with App. C's ResNet18 at 128x128, the LIBERO image size (Table 3, SPEC §3/§5):
-/// (128/32)^2 = 16 tokens per camera. Set `model.backbone.weights` to torchvision's
+/// Paper Table 4 with App. C's ResNet18. Table 4 names no policy image size: 128x128 is LIBERO's
+/// dataset image size (SPEC §5) and the LAM's (Table 3), giving (128/32)^2 = 16 tokens per camera. Set `model.backbone.weights` to torchvision's
 /// `resnet18-f37072fd.pth` for the ImageNet initialisation. The text encoder stays `hash` until a
 /// model folder is given (`model.text.kind="bert"`, `model.text.path`, `model.text.dim`).
 const PAPER: &str = r#"
