@@ -122,7 +122,8 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
         anyhow::ensure!(n <= cfg.model.num_codes, "dataset labels go up to {n} but model.num_codes is {}", cfg.model.num_codes);
     }
     let text_enc = text::build(&cfg.model.text)?;
-    let text_table = text::embed_tasks(text_enc.as_ref(), &spec.tasks, &device)?;
+    let cache = cfg.model.text.cache.clone().unwrap_or_else(|| out.join("text_cache.json"));
+    let text_table = text::embed_tasks(text_enc.as_ref(), &spec.tasks, Some(&cache), &device)?;
 
     let mut vs = VarStore::default();
     let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, &device)?;
@@ -144,6 +145,8 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
         opt.load_state(state.step, tensors, &vs).with_context(|| format!("{}", opt_path.display()))?;
         trim_metrics(&metrics_path, state.step)?;
         eprintln!("resuming {} from step {}", out.display(), state.step);
+    } else {
+        crate::policy::encoder::load_pretrained(&vs, &cfg.model.backbone, spec.cameras.len())?;
     }
     fs::write(out.join("config.json"), serde_json::to_string_pretty(&meta)?)?;
     let mut metrics = fs::OpenOptions::new().create(true).append(true).open(&metrics_path)?;
