@@ -86,6 +86,9 @@ enum AnalyzeCmd {
         items: usize,
         #[arg(long, default_value_t = 10)]
         steps: usize,
+        /// Shift A^tau left along PC1 by OFFSET * (1 - tau) to separate noise from targets (paper App. A).
+        #[arg(long, default_value_t = 0.0)]
+        offset: f64,
         #[arg(long, default_value_t = 0)]
         seed: u64,
     },
@@ -289,8 +292,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     }
                     out
                 }
-                AnalyzeCmd::Flow { checkpoint, dataset, out, items, steps, seed } => {
-                    let r = lafm::viz::flow(&checkpoint, dataset.as_deref(), &out, items, steps, seed)?;
+                AnalyzeCmd::Flow { checkpoint, dataset, out, items, steps, offset, seed } => {
+                    let r = lafm::viz::flow(&checkpoint, dataset.as_deref(), &out, items, steps, offset, seed)?;
                     for p in &r.panels {
                         println!("{:?} ({}): action L1 {:.4}, transport cost {:.3}", p.method, p.checkpoint.display(), p.action_l1, p.transport_cost);
                     }
@@ -433,7 +436,7 @@ fn quickstart(out: &Path, steps: usize) -> anyhow::Result<ExitCode> {
     writeln!(md, "\nLAFM / FM transport cost: {ratio:.3}; action L1 ratio: {:.3}.", rows[0].1.action_l1 / rows[1].1.action_l1)?;
     let runs = [out.join("lafm"), out.join("fm")];
     let plots = out.join("plots");
-    lafm::viz::flow(&runs, None, &plots, 512, 10, 0)?;
+    lafm::viz::flow(&runs, None, &plots, 512, 10, 0.0, 0)?;
     lafm::viz::curves(&runs, &plots)?;
     lafm::viz::priors(&runs[0], None, &plots, 0)?;
     md.push_str("\n![vector fields](plots/flow.png)\n\n![training curves](plots/curves.png)\n\n![learned priors](plots/priors.png)\n");

@@ -116,7 +116,7 @@ fn every_analysis_runs_on_synthetic_checkpoints() {
     let e = viz::priors(&fm, None, &out, 0).unwrap_err();
     assert!(format!("{e:#}").contains("no learned priors"), "{e:#}");
 
-    let flow = viz::flow(&[lafm.clone(), fm.clone()], None, &out, 64, 10, 0).unwrap();
+    let flow = viz::flow(&[lafm.clone(), fm.clone()], None, &out, 64, 10, 2.0, 0).unwrap();
     assert_eq!(flow.panels.len(), 2);
     let ev = &flow.explained_variance_ratio;
     assert!((ev.iter().sum::<f64>() - 1.0).abs() < 1e-9 && ev.windows(2).all(|w| w[0] >= w[1]));

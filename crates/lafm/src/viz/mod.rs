@@ -149,6 +149,7 @@ pub struct FlowPanel {
 pub struct FlowReport {
     pub items: usize,
     pub steps: usize,
+    pub offset: f64,
     /// Variance fraction of every principal component of the target actions.
     pub explained_variance_ratio: Vec<f64>,
     pub panels: Vec<FlowPanel>,
@@ -161,7 +162,9 @@ fn flat(t: &candle_core::Tensor) -> anyhow::Result<Vec<Vec<f64>>> {
 }
 
 /// Appendix A's vector-field figure: one panel per checkpoint, shared PCA of the targets.
-pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, steps: usize, seed: u64) -> anyhow::Result<FlowReport> {
+/// As in the paper, `offset` shifts each A^tau left along PC1 by `offset * (1 - tau)` so the
+/// transport is visible (0: no shift).
+pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, steps: usize, offset: f64, seed: u64) -> anyhow::Result<FlowReport> {
     anyhow::ensure!(!ckpts.is_empty(), "give at least one --checkpoint");
     anyhow::ensure!(steps > 0 && items >= 2, "--steps must be >= 1 and --items >= 2");
     let models = ckpts.iter().map(|c| checkpoint::load_policy(c, &Device::Cpu)).collect::<anyhow::Result<Vec<_>>>()?;
@@ -182,8 +185,13 @@ pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, 
     let mut paths = Vec::new();
     for m in &models {
         let s = m.policy.sample(&batch.obs, &zeta, steps, true)?;
-        let path: Vec<Vec<(f64, f64)>> =
-            s.path.iter().map(|t| Ok(flat(t)?.iter().map(|r| pca.project2(r)).collect())).collect::<anyhow::Result<_>>()?;
+        let shift = |i: usize| offset * (1.0 - i as f64 / steps as f64);
+        let path: Vec<Vec<(f64, f64)>> = s
+            .path
+            .iter()
+            .enumerate()
+            .map(|(i, t)| Ok(flat(t)?.iter().map(|r| pca.project2(r)).map(|(x, y)| (x - shift(i), y)).collect()))
+            .collect::<anyhow::Result<_>>()?;
         let (pred, eps) = (flat(&s.actions)?, flat(&s.eps)?);
         let n = targets.len() as f64;
         let l1 = pred.iter().zip(&targets).map(|(p, t)| p.iter().zip(t).map(|(a, b)| (a - b).abs()).sum::<f64>() / t.len() as f64).sum::<f64>() / n;
@@ -223,7 +231,7 @@ pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, 
         chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(plot_err)?;
     }
     root.present().map_err(plot_err)?;
-    let report = FlowReport { items: tgt.len(), steps, explained_variance_ratio: ev.clone(), panels };
+    let report = FlowReport { items: tgt.len(), steps, offset, explained_variance_ratio: ev.clone(), panels };
     write_json(&out.join("flow.json"), &report)?;
     Ok(report)
 }
