@@ -1,8 +1,11 @@
 //! The policy against the PyTorch reference (tools/reference/policy_reference.py): same weights
 //! loaded 1:1 by state-dict name, same inputs and noise → same losses, gradients, memory, sample.
 
+mod common;
+
 use std::collections::HashMap;
-use std::path::PathBuf;
+
+use common::{assert_close, fixtures};
 
 use candle_core::{DType, Device, Tensor};
 use lafm::config::{Method, ModelConfig};
@@ -22,20 +25,6 @@ struct Case {
 struct RefConfig {
     spec: DatasetSpec,
     cases: HashMap<String, Case>,
-}
-
-fn fixtures() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
-}
-
-/// max |a - b| relative to max |b|: 1e-4 allowed.
-fn assert_close(what: &str, got: &Tensor, want: &Tensor) {
-    assert_eq!(got.dims(), want.dims(), "{what}: shape");
-    let g = got.to_dtype(DType::F64).unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap();
-    let w = want.to_dtype(DType::F64).unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap();
-    let scale = w.iter().fold(0f64, |m, x| m.max(x.abs()));
-    let diff = g.iter().zip(&w).fold(0f64, |m, (a, b)| m.max((a - b).abs()));
-    assert!(diff <= 1e-4 * scale.max(1e-6), "{what}: max diff {diff:e} vs scale {scale:e}");
 }
 
 fn run_case(name: &str, cfg: &RefConfig) {

@@ -2,8 +2,11 @@
 //! sides compute, features in eval and train mode, running statistics, every gradient; and the
 //! torchvision weight loader (.pth and .safetensors, strict keys).
 
+mod common;
+
 use std::collections::{BTreeSet, HashMap};
-use std::path::PathBuf;
+
+use common::{assert_close, fixtures};
 
 use candle_core::{DType, Device, Tensor};
 use lafm::nn::{Builder, Ctx, VarStore, read_safetensors, read_state_dict};
@@ -11,10 +14,6 @@ use lafm::policy::encoder::ImageBackbone;
 use lafm::policy::resnet::{ResNet18, load_torchvision};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-fn fixtures() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures")
-}
 
 /// `uniform` of resnet_reference.py: splitmix64(i + seed(name)) as U(-1, 1).
 fn uniform(name: &str, n: usize) -> impl Iterator<Item = f64> {
@@ -59,15 +58,6 @@ fn build(frozen: bool) -> (VarStore, ResNet18) {
 fn set_formula(vs: &VarStore) {
     let weights: HashMap<String, Tensor> = vs.tensors().iter().map(|(k, v)| (k.clone(), formula(k, v.dims()))).collect();
     vs.assign(&weights).unwrap();
-}
-
-fn assert_close(what: &str, got: &Tensor, want: &Tensor) {
-    assert_eq!(got.dims(), want.dims(), "{what}: shape");
-    let g = got.to_dtype(DType::F64).unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap();
-    let w = want.to_dtype(DType::F64).unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap();
-    let scale = w.iter().fold(0f64, |m, x| m.max(x.abs()));
-    let diff = g.iter().zip(&w).fold(0f64, |m, (a, b)| m.max((a - b).abs()));
-    assert!(diff <= 1e-4 * scale.max(1e-6), "{what}: max diff {diff:e} vs scale {scale:e}");
 }
 
 #[test]
