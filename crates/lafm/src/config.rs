@@ -165,7 +165,8 @@ warmup_steps = 100
 betas = [0.9, 0.999]
 eps = 1e-8
 grad_clip = 1.0
-prior_lr_scale = 1.0
+# 1500 steps instead of 200k: the prior tables take 3x the lr so they can specialise in budget.
+prior_lr_scale = 3.0
 log_every = 50
 checkpoint_every = 500
 seed = 0
