@@ -35,7 +35,8 @@ impl AdamW {
         for (name, var) in vs.iter() {
             let Some(g) = grads.get(var.as_tensor()) else { continue };
             let lr = if name.starts_with("priors.") { lr * self.prior_lr_scale } else { lr };
-            let g = (g * grad_scale)?;
+            // Detached: otherwise each moment would keep the previous step's whole graph alive.
+            let g = (g.detach() * grad_scale)?;
             let m = match self.m.get(name) {
                 Some(m) => ((m * b1)? + (&g * (1.0 - b1))?)?,
                 None => (&g * (1.0 - b1))?,
@@ -47,9 +48,9 @@ impl AdamW {
             let denom = ((&v / c2)?.sqrt()? + self.eps)?;
             let update = ((&m / c1)? / denom)?;
             let decayed = (var.as_tensor() * (1.0 - lr * self.weight_decay))?;
-            var.set(&(decayed - (update * lr)?)?)?;
-            self.m.insert(name.clone(), m);
-            self.v.insert(name.clone(), v);
+            var.set(&(decayed - (update * lr)?)?.detach())?;
+            self.m.insert(name.clone(), m.detach());
+            self.v.insert(name.clone(), v.detach());
         }
         Ok(())
     }
@@ -141,5 +142,13 @@ mod tests {
         AdamW::new(&c).step(&vs, &grads, 0.01, 1.0).unwrap();
         let got = prior.as_tensor().to_vec1::<f32>().unwrap()[0];
         assert!((got - (1.0 * (1.0 - 0.01) - 0.1)).abs() < 1e-6, "{got}");
+
+        // A gradient that depends on the parameter (d/dw w^2 = 2w) carries autograd history;
+        // the stored moments must not keep it (that leaked every step's graph).
+        let grads = prior.as_tensor().sqr().unwrap().sum_all().unwrap().backward().unwrap();
+        assert!(grads.get(prior.as_tensor()).unwrap().track_op(), "the test needs a tracked gradient");
+        let mut opt = AdamW::new(&c);
+        opt.step(&vs, &grads, 0.01, 1.0).unwrap();
+        assert!(opt.m.values().chain(opt.v.values()).all(|t| !t.track_op()));
     }
 }
