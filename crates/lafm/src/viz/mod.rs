@@ -374,7 +374,7 @@ pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> a
     let file = out.join("transport.png");
     let root = BitMapBackend::new(&file, (900, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(plot_err)?;
-    let top = rows.iter().map(|r| r.standard_normal.max(r.learned_prior)).fold(0.0, f64::max) * 1.15;
+    let top = rows.iter().map(|r| r.standard_normal.max(r.learned_prior)).fold(0.0, f64::max) * 1.35;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("transport cost E||A - eps||^2 per latent code ({:?})", m.meta.config.method), ("sans-serif", 22))
         .margin(20)
@@ -386,8 +386,12 @@ pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> a
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_labels(rows.len().min(40))
-        .x_label_formatter(&|x| labels.get(x.floor() as usize).cloned().unwrap_or_default())
+        // Ticks every half unit; only the bar-pair centres (i + 0.5) get a label.
+        .x_labels(2 * rows.len() + 1)
+        .x_label_formatter(&|x| match (x.fract() - 0.5).abs() < 1e-6 {
+            true => labels.get(x.floor() as usize).cloned().unwrap_or_default(),
+            false => String::new(),
+        })
         .x_desc("latent code (dataset label)")
         .y_desc("E||A - eps||^2")
         .draw()
@@ -397,7 +401,7 @@ pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> a
         .label("N(0, I)").legend(|(x, y)| Rectangle::new([(x - 6, y - 6), (x + 6, y + 6)], RGBColor(160, 160, 160).filled()));
     chart.draw_series(rows.iter().enumerate().map(|(i, r)| bar(i, 0.5, r.learned_prior, BLUE))).map_err(plot_err)?
         .label("learned prior").legend(|(x, y)| Rectangle::new([(x - 6, y - 6), (x + 6, y + 6)], BLUE.filled()));
-    chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(plot_err)?;
+    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(plot_err)?;
     root.present().map_err(plot_err)?;
     Ok(rows)
 }
