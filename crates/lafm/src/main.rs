@@ -115,7 +115,7 @@ enum AnalyzeCmd {
 
 #[derive(Subcommand)]
 enum TextCmd {
-    /// Embeds task strings with a BERT-family model folder (as `model.text.kind = "bert"` does).
+    /// Embeds task strings with a BERT-family model folder, BERT or ModernBERT (as `model.text.kind = "bert"` does).
     Embed {
         /// Hugging Face folder: config.json, tokenizer.json, model.safetensors | pytorch_model.bin.
         #[arg(long)]

@@ -1,8 +1,10 @@
 //! Frozen text encoders (paper App. C): task strings become one cached embedding each, so the
 //! policy never runs a text model per step. `hash` is parameter-free; `bert` runs a pretrained
-//! BERT-family model ([`bert`]) once per new task string, through an on-disk cache.
+//! BERT-family model ([`bert`]: BERT, or ModernBERT ([`modernbert`]) when the folder's
+//! `config.json` says `model_type: "modernbert"`) once per new task string, through an on-disk cache.
 
 pub mod bert;
+pub mod modernbert;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -30,7 +32,8 @@ pub enum Pooling {
 pub struct TextConfig {
     /// `hash`: a parameter-free bag-of-words embedding (each lower-cased word maps to a fixed
     /// Gaussian vector seeded by its FNV-1a hash; the sum is L2-normalised). `bert`: the model
-    /// folder at `path` (e.g. all-MiniLM-L6-v2).
+    /// folder at `path` (e.g. all-MiniLM-L6-v2, or a ModernBERT folder such as
+    /// answerdotai/ModernBERT-base: its `config.json` `model_type` picks the network).
     pub kind: String,
     /// Embedding width; for `bert` it must equal the model's `hidden_size`.
     pub dim: usize,

@@ -124,7 +124,7 @@ fn tiny_bert_padding_pooling_and_errors() {
     assert!((cls[0].iter().map(|x| x * x).sum::<f32>() - 1.0).abs() < 1e-5);
     // "the" is [CLS] the [SEP] = ids 2 6 3: pooling by hand from the hidden states.
     let ids = Tensor::new(&[[2u32, 6, 3]], &Device::Cpu).unwrap();
-    let h = mean.bert.forward(&ids, &Tensor::ones((1, 3), DType::F32, &Device::Cpu).unwrap()).unwrap().squeeze(0).unwrap();
+    let h = mean.model.forward(&ids, &Tensor::ones((1, 3), DType::F32, &Device::Cpu).unwrap()).unwrap().squeeze(0).unwrap();
     let by_hand_mean = h.mean(0).unwrap().to_vec1::<f32>().unwrap();
     let first = h.get(0).unwrap().to_vec1::<f32>().unwrap();
     let n = first.iter().map(|x| x * x).sum::<f32>().sqrt();
@@ -133,8 +133,8 @@ fn tiny_bert_padding_pooling_and_errors() {
     assert!(close(&batch[2], &by_hand_mean), "mean pooling");
     assert!(close(&cls[2], &by_hand_cls), "cls pooling + L2");
     assert_ne!(norm.identity(), mean.identity(), "settings are part of the cache key");
-    assert!(mean.bert.tensors().iter().all(|t| !t.is_variable()), "text weights must be plain tensors");
-    assert_eq!(mean.bert.tensors().len(), 3 + 2 + 2 * (4 * 2 + 2 * 2 + 2 * 2));
+    assert!(mean.model.tensors().iter().all(|t| !t.is_variable()), "text weights must be plain tensors");
+    assert_eq!(mean.model.tensors().len(), 3 + 2 + 2 * (4 * 2 + 2 * 2 + 2 * 2));
 
     let e = format!("{:#}", text::build(&bert_cfg(&dir, 16)).err().unwrap());
     assert!(e.contains("model.text.dim (16) does not match hidden_size 8"), "{e}");
@@ -185,4 +185,121 @@ fn cli_text_embed() {
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("/nonexistent: no such folder") && !err.contains("panicked"), "{err}");
+}
+
+fn fixture_path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(name)
+}
+
+/// `a` matches `b` to cosine >= 0.9999 and max-abs 1e-4.
+fn assert_matches(a: &[f32], b: &[f32], what: &str) {
+    assert_eq!(a.len(), b.len(), "{what}: length");
+    let c = cosine(a, b);
+    let diff = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0f32, f32::max);
+    assert!(c >= 0.9999 && diff <= 1e-4, "{what}: cosine {c}, max abs diff {diff}");
+}
+
+/// The tiny random ModernBERT folder and transformers' outputs (tools/reference/modernbert_reference.py).
+#[test]
+fn modernbert_matches_transformers() {
+    let dir = fixture_path("tiny_modernbert");
+    let want: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture_path("modernbert_reference.json")).unwrap()).unwrap();
+    let texts: Vec<String> = serde_json::from_value(want["texts"].clone()).unwrap();
+    let lens: Vec<usize> = serde_json::from_value(want["lengths"].clone()).unwrap();
+    assert!(lens.iter().any(|&n| n > 8), "one input is longer than the local window");
+    let emb: Vec<Vec<f32>> = serde_json::from_value(want["embeddings"].clone()).unwrap();
+    let enc = text::build(&bert_cfg(&dir, 64)).unwrap();
+    let batch = enc.embed(&texts).unwrap();
+    for (i, t) in texts.iter().enumerate() {
+        assert_matches(&batch[i], &emb[i], &format!("'{t}' (batch) vs transformers"));
+        let single = enc.embed(std::slice::from_ref(t)).unwrap();
+        let diff = single[0].iter().zip(&batch[i]).map(|(a, b)| (a - b).abs()).fold(0f32, f32::max);
+        assert!(diff < 1e-5, "'{t}': padded batch differs from single by {diff}");
+    }
+
+    let m = BertText::load(&dir, None, None).unwrap();
+    let ids: Vec<u32> = serde_json::from_value(want["hidden_ids"].clone()).unwrap();
+    let hidden: Vec<Vec<f32>> = serde_json::from_value(want["hidden"].clone()).unwrap();
+    let n = ids.len();
+    let h = m.model.forward(&Tensor::from_vec(ids, (1, n), &Device::Cpu).unwrap(), &Tensor::ones((1, n), DType::F32, &Device::Cpu).unwrap()).unwrap();
+    let h = h.squeeze(0).unwrap().to_vec2::<f32>().unwrap();
+    assert_eq!(h.len(), hidden.len());
+    for (i, (a, b)) in h.iter().zip(&hidden).enumerate() {
+        assert_matches(a, b, &format!("last hidden state, token {i}"));
+    }
+    assert!(m.model.tensors().iter().all(|t| !t.is_variable()), "text weights must be plain tensors");
+    // tok emb + emb norm + final norm; per layer Wqkv, Wo, Wi, Wo, mlp_norm, attn_norm (not layer 0).
+    assert_eq!(m.model.tensors().len(), 3 + 4 * 5 + 3);
+}
+
+/// The hub's checkpoint layout: keys under `model.` (ModernBertForMaskedLM) and the older config
+/// keys (`global_attn_every_n_layers`, `global_rope_theta`, `local_rope_theta`); then errors.
+#[test]
+fn modernbert_hub_layout_and_errors() {
+    let src = fixture_path("tiny_modernbert");
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("mb");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::copy(src.join("tokenizer.json"), dir.join("tokenizer.json")).unwrap();
+    let mut cfg: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(src.join("config.json")).unwrap()).unwrap();
+    let obj = cfg.as_object_mut().unwrap();
+    obj.remove("layer_types");
+    obj.remove("rope_parameters");
+    obj.insert("global_rope_theta".into(), 160000.0.into());
+    obj.insert("local_rope_theta".into(), 10000.0.into());
+    obj.insert("architectures".into(), serde_json::json!(["ModernBertForMaskedLM"]));
+    std::fs::write(dir.join("config.json"), cfg.to_string()).unwrap();
+    let mut sd: HashMap<String, Tensor> =
+        lafm::nn::read_safetensors(&src.join("model.safetensors")).unwrap().into_iter().map(|(k, v)| (format!("model.{k}"), v)).collect();
+    sd.insert("head.dense.weight".into(), Tensor::zeros((64, 64), DType::F32, &Device::Cpu).unwrap());
+    candle_core::safetensors::save(&sd, dir.join("model.safetensors")).unwrap();
+
+    let texts: Vec<String> = ["pick up the black bowl between the plate and the ramekin and place it on the plate", "turn on the stove"]
+        .map(String::from)
+        .to_vec();
+    let a = BertText::load(&src, None, None).unwrap().embed(&texts).unwrap();
+    let hub = BertText::load(&dir, None, None).unwrap();
+    let b = hub.embed(&texts).unwrap();
+    for (x, y) in a.iter().zip(&b) {
+        assert_matches(x, y, "hub layout vs transformers 5 layout");
+    }
+    assert!(hub.identity().starts_with("modernbert:"), "{}", hub.identity());
+
+    // The CLI on a ModernBERT folder.
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_lafm"))
+        .args(["text", "embed", "--model", &dir.display().to_string(), "turn on the stove", "--json"])
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let cli: Vec<f32> = serde_json::from_value(v[0]["embedding"].clone()).unwrap();
+    assert_matches(&cli, &b[1], "CLI");
+
+    let e = format!("{:#}", text::build(&bert_cfg(&dir, 32)).err().unwrap());
+    assert!(e.contains("model.text.dim (32) does not match hidden_size 64"), "{e}");
+    let write_cfg = |f: &dyn Fn(&mut serde_json::Map<String, serde_json::Value>)| {
+        let mut c = cfg.clone();
+        f(c.as_object_mut().unwrap());
+        std::fs::write(dir.join("config.json"), c.to_string()).unwrap();
+    };
+    write_cfg(&|c| {
+        c.insert("rope_parameters".into(), serde_json::json!({"full_attention": {"rope_type": "yarn", "rope_theta": 1.0}}));
+    });
+    let e = format!("{:#}", BertText::load(&dir, None, None).err().unwrap());
+    assert!(e.contains("rope_type 'yarn' for full_attention is not supported"), "{e}");
+    write_cfg(&|c| {
+        c.insert("hidden_activation".into(), "silu".into());
+    });
+    let e = format!("{:#}", BertText::load(&dir, None, None).err().unwrap());
+    assert!(e.contains("hidden_activation 'silu' is not supported"), "{e}");
+    write_cfg(&|c| {
+        c.insert("model_type".into(), "roberta".into());
+    });
+    let e = format!("{:#}", BertText::load(&dir, None, None).err().unwrap());
+    assert!(e.contains("model_type 'roberta' is not supported (known: bert, modernbert)"), "{e}");
+    write_cfg(&|c| {
+        c.insert("attention_bias".into(), true.into());
+    });
+    let e = format!("{:#}", BertText::load(&dir, None, None).err().unwrap());
+    assert!(e.contains("missing key layers.0.attn.Wqkv.bias"), "{e}");
 }

@@ -1,6 +1,7 @@
 //! Frozen BERT-family sentence encoder (paper App. C) from a local Hugging Face folder:
 //! `config.json`, `tokenizer.json`, `model.safetensors` or `pytorch_model.bin`, and optionally
 //! sentence-transformers' `modules.json` / `1_Pooling/config.json` / `sentence_bert_config.json`.
+//! `config.json`'s `model_type` picks the network: `bert` (here) or `modernbert` ([`super::modernbert`]).
 //! The weights are plain tensors, never `Var`s: nothing here is trainable.
 
 use std::collections::HashMap;
@@ -10,6 +11,7 @@ use anyhow::{Context, bail};
 use candle_core::{D, DType, Device, Tensor};
 use serde::Deserialize;
 
+use super::modernbert::{ModernBert, ModernBertConfig};
 use super::{Pooling, TextEncoder, fnv1a};
 use crate::nn::{Embedding, LayerNorm, Linear, read_state_dict, softmax};
 
@@ -28,8 +30,6 @@ struct BertConfig {
     hidden_act: String,
     #[serde(default)]
     position_embedding_type: Option<String>,
-    #[serde(default)]
-    model_type: Option<String>,
 }
 
 fn one() -> usize {
@@ -62,15 +62,16 @@ pub struct Bert {
     pub max_len: usize,
 }
 
-/// Looks tensors up by name (with or without a `bert.` prefix), collecting every problem.
-struct Weights {
+/// Looks tensors up by name (with or without `prefix`: `bert.`, `model.`), collecting every problem.
+pub(super) struct Weights {
     map: HashMap<String, Tensor>,
+    prefix: &'static str,
     problems: Vec<String>,
 }
 
 impl Weights {
-    fn get(&mut self, name: &str, shape: &[usize]) -> Tensor {
-        let found = self.map.get(name).or_else(|| self.map.get(&format!("bert.{name}")));
+    pub(super) fn get(&mut self, name: &str, shape: &[usize]) -> Tensor {
+        let found = self.map.get(name).or_else(|| self.map.get(&format!("{}{name}", self.prefix)));
         match found {
             Some(t) if t.dims() == shape => return t.to_dtype(DType::F32).unwrap_or_else(|_| t.clone()),
             Some(t) => self.problems.push(format!("{name}: shape {:?} in file, config expects {shape:?}", t.dims())),
@@ -91,7 +92,7 @@ impl Weights {
 impl Bert {
     fn load(dir: &Path, cfg: &BertConfig, weights: &Path) -> anyhow::Result<Self> {
         let map = read_state_dict(weights)?;
-        let mut w = Weights { map, problems: Vec::new() };
+        let mut w = Weights { map, prefix: "bert.", problems: Vec::new() };
         let (h, ff, eps) = (cfg.hidden_size, cfg.intermediate_size, cfg.layer_norm_eps);
         let word = Embedding { weight: w.get("embeddings.word_embeddings.weight", &[cfg.vocab_size, h]) };
         let position = Embedding { weight: w.get("embeddings.position_embeddings.weight", &[cfg.max_position_embeddings, h]) };
@@ -158,9 +159,47 @@ impl Bert {
     }
 }
 
-/// BERT + tokenizer + pooling (+ L2 normalisation): one vector per string.
+/// The network behind a [`BertText`], by `config.json`'s `model_type`.
+pub enum Encoder {
+    Bert(Bert),
+    ModernBert(ModernBert),
+}
+
+impl Encoder {
+    /// Last hidden states [B, L, H] for token ids [B, L]; `mask` [B, L] is 1 for real tokens.
+    pub fn forward(&self, ids: &Tensor, mask: &Tensor) -> candle_core::Result<Tensor> {
+        match self {
+            Self::Bert(m) => m.forward(ids, mask),
+            Self::ModernBert(m) => m.forward(ids, mask),
+        }
+    }
+
+    /// Every weight tensor (all plain tensors: the encoder is frozen).
+    pub fn tensors(&self) -> Vec<&Tensor> {
+        match self {
+            Self::Bert(m) => m.tensors(),
+            Self::ModernBert(m) => m.tensors(),
+        }
+    }
+
+    pub fn dim(&self) -> usize {
+        match self {
+            Self::Bert(m) => m.word.weight.dim(1).unwrap_or(0),
+            Self::ModernBert(m) => m.tok.weight.dim(1).unwrap_or(0),
+        }
+    }
+
+    fn max_len(&self) -> usize {
+        match self {
+            Self::Bert(m) => m.max_len,
+            Self::ModernBert(m) => m.max_len,
+        }
+    }
+}
+
+/// BERT / ModernBERT + tokenizer + pooling (+ L2 normalisation): one vector per string.
 pub struct BertText {
-    pub bert: Bert,
+    pub model: Encoder,
     tokenizer: tokenizers::Tokenizer,
     pooling: Pooling,
     normalize: bool,
@@ -178,22 +217,42 @@ impl BertText {
     /// normalised when `modules.json` lists a `Normalize` module), else mean and no normalisation.
     pub fn load(dir: &Path, pooling: Option<Pooling>, normalize: Option<bool>) -> anyhow::Result<Self> {
         anyhow::ensure!(dir.is_dir(), "model.text.path {}: no such folder", dir.display());
-        let cfg: BertConfig = read_json(&dir.join("config.json"))?;
-        if let Some(t) = cfg.model_type.as_deref().filter(|t| *t != "bert") {
-            bail!("{}: model_type '{t}' is not supported (known: bert)", dir.join("config.json").display());
-        }
-        if let Some(p) = cfg.position_embedding_type.as_deref().filter(|p| *p != "absolute") {
-            bail!("{}: position_embedding_type '{p}' is not supported (known: absolute)", dir.join("config.json").display());
-        }
-        anyhow::ensure!(cfg.hidden_act == "gelu", "{}: hidden_act '{}' is not supported (known: gelu)", dir.join("config.json").display(), cfg.hidden_act);
-        anyhow::ensure!(cfg.num_attention_heads > 0 && cfg.hidden_size % cfg.num_attention_heads == 0,
-            "{}: hidden_size must be a multiple of num_attention_heads", dir.join("config.json").display());
-        let weights: PathBuf = ["model.safetensors", "pytorch_model.bin"]
-            .iter()
-            .map(|f| dir.join(f))
-            .find(|p| p.is_file())
-            .with_context(|| format!("{}: neither model.safetensors nor pytorch_model.bin", dir.display()))?;
-        let bert = Bert::load(dir, &cfg, &weights)?;
+        let cfg_path = dir.join("config.json");
+        let raw: serde_json::Value = read_json(&cfg_path)?;
+        let model_type = raw["model_type"].as_str().unwrap_or("bert").to_string();
+        let weights = || -> anyhow::Result<PathBuf> {
+            ["model.safetensors", "pytorch_model.bin"]
+                .iter()
+                .map(|f| dir.join(f))
+                .find(|p| p.is_file())
+                .with_context(|| format!("{}: neither model.safetensors nor pytorch_model.bin", dir.display()))
+        };
+        let from_json = |what: &str| format!("{}: unexpected contents for model_type '{what}'", cfg_path.display());
+        let (model, weights, config_max) = match model_type.as_str() {
+            "bert" => {
+                let cfg: BertConfig = serde_json::from_value(raw).with_context(|| from_json("bert"))?;
+                if let Some(p) = cfg.position_embedding_type.as_deref().filter(|p| *p != "absolute") {
+                    bail!("{}: position_embedding_type '{p}' is not supported (known: absolute)", cfg_path.display());
+                }
+                anyhow::ensure!(cfg.hidden_act == "gelu", "{}: hidden_act '{}' is not supported (known: gelu)", cfg_path.display(), cfg.hidden_act);
+                anyhow::ensure!(cfg.num_attention_heads > 0 && cfg.hidden_size % cfg.num_attention_heads == 0,
+                    "{}: hidden_size must be a multiple of num_attention_heads", cfg_path.display());
+                let weights = weights()?;
+                (Encoder::Bert(Bert::load(dir, &cfg, &weights)?), weights, cfg.max_position_embeddings)
+            }
+            "modernbert" => {
+                let cfg: ModernBertConfig = serde_json::from_value(raw).with_context(|| from_json("modernbert"))?;
+                cfg.resolve(&cfg_path)?;
+                let weights = weights()?;
+                let mut w = Weights { map: read_state_dict(&weights)?, prefix: "model.", problems: Vec::new() };
+                let m = ModernBert::load(&cfg, &mut w, &cfg_path)?;
+                if !w.problems.is_empty() {
+                    bail!("{}: does not match {}: {}", weights.display(), cfg_path.display(), w.problems.join("; "));
+                }
+                (Encoder::ModernBert(m), weights, cfg.max_position_embeddings)
+            }
+            t => bail!("{}: model_type '{t}' is not supported (known: bert, modernbert)", cfg_path.display()),
+        };
         let tok_path = dir.join("tokenizer.json");
         let mut tokenizer = tokenizers::Tokenizer::from_file(&tok_path)
             .map_err(|e| anyhow::anyhow!("{}: not a readable tokenizer: {e}", tok_path.display()))?;
@@ -201,11 +260,12 @@ impl BertText {
         let st_max = dir.join("sentence_bert_config.json");
         let max_len = if st_max.is_file() {
             let v: serde_json::Value = read_json(&st_max)?;
-            v["max_seq_length"].as_u64().map(|m| m as usize).unwrap_or(cfg.max_position_embeddings)
+            v["max_seq_length"].as_u64().map(|m| m as usize).unwrap_or(config_max)
         } else {
-            cfg.max_position_embeddings
+            config_max
         }
-        .min(cfg.max_position_embeddings);
+        .min(config_max)
+        .min(model.max_len());
         tokenizer
             .with_truncation(Some(tokenizers::TruncationParams { max_length: max_len, ..Default::default() }))
             .map_err(|e| anyhow::anyhow!("{}: {e}", tok_path.display()))?;
@@ -217,13 +277,13 @@ impl BertText {
         let mut bytes = std::fs::read(dir.join("config.json"))?;
         bytes.extend(std::fs::read(&tok_path)?);
         let identity = format!(
-            "bert:{:016x}:{}:{}:{mtime}:{pooling:?}:{}",
+            "{model_type}:{:016x}:{}:{}:{mtime}:{pooling:?}:{}",
             fnv1a(&bytes),
             weights.file_name().unwrap_or_default().to_string_lossy(),
             meta.len(),
             if normalize { "l2" } else { "raw" }
         );
-        Ok(Self { bert, tokenizer, pooling, normalize, max_len, identity })
+        Ok(Self { model, tokenizer, pooling, normalize, max_len, identity })
     }
 }
 
@@ -250,7 +310,7 @@ fn sentence_transformers_defaults(dir: &Path) -> anyhow::Result<(Option<Pooling>
 
 impl TextEncoder for BertText {
     fn dim(&self) -> usize {
-        self.bert.word.weight.dim(1).unwrap_or(0)
+        self.model.dim()
     }
 
     fn identity(&self) -> String {
@@ -272,7 +332,7 @@ impl TextEncoder for BertText {
         let b = texts.len();
         let ids = Tensor::from_vec(ids, (b, l), &Device::Cpu)?;
         let mask = Tensor::from_vec(mask, (b, l), &Device::Cpu)?;
-        let h = self.bert.forward(&ids, &mask)?;
+        let h = self.model.forward(&ids, &mask)?;
         let pooled = match self.pooling {
             Pooling::Mean => {
                 let m = mask.unsqueeze(2)?;
