@@ -61,18 +61,9 @@ enum Command {
 
 #[derive(Subcommand)]
 enum AnalyzeCmd {
-    /// t-SNE of the learned prior means, sized/coloured by trace(Sigma), with code usage.
-    Priors {
-        #[arg(long)]
-        checkpoint: PathBuf,
-        /// Dataset whose labels give code usage (default: the training dataset).
-        #[arg(long)]
-        dataset: Option<String>,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-    },
+    /// t-SNE of the learned prior means, sized/coloured by trace(Sigma), with code usage
+    /// (from the labels of --dataset, default the training dataset).
+    Priors(OneCheckpoint),
     /// Vector-field plot (App. A): PCA of targets, noise, Euler paths, predictions; one panel per checkpoint.
     Flow {
         /// Repeat to put checkpoints side by side (e.g. LAFM and FM).
@@ -101,16 +92,21 @@ enum AnalyzeCmd {
         out: PathBuf,
     },
     /// Transport cost E||A - eps||^2 under the learned priors vs N(0, I), per latent code (Prop. 1).
-    Transport {
-        #[arg(long)]
-        checkpoint: PathBuf,
-        #[arg(long)]
-        dataset: Option<String>,
-        #[arg(long)]
-        out: PathBuf,
-        #[arg(long, default_value_t = 0)]
-        seed: u64,
-    },
+    Transport(OneCheckpoint),
+}
+
+/// Arguments of the analyses that read one checkpoint.
+#[derive(Args)]
+struct OneCheckpoint {
+    #[arg(long)]
+    checkpoint: PathBuf,
+    /// Default: the dataset the checkpoint was trained on.
+    #[arg(long)]
+    dataset: Option<String>,
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
 }
 
 #[derive(Subcommand)]
@@ -284,7 +280,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Analyze(cmd) => {
             let out = match cmd {
-                AnalyzeCmd::Priors { checkpoint, dataset, out, seed } => {
+                AnalyzeCmd::Priors(OneCheckpoint { checkpoint, dataset, out, seed }) => {
                     let rows = lafm::viz::priors(&checkpoint, dataset.as_deref(), &out, seed)?;
                     println!("{:>5} {:>8} {:>10} {:>12}", "code", "usage", "|mu_k|", "tr(Sigma_k)");
                     for r in &rows {
@@ -305,7 +301,7 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     println!("{n} panels from {} run(s)", checkpoint.len());
                     out
                 }
-                AnalyzeCmd::Transport { checkpoint, dataset, out, seed } => {
+                AnalyzeCmd::Transport(OneCheckpoint { checkpoint, dataset, out, seed }) => {
                     let rows = lafm::viz::transport(&checkpoint, dataset.as_deref(), &out, seed)?;
                     println!("{:>5} {:>7} {:>14} {:>10} {:>7}", "code", "items", "learned prior", "N(0, I)", "ratio");
                     for r in &rows {
