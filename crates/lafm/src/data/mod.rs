@@ -3,7 +3,10 @@
 //! A [`Sample`] is one observation o_t with its action chunk A_t = a_t..a_{t+H-1} (paper §2.1),
 //! the `action_is_pad` mask for steps clamped at the episode end, and the latent-action label.
 
+pub mod normalize;
 pub mod synthetic;
+
+pub use normalize::{FeatureStats, NormMode, Normalization};
 
 use anyhow::{Context, bail};
 use candle_core::{Device, Tensor};
@@ -23,6 +26,9 @@ pub struct DatasetSpec {
     pub tasks: Vec<String>,
     /// Latent-action labels are in `0..num_labels` (None: the dataset carries no labels).
     pub num_labels: Option<usize>,
+    /// Statistics state and actions were normalised with (None: used raw).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub norm: Option<Normalization>,
 }
 
 /// One training example.
@@ -47,6 +53,15 @@ pub trait Dataset: Send + Sync {
     fn is_empty(&self) -> bool {
         self.len() == 0
     }
+}
+
+/// Frames of one camera of a video dataset by global frame index: the LAM's input (paper §2.3).
+pub trait FrameSource: Send + Sync {
+    fn fps(&self) -> f64;
+    /// Global frame ranges [from, to) of each episode, in order.
+    fn episodes(&self) -> Vec<std::ops::Range<usize>>;
+    /// Frame `index` as CHW f32 RGB in [0, 1], resized to `size` x `size`.
+    fn frame(&self, index: usize, size: usize) -> anyhow::Result<Vec<f32>>;
 }
 
 /// Which part of a dataset.

@@ -39,6 +39,7 @@ impl Modes {
             horizon,
             tasks: vec!["reach toward the highlighted corner".into(), "reach the lit corner and flip the gripper".into()],
             num_labels: Some(K),
+            norm: None,
         };
         Self { spec, split }
     }
