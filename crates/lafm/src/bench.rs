@@ -138,3 +138,74 @@ fn report(what: &str, cfg: &Config, vs: &VarStore, bs: usize, iterations: usize,
         phases_s: None,
     }
 }
+
+/// `lafm bench lam`: LAM training steps/s and labelling frames/s.
+#[derive(Serialize)]
+pub struct LamBenchReport {
+    pub preset: String,
+    pub parameters: usize,
+    pub image_size: usize,
+    pub batch_size: usize,
+    pub iterations: usize,
+    pub threads: usize,
+    pub train_steps_per_s: f64,
+    pub train_samples_per_s: f64,
+    /// Frames labelled per second: frame loading, encoder, nearest code (batch `label_batch`).
+    pub label_frames_per_s: f64,
+    pub label_batch: usize,
+}
+
+/// Median over `iterations` (after one warm-up) of full LAM training steps and labelling batches
+/// on `synthetic:moving` at the preset's shapes.
+pub fn lam(cfg: &crate::lam::LamConfig, iterations: usize, label_batch: usize) -> anyhow::Result<LamBenchReport> {
+    use crate::lam::{Lam, Source, train};
+    anyhow::ensure!(iterations > 0, "--iterations must be >= 1");
+    let device = Device::Cpu;
+    let src = [Source { dataset: "synthetic:moving".into(), camera: crate::data::moving::CAMERA.into() }];
+    let (frames, pairs) = train::open_sources(cfg, &src)?;
+    let refs: Vec<&dyn crate::data::FrameSource> = frames.iter().map(|f| f.as_ref()).collect();
+    let (size, patch, bs) = (cfg.model.image_size, cfg.model.patch_size, cfg.train.batch_size);
+    let mut vs = VarStore::default();
+    let model = Lam::new(&mut vs, &cfg.model, 0, &device)?;
+    let mut opt = AdamW::new(&cfg.train);
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let batch: Vec<_> = (0..bs).map(|i| pairs[i * 7 % pairs.len()]).collect();
+    let (x0, x1, _) = train::load_batch(&refs, &batch, size, patch, &device)?;
+    let mut times = Vec::new();
+    for i in 0..=iterations {
+        let t0 = Instant::now();
+        let o = model.forward(&x0, &x1, &mut Ctx { train: true, rng: &mut rng })?;
+        let loss = (&o.pred - &x1)?.sqr()?.mean_all()?;
+        let grads = loss.backward()?;
+        let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
+        opt.step(&vs, &grads, cfg.train.lr, scale)?;
+        model.vq.record(&o.codes)?;
+        if i > 0 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    let (train_median, _) = stats(&mut times);
+    let label: Vec<_> = (0..label_batch).map(|i| pairs[i * 5 % pairs.len()]).collect();
+    let mut times = Vec::new();
+    for i in 0..=iterations {
+        let t0 = Instant::now();
+        let (x0, x1, _) = train::load_batch(&refs, &label, size, patch, &device)?;
+        model.codes(&x0, &x1, &mut rng)?;
+        if i > 0 {
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    let (label_median, _) = stats(&mut times);
+    Ok(LamBenchReport {
+        preset: cfg.preset.clone(),
+        parameters: vs.num_elements(),
+        image_size: size,
+        batch_size: bs,
+        iterations,
+        threads: candle_core::utils::get_num_threads(),
+        train_steps_per_s: 1.0 / train_median,
+        train_samples_per_s: bs as f64 / train_median,
+        label_frames_per_s: label_batch as f64 / label_median,
+        label_batch,
+    })
+}

@@ -281,7 +281,7 @@ impl Config {
     }
 }
 
-fn merge(base: &mut toml::Value, over: toml::Value) {
+pub(crate) fn merge(base: &mut toml::Value, over: toml::Value) {
     match (base, over) {
         (toml::Value::Table(b), toml::Value::Table(o)) => {
             for (k, v) in o {
@@ -309,7 +309,7 @@ const OPTIONAL_KEYS: [&str; 7] = [
 ];
 
 /// `model.d_model=128`: the value is parsed as TOML (numbers, booleans, arrays) or taken as a string.
-fn apply_override(value: &mut toml::Value, spec: &str) -> anyhow::Result<()> {
+pub(crate) fn apply_override(value: &mut toml::Value, spec: &str) -> anyhow::Result<()> {
     let (path, raw) = spec.split_once('=').with_context(|| format!("override '{spec}' is not KEY=VALUE"))?;
     let parsed: toml::Value = toml::from_str::<toml::Table>(&format!("v = {raw}"))
         .ok()

@@ -57,6 +57,80 @@ enum Command {
     /// The paper's analyses (Fig. 5-6, Prop. 1) as PNG plots plus JSON/CSV numbers.
     #[command(subcommand)]
     Analyze(AnalyzeCmd),
+    /// The latent action model (paper §2.3, App. B): train, label a dataset, inspect.
+    #[command(subcommand)]
+    Lam(LamCmd),
+}
+
+#[derive(Subcommand)]
+enum LamCmd {
+    /// Train a LAM on frame pairs (o_t, o_t+T) of one camera of one or more datasets.
+    Train(LamTrainArgs),
+    /// Label every frame of a dataset with its latent action (int64 `latent_action`) plus a histogram.
+    Label {
+        #[arg(long)]
+        checkpoint: PathBuf,
+        #[arg(long)]
+        dataset: String,
+        #[arg(long)]
+        camera: String,
+        /// New folder for the labelled copy (never overwritten).
+        #[arg(long)]
+        out: PathBuf,
+        /// Pairs per encoder batch.
+        #[arg(long, default_value_t = 64)]
+        batch_size: usize,
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// PNGs: o_t / predicted / true o_t+T, one frame decoded with several codes, codebook usage.
+    Inspect {
+        #[arg(long)]
+        checkpoint: PathBuf,
+        #[arg(long)]
+        dataset: String,
+        /// Default: the camera of the checkpoint's first training dataset.
+        #[arg(long)]
+        camera: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Rows of predictions.png.
+        #[arg(long, default_value_t = 8)]
+        examples: usize,
+        /// Pairs the usage histogram and MSE are computed on.
+        #[arg(long, default_value_t = 2048)]
+        pairs: usize,
+    },
+}
+
+#[derive(Args)]
+struct LamTrainArgs {
+    /// Dataset(s) to mix: repeat or give a comma list (e.g. synthetic:moving).
+    #[arg(long, value_delimiter = ',')]
+    dataset: Vec<String>,
+    /// Camera key: one for every dataset, or one per dataset in the same order.
+    #[arg(long, value_delimiter = ',')]
+    camera: Vec<String>,
+    #[arg(long, default_value = "tiny")]
+    preset: String,
+    /// A TOML file merged over the preset.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// `key.path=value` overrides (e.g. --set model.image_size=32).
+    #[arg(long = "set")]
+    overrides: Vec<String>,
+    #[arg(long)]
+    steps: Option<usize>,
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Run folder (metrics.jsonl, checkpoint/).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Continue the run in this folder from its last checkpoint.
+    #[arg(long)]
+    resume: Option<PathBuf>,
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -184,6 +258,23 @@ enum BenchCmd {
     Train(BenchArgs),
     /// ms per chunk at batch 1: encoder once + 10 Euler steps.
     Infer(BenchArgs),
+    /// LAM training steps/s and labelling frames/s on synthetic:moving at the preset's shapes.
+    Lam {
+        #[arg(long, default_value = "tiny")]
+        preset: String,
+        #[arg(long, default_value_t = 3)]
+        iterations: usize,
+        /// Training batch size (default: the preset's).
+        #[arg(long)]
+        batch_size: Option<usize>,
+        /// Pairs per labelling batch.
+        #[arg(long, default_value_t = 64)]
+        label_batch: usize,
+        #[arg(long = "set")]
+        overrides: Vec<String>,
+        #[arg(long)]
+        json: bool,
+    },
     /// ms per image of the ResNet18 backbone alone (batch 1, eval mode, random weights).
     Resnet {
         /// Input sizes (multiples of 32).
@@ -260,6 +351,23 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Bench(BenchCmd::Lam { preset, iterations, batch_size, label_batch, mut overrides, json }) => {
+            if let Some(b) = batch_size {
+                overrides.push(format!("train.batch_size={b}"));
+            }
+            let cfg = lafm::lam::LamConfig::resolve(&preset, None, &overrides)?;
+            let r = lafm::bench::lam(&cfg, iterations, label_batch)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "bench lam preset={} params={} image={} batch={} threads={}: {:.3} train steps/s ({:.1} samples/s), {:.1} labelling frames/s (batch {}; median of {})",
+                    r.preset, r.parameters, r.image_size, r.batch_size, r.threads, r.train_steps_per_s, r.train_samples_per_s, r.label_frames_per_s, r.label_batch, r.iterations
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Lam(cmd) => lam(cmd),
         Command::Bench(BenchCmd::Train(args)) => bench_policy(&args, true),
         Command::Bench(BenchCmd::Infer(args)) => bench_policy(&args, false),
         Command::Text(TextCmd::Embed { model, pooling, normalize, texts, json }) => {
@@ -319,6 +427,89 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             quickstart(&out, steps)
         }
     }
+}
+
+/// `lafm lam train|label|inspect`.
+fn lam(cmd: LamCmd) -> anyhow::Result<ExitCode> {
+    match cmd {
+        LamCmd::Train(args) => {
+            install_interrupt_handler()?;
+            let (cfg, sources, out, resume) = lam_train_config(&args)?;
+            let opts = RunOptions { out: out.clone(), resume, show_progress: !args.quiet, interrupt: &INTERRUPT };
+            match lafm::lam::train::run(&cfg, &sources, &opts)? {
+                Outcome::Finished { step } => {
+                    eprintln!("finished {step} steps; checkpoint in {}", out.join("checkpoint").display());
+                    Ok(ExitCode::SUCCESS)
+                }
+                Outcome::Interrupted { step } => {
+                    eprintln!("interrupted at step {step}; resume with: lafm lam train --resume {}", out.display());
+                    Ok(ExitCode::from(130))
+                }
+            }
+        }
+        LamCmd::Label { checkpoint, dataset, camera, out, batch_size, quiet } => {
+            let f = lafm::lam::label::run(&checkpoint, &dataset, &camera, &out, batch_size, !quiet)?;
+            let used = f.histogram.iter().filter(|&&n| n > 0).count();
+            println!("labelled {} frames of {dataset} ({camera}, T = {} frames) with {used}/{} codes", f.latent_action.len(), f.pair_offset, f.num_codes);
+            println!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        LamCmd::Inspect { checkpoint, dataset, camera, out, examples, pairs } => {
+            anyhow::ensure!(examples > 0 && pairs > 0, "--examples and --pairs must be >= 1");
+            let r = lafm::lam::inspect::run(&checkpoint, &dataset, camera.as_deref(), &out, examples, pairs)?;
+            println!(
+                "{} pairs: MSE {:.5} (copy-last-frame {:.5}), codebook usage {:.3}, perplexity {:.2}",
+                r.pairs, r.mse, r.copy_mse, r.codebook_usage, r.perplexity
+            );
+            println!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+/// The configuration, sources, run folder and resume flag for `lafm lam train`.
+fn lam_train_config(args: &LamTrainArgs) -> anyhow::Result<(lafm::lam::LamConfig, Vec<lafm::lam::Source>, PathBuf, bool)> {
+    if let Some(dir) = &args.resume {
+        if let Some(out) = &args.out {
+            if out != dir {
+                bail!("--out {} differs from --resume {}: a resumed run continues in its own folder", out.display(), dir.display());
+            }
+        }
+        let meta = lafm::lam::read_meta(&checkpoint::locate(dir)?)?;
+        let mut cfg = meta.config;
+        anyhow::ensure!(
+            args.dataset.is_empty() && args.camera.is_empty() && args.config.is_none() && args.overrides.is_empty() && args.seed.is_none(),
+            "--dataset, --camera, --config, --set and --seed cannot change when resuming (the checkpoint fixes them)"
+        );
+        if let Some(s) = args.steps {
+            cfg.train.steps = s;
+            cfg.validate()?;
+        }
+        return Ok((cfg, meta.sources, dir.clone(), true));
+    }
+    anyhow::ensure!(!args.dataset.is_empty(), "--dataset is required (repeat it to mix datasets)");
+    anyhow::ensure!(
+        args.camera.len() == 1 || args.camera.len() == args.dataset.len(),
+        "--camera: give one camera key for all datasets or one per dataset ({} datasets, {} cameras)",
+        args.dataset.len(),
+        args.camera.len()
+    );
+    let sources = args
+        .dataset
+        .iter()
+        .enumerate()
+        .map(|(i, d)| lafm::lam::Source { dataset: d.clone(), camera: args.camera[if args.camera.len() == 1 { 0 } else { i }].clone() })
+        .collect();
+    let mut overrides = args.overrides.clone();
+    if let Some(s) = args.steps {
+        overrides.push(format!("train.steps={s}"));
+    }
+    if let Some(s) = args.seed {
+        overrides.push(format!("train.seed={s}"));
+    }
+    let cfg = lafm::lam::LamConfig::resolve(&args.preset, args.config.as_deref(), &overrides)?;
+    let out = args.out.clone().context("--out DIR is required (or --resume DIR)")?;
+    Ok((cfg, sources, out, false))
 }
 
 /// `lafm bench train|infer`.

@@ -3,6 +3,7 @@
 //! A [`Sample`] is one observation o_t with its action chunk A_t = a_t..a_{t+H-1} (paper §2.1),
 //! the `action_is_pad` mask for steps clamped at the episode end, and the latent-action label.
 
+pub mod moving;
 pub mod normalize;
 pub mod synthetic;
 

@@ -57,7 +57,7 @@ fn sync_dir(dir: &Path) -> anyhow::Result<()> {
 }
 
 /// Writes `run/checkpoint` atomically: the previous one stays intact until the new one is complete.
-pub fn save(run: &Path, meta: &Meta, vs: &VarStore, opt: &super::optim::AdamW, state: &State) -> anyhow::Result<PathBuf> {
+pub fn save(run: &Path, meta: &impl Serialize, vs: &VarStore, opt: &super::optim::AdamW, state: &State) -> anyhow::Result<PathBuf> {
     let tmp = run.join(TEMP);
     if tmp.exists() {
         fs::remove_dir_all(&tmp)?;
@@ -99,12 +99,20 @@ pub fn locate(path: &Path) -> anyhow::Result<PathBuf> {
 pub fn read_meta(dir: &Path) -> anyhow::Result<Meta> {
     let path = dir.join("config.json");
     let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    check_kind(&path, &text, KIND, "a policy")?;
     let meta: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a lafm policy config", path.display()))?;
-    if meta.kind != KIND {
-        bail!("{}: checkpoint kind '{}' is not a policy ({KIND})", path.display(), meta.kind);
-    }
     meta.config.validate().with_context(|| format!("{}", path.display()))?;
     Ok(meta)
+}
+
+/// Fails unless the `kind` field of the `config.json` text at `path` is `want` (what: "a policy").
+pub fn check_kind(path: &Path, text: &str, want: &str, what: &str) -> anyhow::Result<()> {
+    let value: serde_json::Value = serde_json::from_str(text).with_context(|| format!("{}: not JSON", path.display()))?;
+    match value.get("kind").and_then(|k| k.as_str()) {
+        Some(k) if k == want => Ok(()),
+        Some(k) => bail!("{}: checkpoint kind '{k}' is not {what} ({want})", path.display()),
+        None => bail!("{}: no checkpoint kind (expected '{want}')", path.display()),
+    }
 }
 
 pub fn read_state(dir: &Path) -> anyhow::Result<State> {

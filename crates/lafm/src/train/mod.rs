@@ -91,7 +91,8 @@ pub struct RunOptions<'a> {
     pub interrupt: &'a AtomicBool,
 }
 
-fn trim_metrics(path: &Path, upto: usize) -> anyhow::Result<()> {
+/// Drops the lines of `metrics.jsonl` after step `upto` (a resumed run rewrites them).
+pub fn trim_metrics(path: &Path, upto: usize) -> anyhow::Result<()> {
     if !path.exists() {
         return Ok(());
     }
