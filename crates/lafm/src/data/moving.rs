@@ -1,5 +1,5 @@
-//! `synthetic:moving`: procedural video for the LAM (paper §2.3): per episode one square moves with
-//! one of [`CLASSES`] motions (direction and speed) past a static distractor square. The true motion
+//! `synthetic:moving`: procedural video for the LAM (paper §2.3): per episode one coloured square
+//! moves with one of [`CLASSES`] motions (direction and speed) past a static grey distractor square. The true motion
 //! class of every frame is known, so tests can measure what the LAM's codes carry. Every frame is a
 //! pure function of (seed, index), rendered at any size.
 
@@ -62,8 +62,9 @@ impl Moving {
             let (lo, hi) = (HALF + (-travel).max(0.0), 1.0 - HALF - travel.max(0.0));
             *s = if hi > lo { rng.random_range(lo..hi) } else { 0.5 };
         }
-        let mut color = || [0, 1, 2].map(|_| rng.random_range(0.4f32..1.0));
-        let (color, distractor_color) = (color(), color());
+        let color = [0, 1, 2].map(|_| rng.random_range(0.4f32..1.0));
+        let grey = rng.random_range(0.25f32..0.4);
+        let distractor_color = [grey; 3];
         let distractor = [rng.random_range(HALF..1.0 - HALF), rng.random_range(HALF..1.0 - HALF)];
         Episode { class, start, color, distractor, distractor_color, background: rng.random_range(0.0f32..0.2) }
     }

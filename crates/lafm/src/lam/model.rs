@@ -152,7 +152,9 @@ impl Lam {
         let dec_layers =
             (0..c.dec_layers).map(|i| EncoderLayer::new(&mut dc.pp(format!("layers.{i}")), d, c.ff_dim, c.heads, c.dropout)).collect::<Result<_>>()?;
         let dec_norm = LayerNorm::new(&mut dc.pp("norm"), d, 1e-5)?;
-        let head = Linear::new(&mut dc.pp("head"), d, pix, Init::Default)?;
+        // Small initial output: the prediction starts near the copy of o_t.
+        let mut hb = dc.pp("head");
+        let head = Linear { weight: hb.normal("weight", &[pix, d], 0.01 / (d as f64).sqrt())?, bias: Some(hb.constant("bias", &[pix], 0.0)?) };
         let codebook_var = vs.get("vq.codebook").expect("just registered").clone();
         Ok(Self {
             cfg: c.clone(), enc_patch, enc_pos, enc_time, blocks, enc_norm, to_latent, vq, codebook_var,
