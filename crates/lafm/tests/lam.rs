@@ -228,6 +228,16 @@ fn interrupted_then_resumed_equals_uninterrupted() {
 }
 
 #[test]
+fn divergence_stops_with_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = small(&["train.lr=1e12", "train.grad_clip=0", "train.warmup_steps=0", "train.steps=100", "train.checkpoint_every=1"]);
+    let never = AtomicBool::new(false);
+    let err = lam::train::run(&cfg, &sources(), &opts(tmp.path(), false, &never)).unwrap_err();
+    assert!(format!("{err:#}").contains("LAM training diverged at step"), "{err:#}");
+    assert!(lam::load(tmp.path(), &Device::Cpu).is_ok(), "the last good checkpoint stays loadable");
+}
+
+#[test]
 fn labelling_is_deterministic_and_complete() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");

@@ -206,7 +206,7 @@ impl Window {
         self.steps += 1;
         self.mse += mse as f64;
         self.copy += copy as f64;
-        self.grad_norm = grad_norm;
+        self.grad_norm += grad_norm;
         for &k in codes {
             self.counts[k as usize] += 1;
         }
@@ -222,7 +222,7 @@ impl Window {
             codebook_usage,
             perplexity,
             replaced: self.replaced,
-            grad_norm: self.grad_norm,
+            grad_norm: self.grad_norm / n,
             lr,
             samples_per_s: (self.steps * bs) as f64 / self.start.elapsed().as_secs_f64(),
         }
