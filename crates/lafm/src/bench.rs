@@ -138,3 +138,86 @@ fn report(what: &str, cfg: &Config, vs: &VarStore, bs: usize, iterations: usize,
         phases_s: None,
     }
 }
+
+/// `lafm bench serve`: round-trip latency over loopback through the websocket server vs the same
+/// request answered in-process (`Model::act` on the decoded request); the difference is the protocol's cost.
+#[derive(Serialize)]
+pub struct ServeReport {
+    pub preset: String,
+    pub method: crate::config::Method,
+    pub iterations: usize,
+    pub request_bytes: usize,
+    pub image_size: usize,
+    pub in_process_p50_ms: f64,
+    pub in_process_p99_ms: f64,
+    pub round_trip_p50_ms: f64,
+    pub round_trip_p99_ms: f64,
+    /// round_trip_p50 - in_process_p50.
+    pub overhead_p50_ms: f64,
+    pub threads: usize,
+}
+
+fn percentile(sorted: &[f64], q: f64) -> f64 {
+    sorted[((sorted.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Alternates one in-process and one round-trip call per iteration so both see the same load.
+pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> anyhow::Result<ServeReport> {
+    use crate::serve::{Mapping, Model, RawImage, ServeConfig, ServerOptions, client, protocol};
+    use std::sync::Arc;
+    anyhow::ensure!(iterations >= 2, "--iterations must be >= 2");
+    let (_vs, policy, batch) = setup(cfg, 1)?;
+    let spec = policy.spec.clone();
+    let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon)?;
+    let table = text::embed_tasks(text::build(&cfg.model.text)?.as_ref(), &spec.tasks, cfg.model.text.cache.as_deref(), &Device::Cpu)?;
+    drop(batch);
+    let sample = ds.get(0)?;
+    let size = request_size.unwrap_or(spec.image_size);
+    let s = spec.image_size;
+    let images: Vec<RawImage> = sample.images.iter().map(|chw| {
+        let data = (0..size * size).flat_map(|p| {
+            let (y, x) = (p / size * s / size, p % size * s / size);
+            (0..3).map(move |c| (chw[c * s * s + y * s + x] * 255.0).round().clamp(0.0, 255.0) as u8)
+        }).collect();
+        RawImage { height: size, width: size, data }
+    }).collect();
+    let serve_cfg = ServeConfig::preset(Mapping::Dataset, &spec)?;
+    let model = Arc::new(Model::new(policy, &table, &cfg.model.text, serve_cfg, 10)?);
+    let request = model.request(&images, &sample.state, &spec.tasks[0]);
+    let bytes = protocol::pack(&request);
+    let decoded = protocol::parse_request(&bytes, &model.serve, model.spec())?;
+    let opts = ServerOptions { api_key: None, max_message_bytes: 64 << 20, workers: 1, seed: 0, verbose: false };
+    let addr = crate::serve::spawn("127.0.0.1:0", model.clone(), opts)?;
+    let mut c = client::Client::connect(&format!("ws://{addr}"))?;
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    for _ in 0..3 {
+        c.infer(&request)?;
+        model.act(&decoded, &mut rng)?;
+    }
+    let (mut local, mut remote) = (Vec::new(), Vec::new());
+    for _ in 0..iterations {
+        let t0 = Instant::now();
+        model.act(&decoded, &mut rng)?;
+        local.push(t0.elapsed().as_secs_f64() * 1e3);
+        let t0 = Instant::now();
+        let reply = c.infer(&request)?;
+        client::actions(&reply)?;
+        remote.push(t0.elapsed().as_secs_f64() * 1e3);
+    }
+    local.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    remote.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let (l50, r50) = (percentile(&local, 0.5), percentile(&remote, 0.5));
+    Ok(ServeReport {
+        preset: cfg.preset.clone(),
+        method: cfg.method,
+        iterations,
+        request_bytes: bytes.len(),
+        image_size: size,
+        in_process_p50_ms: l50,
+        in_process_p99_ms: percentile(&local, 0.99),
+        round_trip_p50_ms: r50,
+        round_trip_p99_ms: percentile(&remote, 0.99),
+        overhead_p50_ms: r50 - l50,
+        threads: candle_core::utils::get_num_threads(),
+    })
+}

@@ -9,6 +9,7 @@ pub mod data;
 pub mod eval;
 pub mod nn;
 pub mod policy;
+pub mod serve;
 pub mod text;
 pub mod train;
 pub mod viz;

@@ -57,6 +57,42 @@ enum Command {
     /// The paper's analyses (Fig. 5-6, Prop. 1) as PNG plots plus JSON/CSV numbers.
     #[command(subcommand)]
     Analyze(AnalyzeCmd),
+    /// Serve a checkpoint over the openpi websocket protocol (openpi-client drives it unchanged).
+    Serve(ServeArgs),
+}
+
+#[derive(Args)]
+struct ServeArgs {
+    #[arg(long)]
+    checkpoint: PathBuf,
+    #[arg(long, default_value_t = 8000)]
+    port: u16,
+    #[arg(long, default_value = "127.0.0.1")]
+    host: String,
+    /// Require `Authorization: Api-Key <K>` from clients.
+    #[arg(long)]
+    api_key: Option<String>,
+    /// Observation mapping (TOML: cameras, state_key, prompt_key, rotate_180, resize); default
+    /// `<checkpoint>/serve.toml` when present, else --mapping.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// Built-in request keys when there is no config file.
+    #[arg(long, value_enum, default_value = "dataset")]
+    mapping: lafm::serve::Mapping,
+    /// Euler denoising steps per chunk.
+    #[arg(long, default_value_t = 10)]
+    steps: usize,
+    /// Requests sampled at once.
+    #[arg(long, default_value_t = 1)]
+    workers: usize,
+    /// Largest request accepted, in MiB.
+    #[arg(long, default_value_t = 64)]
+    max_message_mb: usize,
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// No per-connection log lines.
+    #[arg(long)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -184,6 +220,22 @@ enum BenchCmd {
     Train(BenchArgs),
     /// ms per chunk at batch 1: encoder once + 10 Euler steps.
     Infer(BenchArgs),
+    /// Round-trip p50/p99 latency through `lafm serve` over loopback vs the same request in-process.
+    Serve {
+        #[arg(long, default_value = "tiny")]
+        preset: String,
+        #[arg(long, value_enum, default_value = "lafm")]
+        method: Method,
+        #[arg(long, default_value_t = 200)]
+        iterations: usize,
+        /// Side of the square images sent (default: the model's; others are resized by the server).
+        #[arg(long)]
+        request_size: Option<usize>,
+        #[arg(long = "set")]
+        overrides: Vec<String>,
+        #[arg(long)]
+        json: bool,
+    },
     /// ms per image of the ResNet18 backbone alone (batch 1, eval mode, random weights).
     Resnet {
         /// Input sizes (multiples of 32).
@@ -260,6 +312,21 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             }
             Ok(ExitCode::SUCCESS)
         }
+        Command::Bench(BenchCmd::Serve { preset, method, iterations, request_size, mut overrides, json }) => {
+            overrides.push(format!("method=\"{}\"", method_name(method)));
+            let cfg = Config::resolve(&preset, None, &overrides)?;
+            let r = lafm::bench::serve(&cfg, iterations, request_size)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "bench serve preset={} method={:?} threads={} request {} bytes ({}x{} images), {} iterations:\n  in-process  p50 {:.3} ms  p99 {:.3} ms\n  round trip  p50 {:.3} ms  p99 {:.3} ms\n  protocol overhead at p50: {:.3} ms",
+                    r.preset, r.method, r.threads, r.request_bytes, r.image_size, r.image_size, r.iterations,
+                    r.in_process_p50_ms, r.in_process_p99_ms, r.round_trip_p50_ms, r.round_trip_p99_ms, r.overhead_p50_ms
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Bench(BenchCmd::Train(args)) => bench_policy(&args, true),
         Command::Bench(BenchCmd::Infer(args)) => bench_policy(&args, false),
         Command::Text(TextCmd::Embed { model, pooling, normalize, texts, json }) => {
@@ -312,6 +379,24 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             };
             println!("wrote {}", out.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Serve(a) => {
+            let model = lafm::serve::Model::load(&a.checkpoint, a.config.as_deref(), a.mapping, a.steps)?;
+            let opts = lafm::serve::ServerOptions {
+                api_key: a.api_key,
+                max_message_bytes: a.max_message_mb << 20,
+                workers: a.workers,
+                seed: a.seed,
+                verbose: !a.quiet,
+            };
+            let rt = tokio::runtime::Builder::new_multi_thread().enable_all().build()?;
+            rt.block_on(async {
+                let addr = format!("{}:{}", a.host, a.port);
+                let listener = tokio::net::TcpListener::bind(&addr).await.with_context(|| format!("binding {addr}"))?;
+                eprintln!("serving {} on ws://{} (GET /healthz)", a.checkpoint.display(), listener.local_addr()?);
+                lafm::serve::serve(listener, std::sync::Arc::new(model), opts).await
+            })?;
             Ok(ExitCode::SUCCESS)
         }
         Command::Quickstart { out, steps } => {

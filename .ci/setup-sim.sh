@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# The openpi client venv tests/serve.rs drives `lafm serve` with (.venv-sim, gitignored);
+# idempotent; prints its python.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+venv=$root/.venv-sim
+if ! "$venv/bin/python" -c 'import openpi_client, msgpack, numpy' 2>/dev/null; then
+  [ -x "$venv/bin/python" ] || python3 -m venv "$venv" >&2
+  "$venv/bin/pip" install -q -r "$root/sim/requirements-client.txt" >&2
+fi
+echo "$venv/bin/python"

@@ -1,0 +1,269 @@
+//! `lafm serve`: a trained policy behind the openpi websocket protocol (SPEC §4), so robot and
+//! simulator clients built on PyPI `openpi-client` drive it unchanged. [`ServeConfig`] maps request
+//! keys to the checkpoint's cameras, state and prompt; [`Model::act`] normalises the inputs with the
+//! training statistics, samples one chunk (encoder once + Euler steps, paper §2.2) and un-normalises it.
+
+pub mod client;
+pub mod protocol;
+mod server;
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+use std::sync::{Mutex, mpsc};
+
+use anyhow::{Context, bail, ensure};
+use candle_core::{Device, Tensor};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+pub use protocol::{RawImage, Request};
+pub use server::{ServerOptions, serve, spawn};
+
+use crate::data::{DatasetSpec, Observation};
+use crate::nn::randn;
+use crate::policy::Policy;
+use crate::text::{self, TextConfig};
+use crate::train::checkpoint;
+
+/// Which request keys carry which inputs, and the image transforms applied before the model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ServeConfig {
+    /// Request key → camera feature of the checkpoint (e.g. `"observation/image" = "observation.images.top"`).
+    pub cameras: BTreeMap<String, String>,
+    pub state_key: String,
+    pub prompt_key: String,
+    /// Rotate every image by 180 degrees (both axes flipped) before resizing.
+    #[serde(default)]
+    pub rotate_180: bool,
+    /// Resize images of any size to the model's `image_size` (bilinear); false: other sizes are an error.
+    #[serde(default = "yes")]
+    pub resize: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+/// Built-in request-key layouts.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Mapping {
+    /// Request keys are the dataset's feature names (`observation.images.*`, `observation.state`), prompt `prompt`.
+    Dataset,
+    /// openpi's LIBERO client: `observation/image`, `observation/wrist_image` (cameras 1 and 2), `observation/state`, `prompt`.
+    Libero,
+}
+
+impl ServeConfig {
+    pub fn preset(mapping: Mapping, spec: &DatasetSpec) -> anyhow::Result<Self> {
+        let (cameras, state_key) = match mapping {
+            Mapping::Dataset => (spec.cameras.iter().map(|c| (c.clone(), c.clone())).collect(), "observation.state"),
+            Mapping::Libero => {
+                ensure!(spec.cameras.len() <= 2, "--mapping libero has two cameras, the checkpoint has {}", spec.cameras.len());
+                let keys = ["observation/image", "observation/wrist_image"];
+                (keys.iter().zip(&spec.cameras).map(|(k, c)| (k.to_string(), c.clone())).collect(), "observation/state")
+            }
+        };
+        Ok(Self { cameras, state_key: state_key.into(), prompt_key: "prompt".into(), rotate_180: false, resize: true })
+    }
+
+    /// Reads a TOML file with the fields of [`ServeConfig`].
+    pub fn read(path: &Path) -> anyhow::Result<Self> {
+        let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+        toml::from_str(&text).with_context(|| format!("{}: not a serve config", path.display()))
+    }
+
+    /// Every checkpoint camera is fed by exactly one request key.
+    pub fn validate(&self, spec: &DatasetSpec) -> anyhow::Result<()> {
+        for (key, feature) in &self.cameras {
+            ensure!(spec.cameras.contains(feature), "serve config: cameras.\"{key}\" = \"{feature}\" is not a camera of the checkpoint ({})", spec.cameras.join(", "));
+        }
+        for feature in &spec.cameras {
+            let n = self.cameras.values().filter(|f| *f == feature).count();
+            ensure!(n == 1, "serve config: camera '{feature}' is fed by {n} request keys (needs exactly one)");
+        }
+        for key in [&self.state_key, &self.prompt_key] {
+            ensure!(!self.cameras.contains_key(key), "serve config: '{key}' is both a camera and the state/prompt key");
+        }
+        ensure!(self.state_key != self.prompt_key, "serve config: state_key and prompt_key are both '{}'", self.state_key);
+        Ok(())
+    }
+
+    /// The request key feeding camera `feature` (present after [`ServeConfig::validate`]).
+    pub fn request_key(&self, feature: &str) -> &str {
+        self.cameras.iter().find(|(_, f)| *f == feature).map(|(k, _)| k.as_str()).expect("validated serve config")
+    }
+}
+
+type EmbedJob = (String, mpsc::Sender<anyhow::Result<Vec<f32>>>);
+
+/// Task embeddings: the checkpoint's table for training tasks, the frozen text encoder (on its own
+/// thread, embedded once and cached) for new prompts.
+struct Prompts {
+    known: Mutex<HashMap<String, Vec<f32>>>,
+    encoder: mpsc::Sender<EmbedJob>,
+}
+
+impl Prompts {
+    fn new(tasks: &[String], table: &Tensor, cfg: &TextConfig) -> anyhow::Result<Self> {
+        let rows = table.to_vec2::<f32>()?;
+        let known = tasks.iter().cloned().zip(rows).collect();
+        let (tx, rx) = mpsc::channel::<EmbedJob>();
+        let (ready_tx, ready_rx) = mpsc::channel();
+        let cfg = cfg.clone();
+        std::thread::Builder::new().name("lafm-text".into()).spawn(move || {
+            let enc = match text::build(&cfg) {
+                Ok(e) => {
+                    let _ = ready_tx.send(Ok(()));
+                    e
+                }
+                Err(e) => {
+                    let _ = ready_tx.send(Err(e));
+                    return;
+                }
+            };
+            for (t, reply) in rx {
+                let _ = reply.send(enc.embed(std::slice::from_ref(&t)).map(|mut v| v.remove(0)));
+            }
+        })?;
+        ready_rx.recv().context("text encoder thread died")?.context("loading the text encoder for new prompts")?;
+        Ok(Self { known: Mutex::new(known), encoder: tx })
+    }
+
+    fn embedding(&self, prompt: &str) -> anyhow::Result<Vec<f32>> {
+        if let Some(e) = self.known.lock().unwrap().get(prompt) {
+            return Ok(e.clone());
+        }
+        let (tx, rx) = mpsc::channel();
+        self.encoder.send((prompt.to_string(), tx)).ok().context("text encoder thread stopped")?;
+        let e = rx.recv().context("text encoder thread stopped")?.with_context(|| format!("embedding prompt '{prompt}'"))?;
+        self.known.lock().unwrap().insert(prompt.to_string(), e.clone());
+        Ok(e)
+    }
+}
+
+/// A policy ready to answer requests; shared by all connections.
+pub struct Model {
+    pub policy: Policy,
+    pub serve: ServeConfig,
+    /// Euler denoising steps per chunk.
+    pub steps: usize,
+    prompts: Prompts,
+}
+
+impl Model {
+    pub fn new(policy: Policy, text_table: &Tensor, text: &TextConfig, serve: ServeConfig, steps: usize) -> anyhow::Result<Self> {
+        ensure!(steps > 0, "--steps must be >= 1");
+        serve.validate(&policy.spec)?;
+        let prompts = Prompts::new(&policy.spec.tasks, text_table, text)?;
+        Ok(Self { policy, serve, steps, prompts })
+    }
+
+    /// A checkpoint with `config` (a file), else `<checkpoint>/serve.toml` when present, else `mapping`.
+    pub fn load(path: &Path, config: Option<&Path>, mapping: Mapping, steps: usize) -> anyhow::Result<Self> {
+        let loaded = checkpoint::load_policy(path, &Device::Cpu)?;
+        let beside = loaded.dir.join("serve.toml");
+        let serve = match config {
+            Some(file) => ServeConfig::read(file)?,
+            None if beside.is_file() => ServeConfig::read(&beside)?,
+            None => ServeConfig::preset(mapping, &loaded.meta.spec)?,
+        };
+        Self::new(loaded.policy, &loaded.text_table, &loaded.meta.config.model.text, serve, steps)
+    }
+
+    pub fn spec(&self) -> &DatasetSpec {
+        &self.policy.spec
+    }
+
+    /// The metadata map sent on connect.
+    pub fn metadata(&self) -> rmpv::Value {
+        use rmpv::Value;
+        let spec = self.spec();
+        let strs = |v: &[String]| Value::Array(v.iter().map(|s| Value::from(s.as_str())).collect());
+        let keys: Vec<String> = spec.cameras.iter().map(|c| self.serve.request_key(c).to_string()).collect();
+        protocol::str_map(vec![
+            ("server", Value::from("lafm")),
+            ("version", Value::from(env!("CARGO_PKG_VERSION"))),
+            ("method", Value::from(serde_json::to_value(self.policy.method).unwrap().as_str().unwrap_or("?"))),
+            ("action_horizon", Value::from(spec.horizon as u64)),
+            ("action_dim", Value::from(spec.action_dim as u64)),
+            ("state_dim", Value::from(spec.state_dim as u64)),
+            ("image_size", Value::from(spec.image_size as u64)),
+            ("image_keys", strs(&keys)),
+            ("camera_features", strs(&spec.cameras)),
+            ("state_key", Value::from(self.serve.state_key.as_str())),
+            ("prompt_key", Value::from(self.serve.prompt_key.as_str())),
+            ("rotate_180", Value::Boolean(self.serve.rotate_180)),
+            ("tasks", strs(&spec.tasks)),
+            ("denoising_steps", Value::from(self.steps as u64)),
+            ("normalized", Value::Boolean(spec.norm.is_some())),
+        ])
+    }
+
+    /// HWC uint8 → optional 180° rotation → bilinear resize to `image_size` → CHW f32 in [0, 1].
+    fn image(&self, im: &RawImage) -> anyhow::Result<Vec<f32>> {
+        let s = self.spec().image_size;
+        let mut data = im.data.clone();
+        if self.serve.rotate_180 {
+            let rev: Vec<u8> = data.chunks_exact(3).rev().flatten().copied().collect();
+            data = rev;
+        }
+        if (im.height, im.width) != (s, s) {
+            if !self.serve.resize {
+                bail!("image is {}x{}, the model takes {s}x{s} and the serve config has resize = false", im.height, im.width);
+            }
+            let buf = image::RgbImage::from_raw(im.width as u32, im.height as u32, data).context("image buffer size")?;
+            data = image::imageops::resize(&buf, s as u32, s as u32, image::imageops::FilterType::Triangle).into_raw();
+        }
+        let plane = s * s;
+        let mut chw = vec![0f32; 3 * plane];
+        for (p, px) in data.chunks_exact(3).enumerate() {
+            for c in 0..3 {
+                chw[c * plane + p] = px[c] as f32 / 255.0;
+            }
+        }
+        Ok(chw)
+    }
+
+    /// One action chunk [H * A] in the dataset's units for a decoded request.
+    pub fn act(&self, req: &Request, rng: &mut ChaCha8Rng) -> anyhow::Result<Vec<f32>> {
+        let spec = self.spec();
+        let dev = Device::Cpu;
+        let s = spec.image_size;
+        let images = req.images.iter().map(|im| Ok(Tensor::from_vec(self.image(im)?, (1, 3, s, s), &dev)?)).collect::<anyhow::Result<Vec<_>>>()?;
+        let mut state = req.state.clone();
+        if let Some(n) = &spec.norm {
+            n.state.normalize(n.mode, &mut state);
+        }
+        let text = self.prompts.embedding(&req.prompt)?;
+        let dim = text.len();
+        let obs = Observation {
+            images,
+            state: Tensor::from_vec(state, (1, spec.state_dim), &dev)?,
+            text: Tensor::from_vec(text, (1, dim), &dev)?,
+        };
+        let zeta = randn(rng, &[1, spec.horizon, spec.action_dim], &dev)?;
+        let out = self.policy.sample(&obs, &zeta, self.steps, false)?;
+        let mut actions = out.actions.flatten_all()?.to_vec1::<f32>()?;
+        if let Some(n) = &spec.norm {
+            n.action.unnormalize(n.mode, &mut actions);
+        }
+        Ok(actions)
+    }
+
+    /// A request in this server's keys (what a client sends).
+    pub fn request(&self, images: &[RawImage], state: &[f32], prompt: &str) -> rmpv::Value {
+        let mut entries: Vec<(&str, rmpv::Value)> = self.spec().cameras.iter().zip(images)
+            .map(|(c, im)| (self.serve.request_key(c), protocol::ndarray("|u1", &[im.height, im.width, 3], im.data.clone())))
+            .collect();
+        entries.push((&self.serve.state_key, protocol::f32_array(&[state.len()], state)));
+        entries.push((&self.serve.prompt_key, rmpv::Value::from(prompt)));
+        protocol::str_map(entries)
+    }
+
+    /// Decodes one request and answers it.
+    pub fn handle(&self, bytes: &[u8], rng: &mut ChaCha8Rng) -> anyhow::Result<Vec<f32>> {
+        let req = protocol::parse_request(bytes, &self.serve, self.spec())?;
+        self.act(&req, rng)
+    }
+}

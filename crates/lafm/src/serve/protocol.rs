@@ -1,0 +1,201 @@
+//! The openpi websocket wire format (SPEC §4): msgpack maps whose ndarrays are maps with **bin**
+//! keys `__ndarray__`, `data` (raw C-order bytes), `dtype` (numpy dtype string), `shape`.
+
+use anyhow::{Context, bail, ensure};
+use rmpv::Value;
+
+use super::ServeConfig;
+use crate::data::DatasetSpec;
+
+/// One decoded observation: raw images (as sent), state and prompt.
+#[derive(Clone, Debug)]
+pub struct Request {
+    /// Per camera of the checkpoint, in its order.
+    pub images: Vec<RawImage>,
+    pub state: Vec<f32>,
+    pub prompt: String,
+}
+
+/// An HWC uint8 RGB image.
+#[derive(Clone, Debug)]
+pub struct RawImage {
+    pub height: usize,
+    pub width: usize,
+    pub data: Vec<u8>,
+}
+
+/// A numpy array as sent: dtype string, shape and raw bytes.
+pub struct NdArray<'a> {
+    pub dtype: &'a str,
+    pub shape: Vec<usize>,
+    pub data: &'a [u8],
+}
+
+fn key_name(v: &Value) -> Option<&str> {
+    match v {
+        Value::String(s) => s.as_str(),
+        Value::Binary(b) => std::str::from_utf8(b).ok(),
+        _ => None,
+    }
+}
+
+fn lookup<'a>(map: &'a [(Value, Value)], name: &str) -> Option<&'a Value> {
+    map.iter().find(|(k, _)| key_name(k) == Some(name)).map(|(_, v)| v)
+}
+
+/// The array in `v`, or None when `v` is not an ndarray map.
+pub fn as_ndarray(v: &Value) -> anyhow::Result<Option<NdArray<'_>>> {
+    let Value::Map(m) = v else { return Ok(None) };
+    if !matches!(lookup(m, "__ndarray__"), Some(Value::Boolean(true))) {
+        return Ok(None);
+    }
+    let dtype = lookup(m, "dtype").and_then(key_name).context("ndarray without a dtype string")?;
+    let shape = match lookup(m, "shape") {
+        Some(Value::Array(dims)) => dims
+            .iter()
+            .map(|d| d.as_u64().map(|x| x as usize).context("ndarray shape holds a non-integer"))
+            .collect::<anyhow::Result<Vec<_>>>()?,
+        _ => bail!("ndarray without a shape list"),
+    };
+    let data = match lookup(m, "data") {
+        Some(Value::Binary(b)) => b.as_slice(),
+        _ => bail!("ndarray without binary data"),
+    };
+    let item = dtype_size(dtype)?;
+    let want = shape.iter().try_fold(item, |n, &d| n.checked_mul(d)).context("ndarray shape overflows")?;
+    ensure!(data.len() == want, "ndarray {dtype} {shape:?} needs {want} bytes, got {}", data.len());
+    Ok(Some(NdArray { dtype, shape, data }))
+}
+
+fn dtype_size(dtype: &str) -> anyhow::Result<usize> {
+    let (order, kind) = dtype.split_at(dtype.len().min(1));
+    ensure!(matches!(order, "<" | "|" | "="), "dtype '{dtype}': only little-endian arrays are read");
+    Ok(match kind {
+        "u1" | "i1" | "b1" => 1,
+        "u2" | "i2" | "f2" => 2,
+        "u4" | "i4" | "f4" => 4,
+        "u8" | "i8" | "f8" => 8,
+        _ => bail!("dtype '{dtype}' is not a numeric dtype"),
+    })
+}
+
+impl NdArray<'_> {
+    /// The values as f32 (any numeric dtype but float16).
+    pub fn to_f32(&self) -> anyhow::Result<Vec<f32>> {
+        let d = self.data;
+        macro_rules! conv {
+            ($t:ty, $n:expr) => {
+                d.chunks_exact($n).map(|c| <$t>::from_le_bytes(c.try_into().unwrap()) as f32).collect()
+            };
+        }
+        Ok(match &self.dtype[1..] {
+            "u1" | "b1" => d.iter().map(|&x| x as f32).collect(),
+            "i1" => d.iter().map(|&x| x as i8 as f32).collect(),
+            "u2" => conv!(u16, 2),
+            "i2" => conv!(i16, 2),
+            "u4" => conv!(u32, 4),
+            "i4" => conv!(i32, 4),
+            "f4" => conv!(f32, 4),
+            "u8" => conv!(u64, 8),
+            "i8" => conv!(i64, 8),
+            "f8" => conv!(f64, 8),
+            other => bail!("dtype '{other}' cannot be read as float"),
+        })
+    }
+}
+
+/// An ndarray map as the Python client writes it.
+pub fn ndarray(dtype: &str, shape: &[usize], data: Vec<u8>) -> Value {
+    let bin = |s: &str| Value::Binary(s.as_bytes().to_vec());
+    Value::Map(vec![
+        (bin("__ndarray__"), Value::Boolean(true)),
+        (bin("data"), Value::Binary(data)),
+        (bin("dtype"), Value::from(dtype)),
+        (bin("shape"), Value::Array(shape.iter().map(|&d| Value::from(d as u64)).collect())),
+    ])
+}
+
+pub fn f32_array(shape: &[usize], values: &[f32]) -> Value {
+    ndarray("<f4", shape, values.iter().flat_map(|x| x.to_le_bytes()).collect())
+}
+
+pub fn pack(v: &Value) -> Vec<u8> {
+    let mut out = Vec::new();
+    rmpv::encode::write_value(&mut out, v).expect("writing to a Vec cannot fail");
+    out
+}
+
+pub fn unpack(bytes: &[u8]) -> anyhow::Result<Value> {
+    let mut r = bytes;
+    let v = rmpv::decode::read_value(&mut r).context("request is not valid msgpack")?;
+    ensure!(r.is_empty(), "request has {} bytes after its msgpack value", r.len());
+    Ok(v)
+}
+
+/// A map with string keys.
+pub fn str_map(entries: Vec<(&str, Value)>) -> Value {
+    Value::Map(entries.into_iter().map(|(k, v)| (Value::from(k), v)).collect())
+}
+
+/// Decodes an observation per `cfg`: every mapped camera, the state and the prompt must be there.
+pub fn parse_request(bytes: &[u8], cfg: &ServeConfig, spec: &DatasetSpec) -> anyhow::Result<Request> {
+    let v = unpack(bytes)?;
+    let Value::Map(m) = &v else { bail!("request must be a msgpack map of observation keys, got {}", kind(&v)) };
+    let get = |name: &str| {
+        lookup(m, name).with_context(|| {
+            let keys: Vec<&str> = m.iter().filter_map(|(k, _)| key_name(k)).collect();
+            format!("missing key '{name}' (request keys: {})", keys.join(", "))
+        })
+    };
+    let mut images = Vec::with_capacity(spec.cameras.len());
+    for feature in &spec.cameras {
+        let key = cfg.request_key(feature);
+        let a = as_ndarray(get(key)?).with_context(|| format!("'{key}'"))?.with_context(|| format!("'{key}': expected an image ndarray"))?;
+        images.push(image(&a).with_context(|| format!("'{key}'"))?);
+    }
+    let sv = get(&cfg.state_key)?;
+    let state = match as_ndarray(sv).with_context(|| format!("'{}'", cfg.state_key))? {
+        Some(a) => {
+            ensure!(a.shape.len() <= 1 || a.shape.iter().rev().skip(1).all(|&d| d == 1), "'{}': state shape {:?} is not a vector", cfg.state_key, a.shape);
+            a.to_f32()?
+        }
+        None => match sv {
+            Value::Array(xs) => xs.iter().map(|x| x.as_f64().map(|f| f as f32).context("state list holds a non-number")).collect::<anyhow::Result<_>>()?,
+            other => bail!("'{}': expected a state ndarray, got {}", cfg.state_key, kind(other)),
+        },
+    };
+    ensure!(state.len() == spec.state_dim, "'{}': {} state values, the checkpoint expects {}", cfg.state_key, state.len(), spec.state_dim);
+    ensure!(state.iter().all(|x| x.is_finite()), "'{}': state holds NaN or infinity", cfg.state_key);
+    let prompt = match get(&cfg.prompt_key)? {
+        Value::String(s) => s.as_str().context("prompt is not UTF-8")?.to_string(),
+        Value::Binary(b) => String::from_utf8(b.clone()).context("prompt is not UTF-8")?,
+        other => bail!("'{}': expected a prompt string, got {}", cfg.prompt_key, kind(other)),
+    };
+    Ok(Request { images, state, prompt })
+}
+
+fn image(a: &NdArray) -> anyhow::Result<RawImage> {
+    ensure!(a.dtype == "|u1", "images must be uint8 (dtype |u1), got {}", a.dtype);
+    match a.shape[..] {
+        [h, w, 3] if h > 0 && w > 0 => Ok(RawImage { height: h, width: w, data: a.data.to_vec() }),
+        [3, h, w] if h > 0 && w > 0 => {
+            let plane = h * w;
+            let data = (0..plane).flat_map(|p| (0..3).map(move |c| (c, p))).map(|(c, p)| a.data[c * plane + p]).collect();
+            Ok(RawImage { height: h, width: w, data })
+        }
+        _ => bail!("image shape {:?} is neither HWC [H, W, 3] nor CHW [3, H, W]", a.shape),
+    }
+}
+
+fn kind(v: &Value) -> &'static str {
+    match v {
+        Value::Nil => "nil",
+        Value::Boolean(_) => "a boolean",
+        Value::Integer(_) | Value::F32(_) | Value::F64(_) => "a number",
+        Value::String(_) => "a string",
+        Value::Binary(_) => "bytes",
+        Value::Array(_) => "a list",
+        Value::Map(_) => "a map",
+        Value::Ext(..) => "an extension value",
+    }
+}
