@@ -2,6 +2,7 @@
 
 use std::time::Instant;
 
+use anyhow::Context;
 use candle_core::Device;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -35,7 +36,7 @@ pub struct BenchReport {
 
 fn setup(cfg: &Config, batch: usize) -> anyhow::Result<(VarStore, Policy, Batch)> {
     let device = Device::Cpu;
-    let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon)?;
+    let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?;
     let spec = ds.spec().clone();
     let table = text::embed_tasks(text::build(&cfg.model.text)?.as_ref(), &spec.tasks, cfg.model.text.cache.as_deref(), &device)?;
     let samples = (0..batch).map(|i| ds.get(i % ds.len())).collect::<anyhow::Result<Vec<_>>>()?;
@@ -79,6 +80,47 @@ pub fn train(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
     let mut r = report("train", cfg, &vs, bs, iterations, median, min);
     r.phases_s = Some(phases.map(|mut p| stats(&mut p).0));
     Ok(r)
+}
+
+/// `lafm bench data`: the threaded loader over a LeRobot folder.
+#[derive(Serialize)]
+pub struct DataBenchReport {
+    pub path: std::path::PathBuf,
+    pub image_size: usize,
+    pub cameras: usize,
+    pub workers: usize,
+    pub batch_size: usize,
+    pub batches: usize,
+    pub seconds: f64,
+    pub samples_per_s: f64,
+}
+
+/// Samples/s of [`data::loader::Loader`] (frame decoding, resize, chunking, normalisation) in
+/// shuffled order, timed from the loader's start (threads start cold, nothing prefetched).
+pub fn data(path: &std::path::Path, size: usize, workers: usize, batch_size: usize, batches: usize, cache_mb: usize) -> anyhow::Result<DataBenchReport> {
+    anyhow::ensure!(batches > 0 && batch_size > 0, "--batches and --batch-size must be >= 1");
+    let cfg = crate::config::DataConfig { val_fraction: 0.0, workers, cache_mb, ..Default::default() };
+    let name = path.to_str().with_context(|| format!("{}: not a UTF-8 path", path.display()))?;
+    anyhow::ensure!(path.is_dir(), "{}: not a dataset folder", path.display());
+    let ds: std::sync::Arc<dyn data::Dataset> = data::open(name, Split::Train, size, 10, &cfg)?.into();
+    let cameras = ds.spec().cameras.len();
+    let sampler = crate::train::Sampler::new(0, ds.len(), Default::default());
+    let t0 = Instant::now();
+    let mut loader = data::loader::Loader::new(ds, sampler, batch_size, workers, cfg.prefetch);
+    for _ in 0..batches {
+        loader.next_batch()?;
+    }
+    let seconds = t0.elapsed().as_secs_f64();
+    Ok(DataBenchReport {
+        path: path.to_path_buf(),
+        image_size: size,
+        cameras,
+        workers,
+        batch_size,
+        batches,
+        seconds,
+        samples_per_s: (batches * batch_size) as f64 / seconds,
+    })
 }
 
 /// ResNet18 features of one [1, 3, size, size] image in eval mode: (median, best) seconds.

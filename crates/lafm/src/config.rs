@@ -106,6 +106,46 @@ pub struct TrainConfig {
     pub seed: u64,
 }
 
+/// How a LeRobot dataset folder becomes samples (ignored by `synthetic:*` datasets).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataConfig {
+    /// Camera features in token order; empty: every camera of the dataset.
+    pub cameras: Vec<String>,
+    pub state_key: String,
+    pub action_key: String,
+    /// Normalisation of state and actions with the dataset statistics.
+    pub norm: crate::data::NormMode,
+    /// Per-frame int64 column holding the LAM's latent-action labels (used when present).
+    pub label_column: String,
+    /// Random-crop augmentation in training: side fraction of the crop (1 disables it).
+    pub crop_scale: f64,
+    /// Fraction of episodes held out for validation (episode-level split).
+    pub val_fraction: f64,
+    /// Loader threads (0: load on the training thread) and batches queued ahead.
+    pub workers: usize,
+    pub prefetch: usize,
+    /// Decoded-frame cache, MiB.
+    pub cache_mb: usize,
+}
+
+impl Default for DataConfig {
+    fn default() -> Self {
+        Self {
+            cameras: Vec::new(),
+            state_key: "observation.state".into(),
+            action_key: "action".into(),
+            norm: crate::data::NormMode::MeanStd,
+            label_column: "latent_action".into(),
+            crop_scale: 1.0,
+            val_fraction: 0.1,
+            workers: 2,
+            prefetch: 4,
+            cache_mb: 1024,
+        }
+    }
+}
+
 /// Everything a run needs; stored as `config.json` in every checkpoint.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -115,6 +155,8 @@ pub struct Config {
     pub dataset: String,
     pub model: ModelConfig,
     pub train: TrainConfig,
+    #[serde(default)]
+    pub data: DataConfig,
 }
 
 fn one() -> f64 {
@@ -170,6 +212,17 @@ prior_lr_scale = 3.0
 log_every = 50
 checkpoint_every = 500
 seed = 0
+[data]
+cameras = []
+state_key = "observation.state"
+action_key = "action"
+norm = "mean_std"
+label_column = "latent_action"
+crop_scale = 1.0
+val_fraction = 0.1
+workers = 2
+prefetch = 4
+cache_mb = 1024
 "#;
 
 /// Paper Table 4 with App. C's ResNet18. Table 4 names no policy image size: 128x128 is LIBERO's
@@ -212,6 +265,17 @@ prior_lr_scale = 1.0
 log_every = 100
 checkpoint_every = 5000
 seed = 0
+[data]
+cameras = []
+state_key = "observation.state"
+action_key = "action"
+norm = "mean_std"
+label_column = "latent_action"
+crop_scale = 1.0
+val_fraction = 0.1
+workers = 2
+prefetch = 4
+cache_mb = 1024
 "#;
 
 impl Config {
@@ -274,6 +338,10 @@ impl Config {
         check(t.prior_lr_scale > 0.0 && t.prior_lr_scale.is_finite(), "train.prior_lr_scale must be > 0".into());
         check(t.log_every > 0, "train.log_every must be > 0".into());
         check(t.checkpoint_every > 0, "train.checkpoint_every must be > 0".into());
+        let d = &self.data;
+        check(d.crop_scale > 0.0 && d.crop_scale <= 1.0, format!("data.crop_scale must be in (0, 1], got {}", d.crop_scale));
+        check((0.0..1.0).contains(&d.val_fraction), format!("data.val_fraction must be in [0, 1), got {}", d.val_fraction));
+        check(d.prefetch > 0, "data.prefetch must be > 0".into());
         if !bad.is_empty() {
             bail!("invalid configuration: {}", bad.join("; "));
         }

@@ -57,6 +57,21 @@ enum Command {
     /// The paper's analyses (Fig. 5-6, Prop. 1) as PNG plots plus JSON/CSV numbers.
     #[command(subcommand)]
     Analyze(AnalyzeCmd),
+    /// LeRobot dataset folders (v3.0, v2.1).
+    #[command(subcommand)]
+    Dataset(DatasetCmd),
+}
+
+#[derive(Subcommand)]
+enum DatasetCmd {
+    /// Episodes, frames, fps, features with shapes, tasks, codebase version.
+    Info {
+        path: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Checks every file and index; exits 1 with the list of problems.
+    Validate { path: PathBuf },
 }
 
 #[derive(Subcommand)]
@@ -184,6 +199,24 @@ enum BenchCmd {
     Train(BenchArgs),
     /// ms per chunk at batch 1: encoder once + 10 Euler steps.
     Infer(BenchArgs),
+    /// Loader samples/s on a LeRobot folder: decoding + preprocessing, batches of 64, threaded.
+    Data {
+        path: PathBuf,
+        #[arg(long, default_value_t = 128)]
+        size: usize,
+        #[arg(long, default_value_t = 2)]
+        workers: usize,
+        #[arg(long, default_value_t = 64)]
+        batch_size: usize,
+        /// Timed batches, from the loader's start.
+        #[arg(long, default_value_t = 20)]
+        batches: usize,
+        /// Decoded-frame cache, MiB (0: decode every frame).
+        #[arg(long, default_value_t = 0)]
+        cache_mb: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// ms per image of the ResNet18 backbone alone (batch 1, eval mode, random weights).
     Resnet {
         /// Input sizes (multiples of 32).
@@ -259,6 +292,41 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 );
             }
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench(BenchCmd::Data { path, size, workers, batch_size, batches, cache_mb, json }) => {
+            let r = lafm::bench::data(&path, size, workers, batch_size, batches, cache_mb)?;
+            if json {
+                println!("{}", serde_json::to_string_pretty(&r)?);
+            } else {
+                println!(
+                    "bench data {} {size}x{size} cameras {} workers {workers} batch {batch_size} cache {cache_mb} MiB: {:.1} samples/s ({} batches in {:.2} s)",
+                    path.display(), r.cameras, r.samples_per_s, r.batches, r.seconds
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Dataset(DatasetCmd::Info { path, json }) => {
+            let ds = data::lerobot::LeRobotDataset::open(&path)?;
+            let info = ds.summary();
+            if json {
+                println!("{}", serde_json::to_string_pretty(&info)?);
+            } else {
+                print!("{info}");
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Dataset(DatasetCmd::Validate { path }) => {
+            let problems = data::lerobot::validate::validate(&path);
+            if problems.is_empty() {
+                println!("{}: valid", path.display());
+                Ok(ExitCode::SUCCESS)
+            } else {
+                eprintln!("{}: {} problem(s)", path.display(), problems.len());
+                for p in &problems {
+                    eprintln!("  - {p}");
+                }
+                Ok(ExitCode::FAILURE)
+            }
         }
         Command::Bench(BenchCmd::Train(args)) => bench_policy(&args, true),
         Command::Bench(BenchCmd::Infer(args)) => bench_policy(&args, false),
@@ -397,7 +465,7 @@ fn eval_offline(ckpt: &Path, dataset: Option<&str>, steps: usize, batch_size: us
     let loaded = checkpoint::load_policy(ckpt, &candle_core::Device::Cpu)?;
     let cfg = &loaded.meta.config;
     let name = dataset.unwrap_or(&cfg.dataset);
-    let data = data::open(name, Split::Val, cfg.model.backbone.image_size, cfg.model.horizon)?;
+    let data = data::open(name, Split::Val, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?;
     anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
     lafm::eval::offline(&loaded, data.as_ref(), steps, batch_size, seed)
 }

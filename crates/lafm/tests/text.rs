@@ -157,7 +157,7 @@ fn text_encoder_adds_no_trainable_parameter() {
         let mut o = vec!["model.text.dim=8".to_string(), format!("model.text.kind={kind}")];
         o.push(format!("model.text.path={}", toml::Value::String(dir.display().to_string())));
         let cfg = Config::resolve("tiny", None, &o).unwrap();
-        let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon).unwrap();
+        let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data).unwrap();
         let table = text::embed_tasks(text::build(&cfg.model.text).unwrap().as_ref(), &ds.spec().tasks, None, &Device::Cpu).unwrap();
         assert_eq!(table.dims(), &[ds.spec().tasks.len(), 8]);
         let mut vs = VarStore::default();

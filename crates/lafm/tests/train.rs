@@ -39,7 +39,7 @@ fn every_parameter_receives_a_gradient() {
     for extra in [&["method=\"lafm\""][..], &["method=\"lafm\"", "model.prior_shape=\"chunk\""], &["method=\"fm\""], &["method=\"fm_lac\""], &resnet] {
         let cfg = small(extra);
         let dev = Device::Cpu;
-        let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon).unwrap();
+        let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data).unwrap();
         let spec = ds.spec().clone();
         let table = text::embed_tasks(text::build(&cfg.model.text).unwrap().as_ref(), &spec.tasks, None, &dev).unwrap();
         let samples: Vec<_> = (0..16).map(|i| ds.get(i).unwrap()).collect();

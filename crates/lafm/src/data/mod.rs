@@ -3,6 +3,8 @@
 //! A [`Sample`] is one observation o_t with its action chunk A_t = a_t..a_{t+H-1} (paper §2.1),
 //! the `action_is_pad` mask for steps clamped at the episode end, and the latent-action label.
 
+pub mod lerobot;
+pub mod loader;
 pub mod normalize;
 pub mod synthetic;
 
@@ -71,14 +73,23 @@ pub enum Split {
     Val,
 }
 
-/// Opens a dataset by name (`synthetic:modes`), at the model's image size and chunk length.
-pub fn open(name: &str, split: Split, image_size: usize, horizon: usize) -> anyhow::Result<Box<dyn Dataset>> {
+/// Opens a dataset by name (`synthetic:modes`) or LeRobot folder path, at the model's image size
+/// and chunk length; `data` says how a LeRobot folder becomes samples.
+pub fn open(name: &str, split: Split, image_size: usize, horizon: usize, data: &crate::config::DataConfig) -> anyhow::Result<Box<dyn Dataset>> {
+    let path = std::path::Path::new(name);
+    if !name.starts_with("synthetic:") && path.is_dir() {
+        let mut ds = lerobot::LeRobotDataset::open(path)?;
+        ds.set_cache_mb(data.cache_mb);
+        let samples = lerobot::LeRobotSamples::new(std::sync::Arc::new(ds), split, image_size, horizon, data)?;
+        anyhow::ensure!(!samples.is_empty(), "{name}: the {split:?} split has no episodes (data.val_fraction = {})", data.val_fraction);
+        return Ok(Box::new(samples));
+    }
     match name {
         "synthetic:modes" => Ok(Box::new(synthetic::Modes::new(split, image_size, horizon))),
         _ if name.starts_with("synthetic:") => {
             bail!("unknown synthetic dataset '{name}' (known: synthetic:modes)")
         }
-        _ => bail!("dataset '{name}': only synthetic:modes can be read so far (LeRobot folders: issue 3)"),
+        _ => bail!("dataset '{name}': not a folder (a LeRobot dataset) nor synthetic:modes"),
     }
 }
 

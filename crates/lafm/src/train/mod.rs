@@ -115,7 +115,7 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
     }
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
-    let dataset = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon)?;
+    let dataset: std::sync::Arc<dyn data::Dataset> = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?.into();
     let spec = dataset.spec().clone();
     if cfg.method.has_classifier() {
         let n = spec.num_labels.with_context(|| format!("method {:?} needs latent-action labels; {} has none", cfg.method, cfg.dataset))?;
@@ -158,13 +158,13 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
             .expect("valid template"),
     );
     bar.set_position(state.step as u64);
-    let mut sampler = Sampler::new(cfg.train.seed, dataset.len(), state.sampler);
     let bs = cfg.train.batch_size;
+    let sampler = Sampler::new(cfg.train.seed, dataset.len(), state.sampler);
+    let mut loader = data::loader::Loader::new(dataset.clone(), sampler, bs, cfg.data.workers, cfg.data.prefetch);
     let (h, a) = (spec.horizon, spec.action_dim);
     let mut window = (Instant::now(), 0usize);
     while state.step < steps {
-        let idx = sampler.next_batch(bs);
-        let samples = idx.iter().map(|&i| dataset.get(i)).collect::<anyhow::Result<Vec<_>>>()?;
+        let (samples, sampler_state) = loader.next_batch()?;
         let batch = Batch::collate(&samples, &spec, &text_table, &device)?;
         let noise = Noise::draw(&mut state.rng, bs, h, a, &device)?;
         let mut ctx = Ctx { train: true, rng: &mut state.rng };
@@ -184,7 +184,7 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
         let lr = optim::lr_at(&cfg.train, state.step);
         opt.step(&vs, &grads, lr, scale)?;
         state.step += 1;
-        state.sampler = sampler.state;
+        state.sampler = sampler_state;
         window.1 += bs;
         bar.inc(1);
         if state.step % cfg.train.log_every == 0 || state.step == steps {

@@ -30,7 +30,7 @@ fn write_json(path: &Path, value: &impl Serialize) -> anyhow::Result<()> {
 
 fn open_data(m: &Loaded, dataset: Option<&str>, split: Split) -> anyhow::Result<Box<dyn Dataset>> {
     let cfg = &m.meta.config;
-    let d = data::open(dataset.unwrap_or(&cfg.dataset), split, cfg.model.backbone.image_size, cfg.model.horizon)?;
+    let d = data::open(dataset.unwrap_or(&cfg.dataset), split, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?;
     anyhow::ensure!(d.spec() == &m.meta.spec, "the dataset's features differ from the ones {} was trained on", m.dir.display());
     Ok(d)
 }

@@ -1,0 +1,140 @@
+//! Training samples from a LeRobot dataset: o_t (cameras, state, task) with the action chunk
+//! A_t = a_t..a_{t+H-1} (paper §2.1), LeRobot's delta-timestamp chunking (offsets round(d·fps)
+//! clamped to the episode, `action_is_pad` for the clamped steps), normalisation from the stats.
+
+use std::sync::Arc;
+
+use anyhow::Context;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::LeRobotDataset;
+use crate::config::DataConfig;
+use crate::data::{Dataset, DatasetSpec, Normalization, Sample, Split};
+
+/// Episodes are assigned to train/val with this fixed seed, so every run splits alike.
+const SPLIT_SEED: u64 = 0x5eed_da7a;
+
+pub struct LeRobotSamples {
+    ds: Arc<LeRobotDataset>,
+    spec: DatasetSpec,
+    /// Global frame indices of this split.
+    frames: Vec<usize>,
+    state_key: String,
+    action_key: String,
+    labels: Option<Vec<i64>>,
+    /// Side fraction of the random crop (training split only).
+    crop: Option<f32>,
+}
+
+/// Episode indices of a split: a seeded shuffle puts round(val_fraction·E) episodes (at least one
+/// when the fraction is positive, never all) in validation.
+pub fn split_episodes(n: usize, val_fraction: f64, split: Split) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..n).collect();
+    rand::seq::SliceRandom::shuffle(order.as_mut_slice(), &mut ChaCha8Rng::seed_from_u64(SPLIT_SEED));
+    let val = if val_fraction > 0.0 && n >= 2 { ((val_fraction * n as f64).round() as usize).clamp(1, n - 1) } else { 0 };
+    let mut chosen: Vec<usize> = match split {
+        Split::Val => order[..val].to_vec(),
+        Split::Train => order[val..].to_vec(),
+    };
+    chosen.sort();
+    chosen
+}
+
+impl LeRobotSamples {
+    pub fn new(ds: Arc<LeRobotDataset>, split: Split, image_size: usize, horizon: usize, cfg: &DataConfig) -> anyhow::Result<Self> {
+        let root = ds.root.display().to_string();
+        let all = ds.camera_keys();
+        let cameras = if cfg.cameras.is_empty() { all.clone() } else { cfg.cameras.clone() };
+        for c in &cameras {
+            anyhow::ensure!(all.contains(c), "data.cameras: {root} has no camera '{c}' (cameras: {})", all.join(", "));
+        }
+        let numeric: Vec<&str> = ds.columns.numeric.keys().map(String::as_str).collect();
+        let width = |key: &str, field: &str| -> anyhow::Result<usize> {
+            ds.columns.numeric.get(key).map(|(_, w)| *w).with_context(|| format!("{field}: {root} has no numeric feature '{key}' (numeric features: {})", numeric.join(", ")))
+        };
+        let state_dim = width(&cfg.state_key, "data.state_key")?;
+        let action_dim = width(&cfg.action_key, "data.action_key")?;
+        let stat = |key: &str| ds.stats.get(key).with_context(|| format!("{root}: no statistics for '{key}'"));
+        let (s, a) = (stat(&cfg.state_key)?, stat(&cfg.action_key)?);
+        anyhow::ensure!(s.mean.len() == state_dim && a.mean.len() == action_dim,
+            "{root}: statistics of '{}' / '{}' have {} / {} dimensions, the data {state_dim} / {action_dim}", cfg.state_key, cfg.action_key, s.mean.len(), a.mean.len());
+        let norm = Normalization { mode: cfg.norm, state: s.to_feature_stats(), action: a.to_feature_stats() };
+        let labels = ds.columns.integer.get(&cfg.label_column).cloned();
+        let num_labels = match &labels {
+            Some(l) => {
+                if let Some(p) = l.iter().position(|&v| v < 0) {
+                    anyhow::bail!("{root}: column '{}' has a negative label {} at frame {p}", cfg.label_column, l[p]);
+                }
+                Some(l.iter().max().map_or(0, |&m| m as usize + 1))
+            }
+            None => None,
+        };
+        let frames: Vec<usize> = split_episodes(ds.episodes.len(), cfg.val_fraction, split)
+            .into_iter()
+            .flat_map(|e| ds.episodes[e].from..ds.episodes[e].to)
+            .collect();
+        let spec = DatasetSpec { cameras, image_size, state_dim, action_dim, horizon, tasks: ds.tasks.clone(), num_labels, norm: Some(norm) };
+        let crop = (split == Split::Train && cfg.crop_scale < 1.0).then_some(cfg.crop_scale as f32);
+        Ok(Self { ds, spec, frames, state_key: cfg.state_key.clone(), action_key: cfg.action_key.clone(), labels, crop })
+    }
+
+    pub fn dataset(&self) -> &Arc<LeRobotDataset> {
+        &self.ds
+    }
+
+    /// Global frame index of sample `i`.
+    pub fn frame_of(&self, i: usize) -> usize {
+        self.frames[i]
+    }
+}
+
+impl Dataset for LeRobotSamples {
+    fn spec(&self) -> &DatasetSpec {
+        &self.spec
+    }
+
+    fn len(&self) -> usize {
+        self.frames.len()
+    }
+
+    fn get(&self, index: usize) -> anyhow::Result<Sample> {
+        let g = *self.frames.get(index).with_context(|| format!("sample {index} out of range 0..{}", self.frames.len()))?;
+        let ds = &self.ds;
+        let ep = ds.episode_of(g).expect("split frames lie in episodes");
+        let norm = self.spec.norm.as_ref().expect("LeRobot samples are normalised");
+        let mut rng = ChaCha8Rng::seed_from_u64(0xc409 ^ (g as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
+        let mut images = Vec::with_capacity(self.spec.cameras.len());
+        for cam in &self.spec.cameras {
+            let img = ds.frame_rgb(cam, g)?;
+            let crop = self.crop.map(|s| {
+                let (w, h) = (img.width as f32 * s, img.height as f32 * s);
+                (rng.random_range(0.0..=img.width as f32 - w), rng.random_range(0.0..=img.height as f32 - h), w, h)
+            });
+            images.push(img.to_chw(self.spec.image_size, crop));
+        }
+        let (sv, sd) = &ds.columns.numeric[&self.state_key];
+        let mut state = sv[g * sd..(g + 1) * sd].to_vec();
+        norm.state.normalize(norm.mode, &mut state);
+        let (av, ad) = &ds.columns.numeric[&self.action_key];
+        let h = self.spec.horizon;
+        let mut actions = Vec::with_capacity(h * ad);
+        let mut action_is_pad = Vec::with_capacity(h);
+        for k in 0..h {
+            // delta_timestamps k/fps -> offset round(k/fps·fps) = k, clamped to the episode.
+            let j = g + k;
+            action_is_pad.push(j >= ep.to);
+            let j = j.min(ep.to - 1);
+            actions.extend_from_slice(&av[j * ad..(j + 1) * ad]);
+        }
+        norm.action.normalize(norm.mode, &mut actions);
+        Ok(Sample {
+            images,
+            state,
+            task_index: ds.columns.task_index[g] as usize,
+            actions,
+            action_is_pad,
+            latent_action: self.labels.as_ref().map(|l| l[g] as u32),
+        })
+    }
+}
