@@ -61,3 +61,29 @@ pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, 
         ce_accuracy: has_cls.then(|| hits as f64 / n as f64),
     })
 }
+
+/// Normalised mutual information 2 I(A; B) / (H(A) + H(B)) of two label sequences of equal length
+/// (how much of the true motion class a LAM's codes carry, §2.3); 0 when either is constant.
+pub fn nmi(a: &[usize], b: &[usize]) -> f64 {
+    assert_eq!(a.len(), b.len(), "nmi: label sequences of different lengths");
+    let n = a.len() as f64;
+    let (ka, kb) = (a.iter().max().map_or(0, |m| m + 1), b.iter().max().map_or(0, |m| m + 1));
+    let mut joint = vec![vec![0f64; kb]; ka];
+    for (&x, &y) in a.iter().zip(b) {
+        joint[x][y] += 1.0;
+    }
+    let pa: Vec<f64> = joint.iter().map(|r| r.iter().sum::<f64>() / n).collect();
+    let pb: Vec<f64> = (0..kb).map(|j| joint.iter().map(|r| r[j]).sum::<f64>() / n).collect();
+    let h = |p: &[f64]| -p.iter().filter(|&&v| v > 0.0).map(|v| v * v.ln()).sum::<f64>();
+    let mut mi = 0.0;
+    for (i, row) in joint.iter().enumerate() {
+        for (j, &c) in row.iter().enumerate() {
+            let p = c / n;
+            if p > 0.0 {
+                mi += p * (p / (pa[i] * pb[j])).ln();
+            }
+        }
+    }
+    let denom = h(&pa) + h(&pb);
+    if denom > 0.0 { 2.0 * mi / denom } else { 0.0 }
+}

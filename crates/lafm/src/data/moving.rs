@@ -3,12 +3,15 @@
 //! class of every frame is known, so tests can measure what the LAM's codes carry. Every frame is a
 //! pure function of (seed, index), rendered at any size.
 
+use std::collections::BTreeMap;
 use std::ops::Range;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::FrameSource;
+use super::lerobot::NewEpisode;
+use super::lerobot::frames::Rgb;
 
 /// Camera key of the single view.
 pub const CAMERA: &str = "observation.images.top";
@@ -17,6 +20,9 @@ pub const CLASSES: usize = 6;
 /// Velocity (x right, y down) of each class in image widths per second: right, left, down, up,
 /// fast right, still.
 pub const VELOCITY: [[f32; 2]; CLASSES] = [[0.2, 0.0], [-0.2, 0.0], [0.0, 0.2], [0.0, -0.2], [0.4, 0.0], [0.0, 0.0]];
+/// Colour of each class in [`Moving::demonstrations`]: red, green, blue, yellow, magenta, cyan.
+pub const CLASS_COLOR: [[f32; 3]; CLASSES] =
+    [[0.9, 0.2, 0.2], [0.2, 0.9, 0.2], [0.25, 0.35, 1.0], [0.9, 0.9, 0.2], [0.9, 0.2, 0.9], [0.2, 0.9, 0.9]];
 /// Half side of the squares, in image widths.
 const HALF: f32 = 0.1;
 
@@ -92,9 +98,19 @@ impl FrameSource for Moving {
 
     fn frame(&self, index: usize, size: usize) -> anyhow::Result<Vec<f32>> {
         let (e, f) = self.locate(index)?;
-        let ep = self.episode(e);
+        Ok(self.render(&self.episode(e), f, size))
+    }
+}
+
+impl Moving {
+    /// Centre of the moving square at frame `f` of an episode, in image widths.
+    fn position(&self, ep: &Episode, f: usize) -> [f32; 2] {
         let t = f as f32 / self.fps as f32;
-        let pos = [0, 1].map(|a| ep.start[a] + VELOCITY[ep.class][a] * t);
+        [0, 1].map(|a| ep.start[a] + VELOCITY[ep.class][a] * t)
+    }
+
+    fn render(&self, ep: &Episode, f: usize, size: usize) -> Vec<f32> {
+        let pos = self.position(ep, f);
         let mut img = vec![ep.background; 3 * size * size];
         // The distractor first: the moving square passes over it.
         for (centre, color) in [(ep.distractor, ep.distractor_color), (pos, ep.color)] {
@@ -113,6 +129,32 @@ impl FrameSource for Moving {
                 }
             }
         }
-        Ok(img)
+        img
+    }
+
+    /// Demonstrations for a policy (`lafm quickstart`): the square's colour names its motion class,
+    /// so o_t determines the chunk; state = the square's centre, action = its velocity plus N(0,
+    /// `noise`²) per step. Returns the episodes and each episode's true motion class.
+    pub fn demonstrations(&self, size: usize, noise: f32) -> (Vec<NewEpisode>, Vec<usize>) {
+        let normal = rand_distr::Normal::new(0.0f32, noise).expect("noise is finite and >= 0");
+        let episodes = (0..self.episodes).map(|e| {
+            let mut ep = self.episode(e);
+            ep.color = CLASS_COLOR[ep.class];
+            let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ 0xac7_0000 ^ e as u64);
+            let frames = (0..self.frames_per_episode).map(|f| {
+                let chw = self.render(&ep, f, size);
+                let plane = size * size;
+                let data = (0..plane * 3).map(|i| (chw[(i % 3) * plane + i / 3] * 255.0).round() as u8).collect();
+                Rgb { width: size, height: size, data }
+            });
+            let episode = NewEpisode {
+                task: "move the square the way its colour says".into(),
+                state: (0..self.frames_per_episode).map(|f| self.position(&ep, f).to_vec()).collect(),
+                action: (0..self.frames_per_episode).map(|_| VELOCITY[ep.class].iter().map(|v| v + rng.sample(normal)).collect()).collect(),
+                images: BTreeMap::from([(CAMERA.to_string(), frames.collect())]),
+            };
+            (episode, ep.class)
+        });
+        episodes.unzip()
     }
 }
