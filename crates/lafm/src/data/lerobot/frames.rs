@@ -65,6 +65,12 @@ pub fn decode_png(bytes: &[u8]) -> anyhow::Result<Rgb> {
     Ok(Rgb { width: w, height: h, data })
 }
 
+/// Data files whose PNG columns are kept in memory (compressed), per dataset.
+const PNG_FILES: usize = 4;
+
+/// PNG columns read, most recent last.
+pub type PngFiles = Mutex<VecDeque<((std::path::PathBuf, String), Arc<Vec<Vec<u8>>>)>>;
+
 /// Decoded frames by (camera, global index), evicted first-in first-out beyond a byte budget.
 pub struct FrameCache {
     budget: usize,
@@ -137,15 +143,31 @@ impl LeRobotDataset {
             }
             "image" => {
                 let first = self.file_first_frame(&ep.data_file);
-                let rows = table::read_rows(&ep.data_file, Some(&[key]), Some(g - first..g - first + 1))?;
-                let bytes = table::image_bytes(&rows, key, &ep.data_file)?;
-                let b = bytes.first().with_context(|| format!("{}: row for frame {g} missing", ep.data_file.display()))?;
+                let bytes = self.png_column(&ep.data_file, key)?;
+                let b = bytes.get(g - first).with_context(|| format!("{}: row for frame {g} missing", ep.data_file.display()))?;
                 let img = Arc::new(decode_png(b).with_context(|| format!("{}: frame {g} of '{key}'", ep.data_file.display()))?);
                 self.cache.put(key, g, img.clone());
                 Ok(img)
             }
             other => anyhow::bail!("{}: feature '{key}' is {other}, not a camera", self.root.display()),
         }
+    }
+
+    /// All PNG bytes of one image column of one data file; the last few files read stay in memory.
+    fn png_column(&self, file: &std::path::Path, key: &str) -> anyhow::Result<Arc<Vec<Vec<u8>>>> {
+        let k = (file.to_path_buf(), key.to_string());
+        if let Some(v) = self.png_files.lock().expect("png cache lock").iter().find(|(x, _)| *x == k) {
+            return Ok(v.1.clone());
+        }
+        let col = Arc::new(table::image_bytes(&table::read(file, Some(&[key]))?, key, file)?);
+        let mut cache = self.png_files.lock().expect("png cache lock");
+        if !cache.iter().any(|(x, _)| *x == k) {
+            cache.push_back((k, col.clone()));
+            if cache.len() > PNG_FILES {
+                cache.pop_front();
+            }
+        }
+        Ok(col)
     }
 
     /// Global index of the first row of a data file.

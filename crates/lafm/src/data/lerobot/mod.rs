@@ -193,6 +193,7 @@ pub struct LeRobotDataset {
     pub columns: Columns,
     pub(crate) cache: frames::FrameCache,
     pub(crate) videos: video::Pool,
+    pub(crate) png_files: frames::PngFiles,
 }
 
 fn read_json(path: &Path) -> anyhow::Result<Value> {
@@ -281,7 +282,7 @@ impl LeRobotDataset {
                 }
             }
         }
-        Ok(Self { root: root.to_path_buf(), version, fps, features, episodes, tasks, stats, columns, cache: frames::FrameCache::new(0), videos: video::Pool::default() })
+        Ok(Self { root: root.to_path_buf(), version, fps, features, episodes, tasks, stats, columns, cache: frames::FrameCache::new(0), videos: video::Pool::default(), png_files: Default::default() })
     }
 
     fn meta_v30(root: &Path, data_path: &str, video_path: Option<&str>, video_keys: &[String]) -> anyhow::Result<(Vec<Episode>, Vec<String>, BTreeMap<String, Stats>)> {

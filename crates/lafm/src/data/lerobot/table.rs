@@ -1,4 +1,4 @@
-//! Parquet access through the arrow reader: whole numeric columns, and row ranges of one column.
+//! Parquet access through the arrow reader: columns of a file as flat Rust vectors.
 
 use std::fs::File;
 use std::path::Path;
@@ -10,15 +10,10 @@ use arrow_array::types::{Float32Type, Int64Type};
 use arrow_array::{Array, ArrayRef, RecordBatch};
 use arrow_schema::DataType;
 use parquet::arrow::ProjectionMask;
-use parquet::arrow::arrow_reader::{ParquetRecordBatchReaderBuilder, RowSelection, RowSelector};
+use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 
 /// Reads `columns` (all when None) of a parquet file into record batches.
 pub fn read(path: &Path, columns: Option<&[&str]>) -> anyhow::Result<Vec<RecordBatch>> {
-    read_rows(path, columns, None)
-}
-
-/// Reads `columns` of rows `rows` (file-local) of a parquet file.
-pub fn read_rows(path: &Path, columns: Option<&[&str]>, rows: Option<std::ops::Range<usize>>) -> anyhow::Result<Vec<RecordBatch>> {
     let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
     let mut b = ParquetRecordBatchReaderBuilder::try_new(file)
         .with_context(|| format!("{}: not a readable parquet file", path.display()))?;
@@ -31,19 +26,8 @@ pub fn read_rows(path: &Path, columns: Option<&[&str]>, rows: Option<std::ops::R
         let mask = ProjectionMask::roots(b.parquet_schema(), idx);
         b = b.with_projection(mask);
     }
-    if let Some(r) = rows {
-        b = b.with_row_selection(RowSelection::from(vec![RowSelector::skip(r.start), RowSelector::select(r.len())]));
-    }
     let reader = b.with_batch_size(8192).build().with_context(|| format!("{}: cannot read", path.display()))?;
     reader.collect::<Result<Vec<_>, _>>().with_context(|| format!("{}: corrupt data", path.display()))
-}
-
-/// Number of rows in a parquet file, from its footer.
-pub fn num_rows(path: &Path) -> anyhow::Result<usize> {
-    let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    let b = ParquetRecordBatchReaderBuilder::try_new(file)
-        .with_context(|| format!("{}: not a readable parquet file", path.display()))?;
-    Ok(b.metadata().file_metadata().num_rows() as usize)
 }
 
 /// Column names of a parquet file.
