@@ -114,6 +114,13 @@ fn frames_decode_to_the_source_pixels() {
                 let q = psnr(&frame, &src, other);
                 assert!(p > q + 3.0, "{name} {cam} frame {g}: {p:.1} dB vs neighbour {q:.1} dB");
             }
+            // The decoded-frame cache (filled by forward decoding) hands out the same frames.
+            let mut cached = LeRobotDataset::open(&fx(name)).unwrap();
+            cached.set_cache_mb(16);
+            let cached = Arc::new(cached).camera(&cam).unwrap();
+            for g in (0..36).chain([20, 3, 35, 12]) {
+                assert_eq!(cached.frame(g, 48).unwrap(), source_cam.frame(g, 48).unwrap(), "{name} {cam} cached frame {g}");
+            }
             let small = source_cam.frame(5, 32).unwrap();
             assert_eq!(small.len(), 3 * 32 * 32);
             assert!(small.iter().all(|v| (0.0..=1.0).contains(v)));

@@ -74,19 +74,28 @@ pub type PngFiles = Mutex<VecDeque<((std::path::PathBuf, String), Arc<Vec<Vec<u8
 /// Decoded frames by (camera, global index), evicted first-in first-out beyond a byte budget.
 pub struct FrameCache {
     budget: usize,
-    inner: Mutex<(HashMap<(String, usize), Arc<Rgb>>, VecDeque<(String, usize)>, usize)>,
+    inner: Mutex<CacheInner>,
+}
+
+type FrameKey = (String, usize);
+
+#[derive(Default)]
+struct CacheInner {
+    frames: HashMap<FrameKey, Arc<Rgb>>,
+    order: VecDeque<FrameKey>,
+    bytes: usize,
 }
 
 impl FrameCache {
     pub fn new(budget: usize) -> Self {
-        Self { budget, inner: Mutex::new((HashMap::new(), VecDeque::new(), 0)) }
+        Self { budget, inner: Mutex::new(CacheInner::default()) }
     }
 
     fn get(&self, key: &str, g: usize) -> Option<Arc<Rgb>> {
         if self.budget == 0 {
             return None;
         }
-        self.inner.lock().expect("cache lock").0.get(&(key.to_string(), g)).cloned()
+        self.inner.lock().expect("cache lock").frames.get(&(key.to_string(), g)).cloned()
     }
 
     fn put(&self, key: &str, g: usize, img: Arc<Rgb>) {
@@ -94,7 +103,7 @@ impl FrameCache {
             return;
         }
         let mut guard = self.inner.lock().expect("cache lock");
-        let (map, order, bytes) = &mut *guard;
+        let CacheInner { frames: map, order, bytes } = &mut *guard;
         let k = (key.to_string(), g);
         if map.contains_key(&k) {
             return;

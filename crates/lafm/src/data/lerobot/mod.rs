@@ -167,6 +167,9 @@ fn flatten(v: &Value, out: &mut Vec<f64>) -> Option<()> {
     Some(())
 }
 
+/// Episodes, task strings and statistics read from `meta/`.
+type Meta = (Vec<Episode>, Vec<String>, BTreeMap<String, Stats>);
+
 /// Per-frame columns held in memory (everything but camera frames).
 pub struct Columns {
     pub timestamp: Vec<f32>,
@@ -275,17 +278,15 @@ impl LeRobotDataset {
             anyhow::ensure!(total as usize == total_frames, "{}: total_frames is {total} but the episodes hold {total_frames}", info_path.display());
         }
         let columns = Self::read_columns(root, &features, &episodes, fps, tasks.len())?;
-        for f in &features {
-            if !f.is_camera() && !stats.contains_key(&f.name) && !INDEX_COLUMNS.contains(&f.name.as_str()) {
-                if let Some((v, w)) = columns.numeric.get(&f.name) {
-                    stats.insert(f.name.clone(), Stats::compute(v, *w));
-                }
+        for (name, (v, w)) in &columns.numeric {
+            if !stats.contains_key(name) {
+                stats.insert(name.clone(), Stats::compute(v, *w));
             }
         }
         Ok(Self { root: root.to_path_buf(), version, fps, features, episodes, tasks, stats, columns, cache: frames::FrameCache::new(0), videos: video::Pool::default(), png_files: Default::default() })
     }
 
-    fn meta_v30(root: &Path, data_path: &str, video_path: Option<&str>, video_keys: &[String]) -> anyhow::Result<(Vec<Episode>, Vec<String>, BTreeMap<String, Stats>)> {
+    fn meta_v30(root: &Path, data_path: &str, video_path: Option<&str>, video_keys: &[String]) -> anyhow::Result<Meta> {
         let dir = root.join("meta/episodes");
         let mut files = Vec::new();
         for chunk in std::fs::read_dir(&dir).with_context(|| format!("{}: missing (v3.0 episode metadata)", dir.display()))? {
@@ -360,7 +361,7 @@ impl LeRobotDataset {
         Ok((episodes, tasks, stats))
     }
 
-    fn meta_v21(root: &Path, data_path: &str, video_path: Option<&str>, video_keys: &[String], chunks_size: usize) -> anyhow::Result<(Vec<Episode>, Vec<String>, BTreeMap<String, Stats>)> {
+    fn meta_v21(root: &Path, data_path: &str, video_path: Option<&str>, video_keys: &[String], chunks_size: usize) -> anyhow::Result<Meta> {
         let epath = root.join("meta/episodes.jsonl");
         let mut rows = read_jsonl(&epath)?;
         rows.sort_by_key(|r| r.get("episode_index").and_then(Value::as_u64).unwrap_or(u64::MAX));
