@@ -20,13 +20,16 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Train tiny LAFM and FM policies on the built-in dataset, evaluate both, write a report.
+    /// The whole pipeline on a built-in dataset: LAM, labels, tiny LAFM and FM, evaluation, report.
     Quickstart {
         #[arg(long, default_value = "runs/quickstart")]
         out: PathBuf,
         /// Training steps per policy.
-        #[arg(long, default_value_t = 1500)]
+        #[arg(long, default_value_t = 1200)]
         steps: usize,
+        /// LAM training steps.
+        #[arg(long, default_value_t = 1000)]
+        lam_steps: usize,
     },
     /// Train a policy.
     Train(TrainArgs),
@@ -575,9 +578,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             })?;
             Ok(ExitCode::SUCCESS)
         }
-        Command::Quickstart { out, steps } => {
+        Command::Quickstart { out, steps, lam_steps } => {
             install_interrupt_handler()?;
-            quickstart(&out, steps)
+            quickstart(&out, steps, lam_steps)
         }
     }
 }
@@ -746,27 +749,76 @@ fn eval_offline(ckpt: &Path, dataset: Option<&str>, steps: usize, batch_size: us
     lafm::eval::offline(&loaded, data.as_ref(), steps, batch_size, seed)
 }
 
-/// Trains tiny LAFM and FM on `synthetic:modes` with the same seed and steps, evaluates both.
-fn quickstart(out: &Path, steps: usize) -> anyhow::Result<ExitCode> {
+/// The whole pipeline on a built-in LeRobot dataset: tiny LAM → labels → tiny LAFM and FM → offline
+/// evaluation → `report.md` with plots. Every stage resumes; rerun the same command after Ctrl-C.
+fn quickstart(out: &Path, steps: usize, lam_steps: usize) -> anyhow::Result<ExitCode> {
+    use lafm::data::moving::{CAMERA, Moving};
     use std::fmt::Write;
     std::fs::create_dir_all(out)?;
+    let stage = |what: &str| eprintln!("[quickstart] {what}");
+    // 1. Demonstrations, written as a LeRobot v3.0 dataset.
+    let moving = Moving { seed: 0, episodes: 200, frames_per_episode: 16, fps: 8.0 };
+    let (demos, classes) = moving.demonstrations(QUICKSTART_IMAGE, 0.02);
+    let raw = out.join("data");
+    if !raw.join("meta/info.json").exists() {
+        stage(&format!("writing {} demonstrations ({} frames, {QUICKSTART_IMAGE}px) to {}", demos.len(), moving.len(), raw.display()));
+        data::lerobot::write_dataset(&raw, moving.fps, &demos)?;
+    }
+    drop(demos);
+    // 2. The latent action model on the demonstration video.
+    let lam_dir = out.join("lam");
+    let lam_cfg = lafm::lam::LamConfig::resolve(
+        "tiny",
+        None,
+        &[format!("model.image_size={QUICKSTART_IMAGE}"), "model.patch_size=8".into(), format!("train.steps={lam_steps}")],
+    )?;
+    let sources = [lafm::lam::Source { dataset: raw.display().to_string(), camera: CAMERA.into() }];
+    let resume = checkpoint::locate(&lam_dir).is_ok();
+    stage(&format!("training the LAM ({lam_steps} steps) in {}{}", lam_dir.display(), if resume { " (resuming)" } else { "" }));
+    let opts = RunOptions { out: lam_dir.clone(), resume, show_progress: true, interrupt: &INTERRUPT };
+    if let Outcome::Interrupted { .. } = lafm::lam::train::run(&lam_cfg, &sources, &opts)? {
+        return Ok(quickstart_interrupted(out));
+    }
+    // 3. One latent action per frame.
+    let labelled = out.join("data_labelled");
+    if !labelled.join("meta/info.json").exists() {
+        stage(&format!("labelling {} with the LAM", raw.display()));
+        lafm::lam::label::run(&lam_dir, &raw.display().to_string(), CAMERA, &labelled, 64, true)?;
+    }
+    let labelled_ds = data::lerobot::LeRobotDataset::open(&labelled)?;
+    let labels = labelled_ds.columns.integer.get("latent_action").with_context(|| format!("{}: no latent_action column", labelled.display()))?;
+    let frame_classes: Vec<usize> = classes.iter().flat_map(|&c| std::iter::repeat_n(c, moving.frames_per_episode)).collect();
+    let codes: Vec<usize> = labels.iter().map(|&l| l as usize).collect();
+    let nmi = lafm::eval::nmi(&codes, &frame_classes);
+    // 4. LAFM and FM: same architecture, data, steps and seed.
     let mut rows = Vec::new();
     for method in [Method::Lafm, Method::Fm] {
         let name = method_name(method);
         let dir = out.join(name);
-        let overrides = vec![format!("method=\"{name}\""), format!("train.steps={steps}")];
+        let overrides = vec![
+            format!("method=\"{name}\""),
+            format!("dataset=\"{}\"", labelled.display()),
+            format!("train.steps={steps}"),
+            format!("model.num_codes={}", lam_cfg.model.num_codes),
+        ];
         let cfg = Config::resolve("tiny", None, &overrides)?;
         let resume = checkpoint::locate(&dir).is_ok();
-        eprintln!("[quickstart] training {name} ({steps} steps) in {}{}", dir.display(), if resume { " (resuming)" } else { "" });
+        stage(&format!("training {name} ({steps} steps) in {}{}", dir.display(), if resume { " (resuming)" } else { "" }));
         let opts = RunOptions { out: dir.clone(), resume, show_progress: true, interrupt: &INTERRUPT };
-        if let Outcome::Interrupted { step } = train::run(&cfg, &opts)? {
-            eprintln!("interrupted at step {step}; run `lafm quickstart --out {}` again to continue", out.display());
-            return Ok(ExitCode::from(130));
+        if let Outcome::Interrupted { .. } = train::run(&cfg, &opts)? {
+            return Ok(quickstart_interrupted(out));
         }
-        let r = eval_offline(&dir, None, 10, 256, 0)?;
-        rows.push((name, r));
+        // 5. Held-out episodes.
+        rows.push((name, eval_offline(&dir, None, 10, 256, 0)?));
     }
-    let mut md = String::from("# lafm quickstart\n\ntiny preset, `synthetic:modes`, same seed and steps; held-out split, 10 Euler steps.\n\n");
+    let used = { let mut u = codes.clone(); u.sort_unstable(); u.dedup(); u.len() };
+    let mut md = format!(
+        "# lafm quickstart\n\nBuilt-in LeRobot v3.0 dataset `{}`: {} episodes of a square moving in one of six ways \
+         (its colour says which), {QUICKSTART_IMAGE}px, {} fps. Tiny LAM ({lam_steps} steps) → labels → tiny LAFM and FM \
+         ({steps} steps each, same seed); held-out episodes, 10 Euler steps.\n\n\
+         LAM codes: {used}/{} used; NMI(code, true motion class) = {nmi:.3}.\n\n",
+        raw.display(), moving.episodes, moving.fps, lam_cfg.model.num_codes
+    );
     md.push_str("| method | action L1 | transport cost | transport cost N(0,I) | CE accuracy |\n|---|---|---|---|---|\n");
     for (name, r) in &rows {
         let acc = r.ce_accuracy.map(|a| format!("{a:.3}")).unwrap_or_else(|| "-".into());
@@ -782,6 +834,15 @@ fn quickstart(out: &Path, steps: usize) -> anyhow::Result<ExitCode> {
     md.push_str("\n![vector fields](plots/flow.png)\n\n![training curves](plots/curves.png)\n\n![learned priors](plots/priors.png)\n");
     let report = out.join("report.md");
     std::fs::write(&report, &md)?;
-    println!("{md}\nreport: {}\nruns: {}/lafm, {}/fm", report.display(), out.display(), out.display());
+    println!("{md}\nreport: {}\ndataset: {}, labelled: {}\nruns: {}, {}/lafm, {}/fm", report.display(), raw.display(), labelled.display(),
+        lam_dir.display(), out.display(), out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// Image side of the quickstart dataset and models.
+const QUICKSTART_IMAGE: usize = 32;
+
+fn quickstart_interrupted(out: &Path) -> ExitCode {
+    eprintln!("interrupted; run `lafm quickstart --out {}` again to continue", out.display());
+    ExitCode::from(130)
 }
