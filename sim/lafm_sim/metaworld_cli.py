@@ -208,9 +208,11 @@ def main(argv=None):
     e.add_argument("--max-steps", type=int, help="step cap per episode (default: MetaWorld's 500)")
     e.add_argument("--out", required=True)
     args = p.parse_args(argv)
+    if args.episodes < 1:
+        sys.exit("error: --episodes must be >= 1")
     if args.command == "generate":
-        if args.episodes < 1:
-            sys.exit("error: --episodes must be >= 1")
+        if os.path.exists(args.out):
+            sys.exit(f"error: {args.out} exists: choose a new --out (datasets are never overwritten)")
         generate(args)
     else:
         eval_policy(args)

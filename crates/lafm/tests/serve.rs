@@ -1,0 +1,267 @@
+//! `lafm serve`: the real openpi-client (PyPI, installed by .ci/setup-sim.sh; `.ci/run` sets
+//! LAFM_SIM_PYTHON) against the binary; the Rust client against the in-process server; the
+//! observation mapping (rotation, resize, normalisation) against the model called directly; and
+//! (ignored, slow) one MetaWorld evaluation episode through sim/.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::sync::{Arc, OnceLock};
+
+use candle_core::Device;
+use lafm::config::Config;
+use lafm::data::{DatasetSpec, FeatureStats, NormMode, Normalization};
+use lafm::nn::VarStore;
+use lafm::policy::Policy;
+use lafm::serve::{Mapping, Model, RawImage, ServeConfig, ServerOptions, client, protocol};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn lafm_bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_lafm"))
+}
+
+/// A tiny policy trained 3 steps on synthetic:modes (shared by the tests of this file).
+fn checkpoint() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        let st = lafm_bin()
+            .args(["train", "--preset", "tiny", "--dataset", "synthetic:modes", "--steps", "3", "--quiet", "--out"])
+            .arg(dir.path())
+            .status()
+            .unwrap();
+        assert!(st.success(), "lafm train failed");
+        dir
+    })
+    .path()
+}
+
+/// `lafm serve` on a free port; killed on drop.
+struct Served(Child, String);
+
+impl Drop for Served {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+fn serve(ckpt: &Path, extra: &[&str]) -> Served {
+    let mut child = lafm_bin()
+        .args(["serve", "--port", "0", "--max-message-mb", "1", "--checkpoint"])
+        .arg(ckpt)
+        .args(extra)
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let first = lines.next().expect("serve printed nothing").unwrap();
+    let url = first.split_whitespace().find(|w| w.starts_with("ws://")).unwrap_or_else(|| panic!("no ws:// address in '{first}'")).to_string();
+    // Keep draining the log so the server never blocks on a full pipe.
+    std::thread::spawn(move || for _ in lines {});
+    Served(child, url)
+}
+
+#[test]
+fn openpi_client_drives_the_server() {
+    let Ok(python) = std::env::var("LAFM_SIM_PYTHON") else {
+        eprintln!("SKIPPED openpi_client_drives_the_server: set LAFM_SIM_PYTHON to a python with openpi-client (bash .ci/run does: .ci/setup-sim.sh)");
+        return;
+    };
+    let ckpt = checkpoint();
+    let open = serve(ckpt, &[]);
+    let keyed = serve(ckpt, &["--api-key", "s3cret"]);
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/serve_client.py");
+    let out = Command::new(python).arg(script).args([&open.1, &keyed.1, "s3cret", &(1usize << 20).to_string()]).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "serve_client.py failed:\n{stderr}");
+    let found: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)));
+    let meta = &found["metadata"];
+    assert_eq!((meta["action_horizon"].as_u64(), meta["action_dim"].as_u64()), (Some(10), Some(4)));
+    assert_eq!(meta["image_keys"], serde_json::json!(["observation.images.top"]));
+    assert!(found["missing_key"].as_str().unwrap().contains("missing key 'prompt'"), "{}", found["missing_key"]);
+    for (case, needle) in [
+        ("wrong_image_shape", "neither HWC"),
+        ("wrong_image_dtype", "must be uint8"),
+        ("wrong_state_shape", "5 state values, the checkpoint expects 6"),
+        ("not_msgpack", "not valid msgpack"),
+        ("not_a_map", "must be a msgpack map"),
+        ("text_frame", "binary msgpack frame"),
+        ("oversized", "request rejected"),
+    ] {
+        let (text, code) = (found[case][0].as_str().unwrap(), found[case][1].as_u64());
+        assert!(text.contains(needle), "{case}: '{text}' lacks '{needle}'");
+        assert_eq!(code, Some(1011), "{case}: close code");
+    }
+    assert_eq!(found["concurrent_clients"], 16);
+    assert!(found["no_api_key"].as_str().unwrap().contains("401"), "{}", found["no_api_key"]);
+}
+
+fn image(h: usize, w: usize, seed: u64) -> RawImage {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    use rand::Rng;
+    RawImage { height: h, width: w, data: (0..h * w * 3).map(|_| rng.random::<u8>()).collect() }
+}
+
+#[test]
+fn rust_client_in_process_server_and_healthz() {
+    let model = Arc::new(Model::load(checkpoint(), None, Mapping::Dataset, 4).unwrap());
+    let opts = ServerOptions { api_key: None, max_message_bytes: 1 << 20, workers: 2, seed: 0, verbose: false };
+    let addr = lafm::serve::spawn("127.0.0.1:0", model.clone(), opts).unwrap();
+    let url = format!("ws://{addr}");
+    let mut c = client::Client::connect(&url).unwrap();
+    let spec = model.spec().clone();
+    let req = model.request(&[image(40, 30, 1)], &[0.1; 6], &spec.tasks[1]);
+    let (shape, a) = client::actions(&c.infer(&req).unwrap()).unwrap();
+    assert_eq!(shape, vec![10, 4]);
+    assert!(a.iter().all(|x| x.is_finite()));
+    // A bad request ends that connection with the server's message; others go on.
+    let e = c.infer_bytes(vec![0x92, 0x01]).unwrap_err();
+    assert!(format!("{e:#}").contains("server error: request has"), "{e:#}");
+    let mut d = client::Client::connect(&url).unwrap();
+    assert_eq!(client::actions(&d.infer(&req).unwrap()).unwrap().0, vec![10, 4]);
+    let mut s = std::net::TcpStream::connect(addr).unwrap();
+    s.write_all(b"GET /healthz HTTP/1.1\r\nHost: x\r\n\r\n").unwrap();
+    let mut reply = String::new();
+    s.read_to_string(&mut reply).unwrap();
+    assert!(reply.starts_with("HTTP/1.1 200 OK") && reply.ends_with("OK\n"), "{reply}");
+}
+
+/// Two models with identical weights (same seed) over `spec`, the second with `serve` settings.
+fn twin(spec: &DatasetSpec, serve: ServeConfig) -> Model {
+    let cfg = Config::resolve("tiny", None, &[]).unwrap();
+    let mut vs = VarStore::default();
+    let policy = Policy::new(&mut vs, cfg.method, &cfg.model, spec, 7, &Device::Cpu).unwrap();
+    let enc = lafm::text::build(&cfg.model.text).unwrap();
+    let table = lafm::text::embed_tasks(enc.as_ref(), &spec.tasks, None, &Device::Cpu).unwrap();
+    Model::new(policy, &table, &cfg.model.text, serve, 3).unwrap()
+}
+
+fn act(m: &Model, images: &[RawImage], state: &[f32]) -> Vec<f32> {
+    let bytes = protocol::pack(&m.request(images, state, &m.spec().tasks[0]));
+    m.handle(&bytes, &mut ChaCha8Rng::seed_from_u64(3)).unwrap()
+}
+
+fn spec() -> DatasetSpec {
+    DatasetSpec {
+        cameras: vec!["observation.images.a".into(), "observation.images.b".into()],
+        image_size: 32,
+        state_dim: 3,
+        action_dim: 2,
+        horizon: 10,
+        tasks: vec!["open the drawer".into()],
+        num_labels: Some(4),
+        norm: None,
+    }
+}
+
+#[test]
+fn rotation_resize_and_normalisation_match_the_model() {
+    let spec = spec();
+    let plain = twin(&spec, ServeConfig::preset(Mapping::Dataset, &spec).unwrap());
+    let rotating = twin(&spec, ServeConfig { rotate_180: true, ..ServeConfig::preset(Mapping::Dataset, &spec).unwrap() });
+    let ims = [image(32, 32, 1), image(32, 32, 2)];
+    let rot = |im: &RawImage| RawImage { data: im.data.chunks_exact(3).rev().flatten().copied().collect(), ..im.clone() };
+    let state = [0.5, -1.0, 2.0];
+    let base = act(&plain, &ims, &state);
+    assert_eq!(act(&rotating, &[rot(&ims[0]), rot(&ims[1])], &state), base, "rotate_180 undoes a 180-degree rotation");
+    assert_ne!(act(&rotating, &ims, &state), base, "rotation changes the input");
+    // Other sizes are resized (not an error) and give another answer than the 32x32 crop would.
+    assert_eq!(act(&plain, &[image(64, 48, 1), image(20, 20, 2)], &state).len(), 20);
+    let strict = twin(&spec, ServeConfig { resize: false, ..ServeConfig::preset(Mapping::Dataset, &spec).unwrap() });
+    let bytes = protocol::pack(&strict.request(&[image(64, 48, 1), image(32, 32, 2)], &state, "open the drawer"));
+    let e = strict.handle(&bytes, &mut ChaCha8Rng::seed_from_u64(0)).unwrap_err();
+    assert!(format!("{e:#}").contains("resize = false"), "{e:#}");
+    // State normalised in, actions un-normalised out with the checkpoint's statistics.
+    let stats = |d: usize, k: f32| FeatureStats { mean: (0..d).map(|i| i as f32 * k).collect(), std: vec![2.0; d], min: vec![-1.0; d], max: vec![1.0; d] };
+    let norm = Normalization { mode: NormMode::MeanStd, state: stats(3, 1.0), action: stats(2, -3.0) };
+    let normed = twin(&DatasetSpec { norm: Some(norm.clone()), ..spec.clone() }, ServeConfig::preset(Mapping::Dataset, &spec).unwrap());
+    let mut s = state.to_vec();
+    norm.state.normalize(norm.mode, &mut s);
+    let mut want = act(&plain, &ims, &s);
+    norm.action.unnormalize(norm.mode, &mut want);
+    let got = act(&normed, &ims, &state);
+    for (g, w) in got.iter().zip(&want) {
+        assert!((g - w).abs() < 1e-5, "{g} vs {w}");
+    }
+}
+
+#[test]
+fn serve_config_names_what_is_wrong() {
+    let spec = spec();
+    let libero = ServeConfig::preset(Mapping::Libero, &spec).unwrap();
+    assert_eq!(libero.request_key("observation.images.b"), "observation/wrist_image");
+    assert_eq!(libero.state_key, "observation/state");
+    let mut c = libero.clone();
+    c.cameras.insert("observation/extra".into(), "observation.images.top".into());
+    let e = twin_err(&spec, c);
+    assert!(e.contains("cameras.\"observation/extra\" = \"observation.images.top\" is not a camera"), "{e}");
+    let mut c = libero.clone();
+    c.cameras.insert("observation/image".into(), "observation.images.b".into());
+    assert!(twin_err(&spec, c).contains("'observation.images.a' is fed by 0 request keys"));
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("serve.toml");
+    std::fs::write(&file, "state_key = \"s\"\nprompt_key = \"p\"\nrotate = true\n[cameras]\n").unwrap();
+    let e = format!("{:#}", ServeConfig::read(&file).unwrap_err());
+    assert!(e.contains("serve.toml: not a serve config") && e.contains("rotate"), "{e}");
+}
+
+fn twin_err(spec: &DatasetSpec, c: ServeConfig) -> String {
+    let cfg = Config::resolve("tiny", None, &[]).unwrap();
+    let mut vs = VarStore::default();
+    let policy = Policy::new(&mut vs, cfg.method, &cfg.model, spec, 7, &Device::Cpu).unwrap();
+    let table = candle_core::Tensor::zeros((1, cfg.model.text.dim), candle_core::DType::F32, &Device::Cpu).unwrap();
+    match Model::new(policy, &table, &cfg.model.text, c, 3) {
+        Ok(_) => panic!("config accepted"),
+        Err(e) => format!("{e:#}"),
+    }
+}
+
+/// One MetaWorld episode through `lafm serve` and sim/'s eval client (needs `bash sim/setup.sh`).
+#[test]
+#[ignore = "slow: MetaWorld simulation; needs sim/.venv (bash sim/setup.sh)"]
+fn metaworld_eval_episode_end_to_end() {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let bin = root.join("sim/.venv/bin/metaworld");
+    assert!(bin.is_file(), "{} missing: run bash sim/setup.sh", bin.display());
+    let dir = tempfile::tempdir().unwrap();
+    let ckpt = dir.path().join("run");
+    // A policy with MetaWorld's features (the two cameras `metaworld generate` writes, 39-d state, 4-d action).
+    metaworld_checkpoint(&ckpt);
+    let served = serve(&ckpt, &[]);
+    let out = dir.path().join("results.json");
+    let st = Command::new(&bin)
+        .args(["eval", "--server", &served.1, "--tasks", "reach-v3", "--episodes", "1", "--seed", "0", "--execute", "5", "--max-steps", "40", "--out"])
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success(), "metaworld eval failed");
+    let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let ep = &r["tasks"]["reach-v3"]["episodes"][0];
+    assert!(ep["length"].as_u64().unwrap() >= 1 && ep["length"].as_u64().unwrap() <= 40, "{ep}");
+    assert_eq!(r["execute"], 5);
+    assert!(r["mean_success_rate"].as_f64().unwrap() >= 0.0);
+}
+
+/// Writes an untrained checkpoint over MetaWorld's features (what `lafm train` writes).
+fn metaworld_checkpoint(run: &Path) {
+    use lafm::train::checkpoint::{self, Meta, SamplerState, State};
+    let cfg = Config::resolve("tiny", None, &[]).unwrap();
+    let spec = DatasetSpec {
+        cameras: vec!["observation.images.corner2".into(), "observation.images.gripperPOV".into()],
+        image_size: cfg.model.backbone.image_size,
+        state_dim: 39,
+        action_dim: 4,
+        horizon: cfg.model.horizon,
+        tasks: vec!["reach the red goal position with the gripper".into()],
+        num_labels: Some(cfg.model.num_codes),
+        norm: None,
+    };
+    let mut vs = VarStore::default();
+    Policy::new(&mut vs, cfg.method, &cfg.model, &spec, 0, &Device::Cpu).unwrap();
+    let opt = lafm::train::optim::AdamW::new(&cfg.train);
+    let state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(0), sampler: SamplerState::default() };
+    std::fs::create_dir_all(run).unwrap();
+    checkpoint::save(run, &Meta { kind: checkpoint::KIND.into(), config: cfg, spec }, &vs, &opt, &state).unwrap();
+}
