@@ -2,6 +2,8 @@
 
 use std::time::Instant;
 
+use anyhow::Context;
+
 use candle_core::Device;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -154,7 +156,17 @@ pub struct ServeReport {
     pub round_trip_p99_ms: f64,
     /// round_trip_p50 - in_process_p50.
     pub overhead_p50_ms: f64,
+    /// The server's own `server_timing.infer_ms` (decode + sampling) at p50; round trip minus it is transport.
+    pub server_infer_p50_ms: f64,
     pub threads: usize,
+}
+
+fn field<'a>(v: &'a rmpv::Value, k: &str) -> Option<&'a rmpv::Value> {
+    v.as_map()?.iter().find(|(key, _)| key.as_str() == Some(k)).map(|(_, v)| v)
+}
+
+fn infer_ms(reply: &rmpv::Value) -> Option<f64> {
+    field(field(reply, "server_timing")?, "infer_ms")?.as_f64()
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -194,18 +206,20 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
         c.infer(&request)?;
         model.act(&decoded, &mut rng)?;
     }
-    let (mut local, mut remote) = (Vec::new(), Vec::new());
+    let (mut local, mut remote, mut server) = (Vec::new(), Vec::new(), Vec::new());
     for _ in 0..iterations {
         let t0 = Instant::now();
         model.act(&decoded, &mut rng)?;
         local.push(t0.elapsed().as_secs_f64() * 1e3);
         let t0 = Instant::now();
         let reply = c.infer(&request)?;
-        client::actions(&reply)?;
         remote.push(t0.elapsed().as_secs_f64() * 1e3);
+        client::actions(&reply)?;
+        server.push(infer_ms(&reply).context("reply without server_timing.infer_ms")?);
     }
-    local.sort_by(|a, b| a.partial_cmp(b).unwrap());
-    remote.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    for v in [&mut local, &mut remote, &mut server] {
+        v.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    }
     let (l50, r50) = (percentile(&local, 0.5), percentile(&remote, 0.5));
     Ok(ServeReport {
         preset: cfg.preset.clone(),
@@ -218,6 +232,7 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
         round_trip_p50_ms: r50,
         round_trip_p99_ms: percentile(&remote, 0.99),
         overhead_p50_ms: r50 - l50,
+        server_infer_p50_ms: percentile(&server, 0.5),
         threads: candle_core::utils::get_num_threads(),
     })
 }

@@ -117,7 +117,7 @@ fn rust_client_in_process_server_and_healthz() {
     assert_eq!(shape, vec![10, 4]);
     assert!(a.iter().all(|x| x.is_finite()));
     // A bad request ends that connection with the server's message; others go on.
-    let e = c.infer_bytes(vec![0x92, 0x01]).unwrap_err();
+    let e = c.infer_bytes(vec![0x01, 0x02]).unwrap_err();
     assert!(format!("{e:#}").contains("server error: request has"), "{e:#}");
     let mut d = client::Client::connect(&url).unwrap();
     assert_eq!(client::actions(&d.infer(&req).unwrap()).unwrap().0, vec![10, 4]);
@@ -128,14 +128,16 @@ fn rust_client_in_process_server_and_healthz() {
     assert!(reply.starts_with("HTTP/1.1 200 OK") && reply.ends_with("OK\n"), "{reply}");
 }
 
-/// Two models with identical weights (same seed) over `spec`, the second with `serve` settings.
-fn twin(spec: &DatasetSpec, serve: ServeConfig) -> Model {
-    let cfg = Config::resolve("tiny", None, &[]).unwrap();
-    let mut vs = VarStore::default();
-    let policy = Policy::new(&mut vs, cfg.method, &cfg.model, spec, 7, &Device::Cpu).unwrap();
-    let enc = lafm::text::build(&cfg.model.text).unwrap();
-    let table = lafm::text::embed_tasks(enc.as_ref(), &spec.tasks, None, &Device::Cpu).unwrap();
-    Model::new(policy, &table, &cfg.model.text, serve, 3).unwrap()
+/// The test checkpoint's policy (trained, so every input matters) with `serve` settings and `norm`.
+fn twin(serve: impl FnOnce(&DatasetSpec) -> ServeConfig, norm: Option<Normalization>) -> Model {
+    let mut l = lafm::train::checkpoint::load_policy(checkpoint(), &Device::Cpu).unwrap();
+    l.policy.spec.norm = norm;
+    let cfg = serve(&l.policy.spec);
+    Model::new(l.policy, &l.text_table, &l.meta.config.model.text, cfg, 3).unwrap()
+}
+
+fn dataset_keys(spec: &DatasetSpec) -> ServeConfig {
+    ServeConfig::preset(Mapping::Dataset, spec).unwrap()
 }
 
 fn act(m: &Model, images: &[RawImage], state: &[f32]) -> Vec<f32> {
@@ -158,30 +160,30 @@ fn spec() -> DatasetSpec {
 
 #[test]
 fn rotation_resize_and_normalisation_match_the_model() {
-    let spec = spec();
-    let plain = twin(&spec, ServeConfig::preset(Mapping::Dataset, &spec).unwrap());
-    let rotating = twin(&spec, ServeConfig { rotate_180: true, ..ServeConfig::preset(Mapping::Dataset, &spec).unwrap() });
-    let ims = [image(32, 32, 1), image(32, 32, 2)];
+    let plain = twin(dataset_keys, None);
+    let rotating = twin(|s| ServeConfig { rotate_180: true, ..dataset_keys(s) }, None);
+    let im = image(32, 32, 1);
     let rot = |im: &RawImage| RawImage { data: im.data.chunks_exact(3).rev().flatten().copied().collect(), ..im.clone() };
-    let state = [0.5, -1.0, 2.0];
-    let base = act(&plain, &ims, &state);
-    assert_eq!(act(&rotating, &[rot(&ims[0]), rot(&ims[1])], &state), base, "rotate_180 undoes a 180-degree rotation");
-    assert_ne!(act(&rotating, &ims, &state), base, "rotation changes the input");
-    // Other sizes are resized (not an error) and give another answer than the 32x32 crop would.
-    assert_eq!(act(&plain, &[image(64, 48, 1), image(20, 20, 2)], &state).len(), 20);
-    let strict = twin(&spec, ServeConfig { resize: false, ..ServeConfig::preset(Mapping::Dataset, &spec).unwrap() });
-    let bytes = protocol::pack(&strict.request(&[image(64, 48, 1), image(32, 32, 2)], &state, "open the drawer"));
+    let state = [0.5, -1.0, 2.0, 0.0, 0.3, -0.7];
+    let base = act(&plain, std::slice::from_ref(&im), &state);
+    assert_eq!(act(&rotating, &[rot(&im)], &state), base, "rotate_180 undoes a 180-degree rotation");
+    assert_ne!(act(&rotating, std::slice::from_ref(&im), &state), base, "rotation changes the input");
+    // Other sizes are resized (not an error); with resize = false they are refused.
+    assert_eq!(act(&plain, &[image(64, 48, 1)], &state).len(), 40);
+    let strict = twin(|s| ServeConfig { resize: false, ..dataset_keys(s) }, None);
+    let bytes = protocol::pack(&strict.request(&[image(64, 48, 1)], &state, &strict.spec().tasks[0]));
     let e = strict.handle(&bytes, &mut ChaCha8Rng::seed_from_u64(0)).unwrap_err();
     assert!(format!("{e:#}").contains("resize = false"), "{e:#}");
     // State normalised in, actions un-normalised out with the checkpoint's statistics.
     let stats = |d: usize, k: f32| FeatureStats { mean: (0..d).map(|i| i as f32 * k).collect(), std: vec![2.0; d], min: vec![-1.0; d], max: vec![1.0; d] };
-    let norm = Normalization { mode: NormMode::MeanStd, state: stats(3, 1.0), action: stats(2, -3.0) };
-    let normed = twin(&DatasetSpec { norm: Some(norm.clone()), ..spec.clone() }, ServeConfig::preset(Mapping::Dataset, &spec).unwrap());
+    let norm = Normalization { mode: NormMode::MeanStd, state: stats(6, 1.0), action: stats(4, -3.0) };
+    let normed = twin(dataset_keys, Some(norm.clone()));
     let mut s = state.to_vec();
     norm.state.normalize(norm.mode, &mut s);
-    let mut want = act(&plain, &ims, &s);
+    let mut want = act(&plain, std::slice::from_ref(&im), &s);
+    assert_ne!(act(&plain, std::slice::from_ref(&im), &state), want, "the state matters");
     norm.action.unnormalize(norm.mode, &mut want);
-    let got = act(&normed, &ims, &state);
+    let got = act(&normed, std::slice::from_ref(&im), &state);
     for (g, w) in got.iter().zip(&want) {
         assert!((g - w).abs() < 1e-5, "{g} vs {w}");
     }

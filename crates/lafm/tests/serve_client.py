@@ -79,7 +79,7 @@ k = meta["image_keys"][0]
 found["wrong_image_shape"] = raw_error(msgpack_numpy.packb(bad | {k: np.zeros((32, 32), np.uint8)}))
 found["wrong_image_dtype"] = raw_error(msgpack_numpy.packb(bad | {k: np.zeros((32, 32, 3), np.float32)}))
 found["wrong_state_shape"] = raw_error(msgpack_numpy.packb(bad | {meta["state_key"]: np.zeros(meta["state_dim"] - 1)}))
-found["not_msgpack"] = raw_error(b"\xc1\xc1 this is not msgpack")
+found["not_msgpack"] = raw_error(b"\x85\xa3abc")  # a 5-entry map cut short
 found["not_a_map"] = raw_error(msgpack_numpy.packb([1, 2, 3]))
 found["text_frame"] = raw_error(b"hello", binary=False)
 found["oversized"] = raw_error(msgpack_numpy.packb(bad | {"padding": np.zeros(max_bytes + 1024, np.uint8)}))
@@ -108,7 +108,7 @@ for t in threads:
 check(not errors, f"concurrent clients: {errors}")
 check(len(answers) == 16, f"16 concurrent clients answered, got {len(answers)}")
 found["concurrent_clients"] = len(answers)
-check(client.infer(observation(meta, rng))["actions"].shape == (H, A), "first client still served")
+check(WebsocketClientPolicy(host=url).infer(observation(meta, rng))["actions"].shape == (H, A), "a new client after all the errors")
 
 try:
     WebsocketClientPolicy(host=keyed_url)

@@ -1,4 +1,4 @@
-//! The websocket server: one task per connection, inference off the async runtime behind a
+//! The websocket server: one task per connection, inference in `block_in_place` behind a
 //! semaphore, plain HTTP `GET /healthz` on the same port, errors as a text frame + close 1011.
 
 use std::net::SocketAddr;
@@ -143,7 +143,7 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
         eprintln!("serve: {peer} connected (connection {id})");
     }
     ws.send(Message::Binary(sh.metadata.clone().into())).await?;
-    let mut rng = Some(ChaCha8Rng::seed_from_u64(sh.opts.seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15)));
+    let mut rng = ChaCha8Rng::seed_from_u64(sh.opts.seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15));
     let mut prev_total_ms: Option<f64> = None;
     loop {
         let start = Instant::now();
@@ -157,10 +157,8 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
         };
         let t0 = Instant::now();
         let permit = sh.permits.acquire().await?;
-        let model = sh.model.clone();
-        let mut r = rng.take().expect("rng returned by the previous request");
-        let (result, r) = tokio::task::spawn_blocking(move || (model.handle(&bytes, &mut r), r)).await?;
-        rng = Some(r);
+        // On this worker thread (its other tasks move to another): no thread hand-off per request.
+        let result = tokio::task::block_in_place(|| sh.model.handle(&bytes, &mut rng));
         drop(permit);
         let infer_ms = t0.elapsed().as_secs_f64() * 1e3;
         let actions = match result {
