@@ -199,3 +199,31 @@ fn kind(v: &Value) -> &'static str {
         Value::Ext(..) => "an extension value",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ndarrays_round_trip_and_bad_ones_are_named() {
+        let v = unpack(&pack(&f32_array(&[2, 3], &[1.0, -2.0, 3.5, 0.0, 1e-3, 7.0]))).unwrap();
+        let a = as_ndarray(&v).unwrap().unwrap();
+        assert_eq!((a.dtype, a.shape.clone()), ("<f4", vec![2, 3]));
+        assert_eq!(a.to_f32().unwrap(), vec![1.0, -2.0, 3.5, 0.0, 1e-3, 7.0]);
+        let f64s: Vec<u8> = [0.25f64, -4.0].iter().flat_map(|x| x.to_le_bytes()).collect();
+        assert_eq!(as_ndarray(&ndarray("<f8", &[2], f64s)).unwrap().unwrap().to_f32().unwrap(), vec![0.25, -4.0]);
+        let e = as_ndarray(&ndarray("<f4", &[3], vec![0; 8])).err().unwrap();
+        assert!(format!("{e:#}").contains("needs 12 bytes, got 8"), "{e:#}");
+        let e = as_ndarray(&ndarray(">f4", &[1], vec![0; 4])).err().unwrap();
+        assert!(format!("{e:#}").contains("little-endian"), "{e:#}");
+        assert!(as_ndarray(&Value::from("x")).unwrap().is_none());
+    }
+
+    #[test]
+    fn chw_images_become_hwc() {
+        let chw: Vec<u8> = (0..12).collect();
+        let im = image(&NdArray { dtype: "|u1", shape: vec![3, 2, 2], data: &chw }).unwrap();
+        assert_eq!((im.height, im.width), (2, 2));
+        assert_eq!(im.data, vec![0, 4, 8, 1, 5, 9, 2, 6, 10, 3, 7, 11]);
+    }
+}
