@@ -33,6 +33,28 @@ def find_assets():
     return None
 
 
+def torch_free_init_states():
+    """LIBERO imports torch only to `torch.load` its init states, which are numpy arrays pickled in
+    torch's zip layout (archive/data.pkl, no tensors). Without torch installed, read them directly."""
+    try:
+        import torch  # noqa: F401
+        return
+    except ImportError:
+        pass
+    import pickle
+    import types
+    import zipfile
+
+    def load(path, weights_only=False, **_):
+        with zipfile.ZipFile(path) as z:
+            name = next((n for n in z.namelist() if n.endswith("/data.pkl")), None)
+            if name is None:
+                raise RuntimeError(f"{path}: not a torch zip archive; install torch to read it")
+            return pickle.loads(z.read(name))
+
+    sys.modules["torch"] = types.SimpleNamespace(load=load, __name__="torch")
+
+
 def configure():
     """Writes a LIBERO config.yaml (else LIBERO prompts on import) and says what is missing."""
     try:
@@ -89,6 +111,7 @@ def main(argv=None):
         sys.exit(f"error: {args.out} exists (results are never overwritten)")
     if not 1 <= args.trials <= 50:
         sys.exit("error: --trials must be in 1..50 (init states per task)")
+    torch_free_init_states()
     configure()
     import pathlib
 

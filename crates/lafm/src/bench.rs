@@ -158,6 +158,8 @@ pub struct ServeReport {
     pub overhead_p50_ms: f64,
     /// The server's own `server_timing.infer_ms` (decode + sampling) at p50; round trip minus it is transport.
     pub server_infer_p50_ms: f64,
+    /// msgpack alone, in-process: pack the request, decode it, pack the reply, unpack it (p50).
+    pub codec_p50_ms: f64,
     pub threads: usize,
 }
 
@@ -206,7 +208,9 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
         c.infer(&request)?;
         model.act(&decoded, &mut rng)?;
     }
-    let (mut local, mut remote, mut server) = (Vec::new(), Vec::new(), Vec::new());
+    let (mut local, mut remote, mut server, mut codec) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let h_a = [spec.horizon, spec.action_dim];
+    let chunk = vec![0.5f32; spec.horizon * spec.action_dim];
     for _ in 0..iterations {
         let t0 = Instant::now();
         model.act(&decoded, &mut rng)?;
@@ -216,8 +220,14 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
         remote.push(t0.elapsed().as_secs_f64() * 1e3);
         client::actions(&reply)?;
         server.push(infer_ms(&reply).context("reply without server_timing.infer_ms")?);
+        let t0 = Instant::now();
+        let req = protocol::parse_request(&protocol::pack(&request), &model.serve, model.spec())?;
+        let reply = protocol::str_map(vec![("actions", protocol::f32_array(&h_a, &chunk))]);
+        client::actions(&protocol::unpack(&protocol::pack(&reply))?)?;
+        codec.push(t0.elapsed().as_secs_f64() * 1e3);
+        drop(req);
     }
-    for v in [&mut local, &mut remote, &mut server] {
+    for v in [&mut local, &mut remote, &mut server, &mut codec] {
         v.sort_by(|a, b| a.partial_cmp(b).unwrap());
     }
     let (l50, r50) = (percentile(&local, 0.5), percentile(&remote, 0.5));
@@ -233,6 +243,7 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
         round_trip_p99_ms: percentile(&remote, 0.99),
         overhead_p50_ms: r50 - l50,
         server_infer_p50_ms: percentile(&server, 0.5),
+        codec_p50_ms: percentile(&codec, 0.5),
         threads: candle_core::utils::get_num_threads(),
     })
 }

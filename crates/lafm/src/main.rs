@@ -320,9 +320,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
                 println!(
-                    "bench serve preset={} method={:?} threads={} request {} bytes ({}x{} images), {} iterations:\n  in-process  p50 {:.3} ms  p99 {:.3} ms\n  round trip  p50 {:.3} ms  p99 {:.3} ms\n  protocol overhead at p50: {:.3} ms (server-side decode + sampling p50 {:.3} ms)",
+                    "bench serve preset={} method={:?} threads={} request {} bytes ({}x{} images), {} iterations:\n  in-process  p50 {:.3} ms  p99 {:.3} ms\n  round trip  p50 {:.3} ms  p99 {:.3} ms\n  protocol overhead at p50: {:.3} ms (server-side decode + sampling p50 {:.3} ms; msgpack encode/decode alone p50 {:.3} ms)",
                     r.preset, r.method, r.threads, r.request_bytes, r.image_size, r.image_size, r.iterations,
-                    r.in_process_p50_ms, r.in_process_p99_ms, r.round_trip_p50_ms, r.round_trip_p99_ms, r.overhead_p50_ms, r.server_infer_p50_ms
+                    r.in_process_p50_ms, r.in_process_p99_ms, r.round_trip_p50_ms, r.round_trip_p99_ms, r.overhead_p50_ms, r.server_infer_p50_ms, r.codec_p50_ms
                 );
             }
             Ok(ExitCode::SUCCESS)
