@@ -4,7 +4,7 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 venv=$root/.venv-sim
-if ! "$venv/bin/python" -c 'import openpi_client, msgpack, numpy' 2>/dev/null; then
+if ! "$venv/bin/python" -c 'import openpi_client.websocket_client_policy, msgpack, numpy' 2>/dev/null; then
   [ -x "$venv/bin/python" ] || python3 -m venv "$venv" >&2
   "$venv/bin/pip" install -q -r "$root/sim/requirements-client.txt" >&2
 fi
