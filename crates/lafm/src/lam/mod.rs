@@ -99,7 +99,8 @@ dec_layers = 2
 heads = 4
 dropout = 0.0
 latent_dim = 16
-num_codes = 16
+# = the tiny policy's model.num_codes.
+num_codes = 8
 [vq]
 replace_every = 100
 dead_threshold = 0.03
