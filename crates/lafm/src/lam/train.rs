@@ -80,8 +80,11 @@ pub struct Metrics {
     pub samples_per_s: f64,
 }
 
+/// Opened frame sources and all their pairs.
+pub type Opened = (Vec<Box<dyn FrameSource>>, Vec<Pair>);
+
 /// The training sources with their pair offsets.
-pub fn open_sources(cfg: &LamConfig, sources: &[Source]) -> anyhow::Result<(Vec<Box<dyn FrameSource>>, Vec<Pair>)> {
+pub fn open_sources(cfg: &LamConfig, sources: &[Source]) -> anyhow::Result<Opened> {
     anyhow::ensure!(!sources.is_empty(), "no dataset given");
     let mut frames = Vec::new();
     let mut all = Vec::new();
