@@ -35,7 +35,10 @@ pub fn labels(m: &Loaded, name: &str, src: &dyn FrameSource, batch: usize, bar: 
     Ok(out)
 }
 
-/// `labels.json` beside the labelled data.
+/// The per-frame column the labels are written to.
+pub const COLUMN: &str = "latent_action";
+
+/// `latent_action.json` beside the labelled data.
 #[derive(Serialize)]
 pub struct LabelFile {
     pub checkpoint: String,
@@ -49,7 +52,10 @@ pub struct LabelFile {
     pub latent_action: Vec<i64>,
 }
 
-/// Labels `dataset` into the new folder `out`: `labels.json` and `label_histogram.png`.
+/// Labels `dataset` into the new folder `out`. A LeRobot dataset is copied there with the int64
+/// column `latent_action` (the policy's CE target and prior index), and `meta/latent_action.json`
+/// (labels, histogram, provenance) and `meta/latent_action_histogram.png` beside its metadata; a
+/// synthetic video has no files to copy, so `out` holds `latent_action.json` and the PNG only.
 pub fn run(ckpt: &Path, dataset: &str, camera: &str, out: &Path, batch: usize, show_progress: bool) -> anyhow::Result<LabelFile> {
     anyhow::ensure!(!out.exists(), "{} already exists; choose a new --out (labelling never overwrites)", out.display());
     let m = super::load(ckpt, &Device::Cpu)?;
@@ -64,7 +70,14 @@ pub fn run(ckpt: &Path, dataset: &str, camera: &str, out: &Path, batch: usize, s
     for &k in &latent_action {
         histogram[k as usize] += 1;
     }
-    fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let is_folder = !dataset.starts_with("synthetic:") && Path::new(dataset).is_dir();
+    let info = if is_folder {
+        crate::data::lerobot::write_with_column(Path::new(dataset), out, COLUMN, &latent_action)?;
+        out.join("meta")
+    } else {
+        fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+        out.to_path_buf()
+    };
     let file = LabelFile {
         checkpoint: m.dir.display().to_string(),
         dataset: dataset.into(),
@@ -74,8 +87,8 @@ pub fn run(ckpt: &Path, dataset: &str, camera: &str, out: &Path, batch: usize, s
         histogram,
         latent_action,
     };
-    let path = out.join("labels.json");
+    let path = info.join("latent_action.json");
     fs::write(&path, serde_json::to_string(&file)?).with_context(|| format!("writing {}", path.display()))?;
-    super::inspect::histogram(&file.histogram, "frames per latent action", &out.join("label_histogram.png"))?;
+    super::inspect::histogram(&file.histogram, "frames per latent action", &info.join("latent_action_histogram.png"))?;
     Ok(file)
 }

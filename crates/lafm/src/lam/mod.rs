@@ -225,15 +225,20 @@ pub struct Meta {
     pub sources: Vec<Source>,
 }
 
-/// Opens the frames of `camera` in dataset `name` (`synthetic:moving`).
+/// Opens the frames of `camera` in dataset `name`: a LeRobot folder or `synthetic:moving`.
 pub fn open_frames(name: &str, camera: &str) -> anyhow::Result<Box<dyn FrameSource>> {
+    let path = Path::new(name);
+    if !name.starts_with("synthetic:") && path.is_dir() {
+        let ds = std::sync::Arc::new(crate::data::lerobot::LeRobotDataset::open(path)?);
+        return Ok(Box::new(ds.camera(camera)?));
+    }
     match name {
         "synthetic:moving" => {
             anyhow::ensure!(camera == moving::CAMERA, "dataset {name}: camera '{camera}' not in dataset (cameras: {})", moving::CAMERA);
             Ok(Box::new(moving::Moving::standard()))
         }
         _ if name.starts_with("synthetic:") => bail!("unknown synthetic video '{name}' (known for the LAM: synthetic:moving)"),
-        _ => bail!("dataset '{name}': only synthetic:moving can be read by the LAM so far (LeRobot folders: issue 3)"),
+        _ => bail!("dataset '{name}': not a folder (a LeRobot dataset) nor synthetic:moving"),
     }
 }
 
