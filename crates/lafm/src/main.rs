@@ -71,6 +71,18 @@ enum Command {
 }
 
 #[derive(Subcommand)]
+enum DatasetCmd {
+    /// Episodes, frames, fps, features with shapes, tasks, codebase version.
+    Info {
+        path: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
+    /// Checks every file and index; exits 1 with the list of problems.
+    Validate { path: PathBuf },
+}
+
+#[derive(Subcommand)]
 enum LamCmd {
     /// Train a LAM on frame pairs (o_t, o_t+T) of one camera of one or more datasets.
     Train(LamTrainArgs),
@@ -173,18 +185,6 @@ struct ServeArgs {
     /// No per-connection log lines.
     #[arg(long)]
     quiet: bool,
-}
-
-#[derive(Subcommand)]
-enum DatasetCmd {
-    /// Episodes, frames, fps, features with shapes, tasks, codebase version.
-    Info {
-        path: PathBuf,
-        #[arg(long)]
-        json: bool,
-    },
-    /// Checks every file and index; exits 1 with the list of problems.
-    Validate { path: PathBuf },
 }
 
 #[derive(Subcommand)]

@@ -250,8 +250,8 @@ fn labelling_is_deterministic_and_complete() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join(out).join("labels.json")).unwrap()).unwrap();
-        assert!(tmp.path().join(out).join("label_histogram.png").is_file());
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join(out).join("latent_action.json")).unwrap()).unwrap();
+        assert!(tmp.path().join(out).join("latent_action_histogram.png").is_file());
         v
     };
     let (a, b) = (label("a", "64"), label("b", "37"));
@@ -272,6 +272,46 @@ fn labelling_is_deterministic_and_complete() {
     for f in ["predictions.png", "codes.png", "usage.png", "inspect.json"] {
         assert!(out.join(f).is_file(), "{f}");
     }
+}
+
+fn lerobot(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lerobot").join(name).display().to_string()
+}
+
+#[test]
+fn trains_on_mixed_lerobot_folders_and_labels_a_copy() {
+    use lafm::data::lerobot::{LeRobotDataset, validate::validate};
+    let tmp = tempfile::tempdir().unwrap();
+    let run = tmp.path().join("run");
+    let never = AtomicBool::new(false);
+    // Two datasets mixed (video and PNG layouts), 10 fps: pairs T = 10 frames apart.
+    let mixed = vec![
+        Source { dataset: lerobot("v30_video"), camera: "observation.images.top".into() },
+        Source { dataset: lerobot("v21_image"), camera: "observation.images.wrist".into() },
+    ];
+    let (_, all) = lam::train::open_sources(&small(&[]), &mixed).unwrap();
+    assert_eq!(all.len(), 72);
+    assert_eq!((all[0].from, all[0].to, all[40].source), (0, 10, 1));
+    assert_eq!(lam::train::run(&small(&["train.steps=2"]), &mixed, &opts(&run, false, &never)).unwrap(), Outcome::Finished { step: 2 });
+
+    let out = tmp.path().join("labelled");
+    let o = lafm_bin()
+        .args(["lam", "label", "--checkpoint", run.to_str().unwrap(), "--dataset", &lerobot("v30_video"), "--camera", "observation.images.top", "--quiet", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("meta/latent_action.json")).unwrap()).unwrap();
+    let labels: Vec<i64> = meta["latent_action"].as_array().unwrap().iter().map(|v| v.as_i64().unwrap()).collect();
+    assert_eq!(meta["pair_offset"], 10);
+    assert!(out.join("meta/latent_action_histogram.png").is_file());
+    assert!(validate(&out).is_empty(), "{:?}", validate(&out));
+    let ds = LeRobotDataset::open(&out).unwrap();
+    assert_eq!(ds.columns.integer["latent_action"], labels, "the column holds the labels, one per frame");
+    assert_eq!(ds.feature("latent_action").unwrap().dtype, "int64");
+
+    let e = cli_err(&["lam", "label", "--checkpoint", run.to_str().unwrap(), "--dataset", &lerobot("v30_video"), "--camera", "observation.images.side", "--out", tmp.path().join("x").to_str().unwrap()]);
+    assert!(e.contains("no camera 'observation.images.side'"), "{e}");
 }
 
 fn cli_err(args: &[&str]) -> String {
