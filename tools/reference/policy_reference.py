@@ -16,7 +16,6 @@ import pathlib
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
-from safetensors.torch import save_file
 
 OUT = pathlib.Path(__file__).resolve().parents[2] / "crates/lafm/tests/fixtures"
 
@@ -45,11 +44,57 @@ class ConvStem(nn.Module):
         return x
 
 
+class BasicBlock(nn.Module):
+    """torchvision ResNet BasicBlock (same parameter names), for the paper preset's backbone."""
+
+    def __init__(self, inp, out, stride):
+        super().__init__()
+        self.conv1 = nn.Conv2d(inp, out, 3, stride, 1, bias=False)
+        self.bn1 = nn.BatchNorm2d(out)
+        self.conv2 = nn.Conv2d(out, out, 3, 1, 1, bias=False)
+        self.bn2 = nn.BatchNorm2d(out)
+        self.downsample = None
+        if stride != 1 or inp != out:
+            self.downsample = nn.Sequential(nn.Conv2d(inp, out, 1, stride, bias=False), nn.BatchNorm2d(out))
+
+    def forward(self, x):
+        h = self.bn2(self.conv2(F.relu(self.bn1(self.conv1(x)))))
+        return F.relu(h + (x if self.downsample is None else self.downsample(x)))
+
+
+class ResNet18(nn.Module):
+    """torchvision resnet18 without avgpool/fc, ImageNet-normalised input (crates/lafm/src/policy/resnet.rs)."""
+
+    def __init__(self):
+        super().__init__()
+        self.conv1 = nn.Conv2d(3, 64, 7, 2, 3, bias=False)
+        self.bn1 = nn.BatchNorm2d(64)
+        chans, layers = [64, 64, 128, 256, 512], []
+        for i in range(4):
+            layers.append(nn.Sequential(BasicBlock(chans[i], chans[i + 1], 1 if i == 0 else 2),
+                                        BasicBlock(chans[i + 1], chans[i + 1], 1)))
+        self.layer1, self.layer2, self.layer3, self.layer4 = layers
+        self.register_buffer("mean", torch.tensor([0.485, 0.456, 0.406]).reshape(1, 3, 1, 1), persistent=False)
+        self.register_buffer("std", torch.tensor([0.229, 0.224, 0.225]).reshape(1, 3, 1, 1), persistent=False)
+
+    def forward(self, x):
+        x = F.relu(self.bn1(self.conv1((x - self.mean) / self.std)))
+        x = F.max_pool2d(x, 3, 2, 1)
+        return self.layer4(self.layer3(self.layer2(self.layer1(x))))
+
+
+def backbone_tokens(bb):
+    """(module, output channels, cells per side) for a `model.backbone` config."""
+    if bb.get("kind", "conv_stem") == "resnet18":
+        return ResNet18(), 512, bb["image_size"] // 32
+    return ConvStem(bb["channels"]), bb["channels"][-1], bb["image_size"] >> len(bb["channels"])
+
+
 class ImageEncoder(nn.Module):
     def __init__(self, m):
         super().__init__()
-        self.backbone = ConvStem(m["backbone"]["channels"])
-        self.proj = nn.Linear(m["backbone"]["channels"][-1], m["d_model"])
+        self.backbone, channels, _ = backbone_tokens(m["backbone"])
+        self.proj = nn.Linear(channels, m["d_model"])
 
     def forward(self, img):
         f = self.backbone(img)
@@ -77,12 +122,12 @@ class Priors(nn.Module):
 
 
 class Mlp(nn.Module):
-    def __init__(self, d, ff):
+    def __init__(self, d, ff, dropout=0.0):
         super().__init__()
-        self.fc1, self.fc2 = nn.Linear(d, ff), nn.Linear(ff, d)
+        self.fc1, self.fc2, self.drop = nn.Linear(d, ff), nn.Linear(ff, d), nn.Dropout(dropout)
 
     def forward(self, x):
-        return self.fc2(F.gelu(self.fc1(x)))
+        return self.fc2(self.drop(F.gelu(self.fc1(x))))
 
 
 def modulate(x, shift, scale):
@@ -90,21 +135,22 @@ def modulate(x, shift, scale):
 
 
 class DitBlock(nn.Module):
-    def __init__(self, d, ff, heads):
+    def __init__(self, d, ff, heads, dropout=0.0):
         super().__init__()
-        self.attn = nn.MultiheadAttention(d, heads, batch_first=True)
-        self.cross_attn = nn.MultiheadAttention(d, heads, batch_first=True)
-        self.mlp = Mlp(d, ff)
+        self.attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
+        self.cross_attn = nn.MultiheadAttention(d, heads, dropout=dropout, batch_first=True)
+        self.mlp = Mlp(d, ff, dropout)
+        self.drop = nn.Dropout(dropout)
         self.adaLN_modulation = nn.Sequential(nn.SiLU(), nn.Linear(d, 9 * d))
         self.norm = nn.LayerNorm(d, elementwise_affine=False, eps=1e-6)
 
     def forward(self, x, c, memory):
         m = self.adaLN_modulation(c).chunk(9, dim=-1)
         h = modulate(self.norm(x), m[0], m[1])
-        x = x + m[2][:, None] * self.attn(h, h, h, need_weights=False)[0]
+        x = x + m[2][:, None] * self.drop(self.attn(h, h, h, need_weights=False)[0])
         h = modulate(self.norm(x), m[3], m[4])
-        x = x + m[5][:, None] * self.cross_attn(h, memory, memory, need_weights=False)[0]
-        return x + m[8][:, None] * self.mlp(modulate(self.norm(x), m[6], m[7]))
+        x = x + m[5][:, None] * self.drop(self.cross_attn(h, memory, memory, need_weights=False)[0])
+        return x + m[8][:, None] * self.drop(self.mlp(modulate(self.norm(x), m[6], m[7])))
 
 
 class TEmbedder(nn.Module):
@@ -139,7 +185,7 @@ class Dit(nn.Module):
         self.action_in = nn.Linear(a, d)
         self.pos_embed = nn.Parameter(torch.zeros(1, m["horizon"], d))
         self.t_embedder = TEmbedder(m["time_embed_dim"], d)
-        self.blocks = nn.ModuleList(DitBlock(d, m["ff_dim"], m["heads"]) for _ in range(m["dec_layers"]))
+        self.blocks = nn.ModuleList(DitBlock(d, m["ff_dim"], m["heads"], m.get("dropout", 0.0)) for _ in range(m["dec_layers"]))
         self.final_layer = FinalLayer(d, a)
 
     def forward(self, x, tau, memory):
@@ -154,14 +200,14 @@ class Policy(nn.Module):
     def __init__(self, method, m, spec):
         super().__init__()
         d, self.method = m["d_model"], method
-        side = m["backbone"]["image_size"] >> len(m["backbone"]["channels"])
+        side = backbone_tokens(m["backbone"])[2]
         tokens = 3 + len(spec["cameras"]) * side * side
         self.prompt_token = nn.Parameter(torch.zeros(1, 1, d))
         self.image_encoders = nn.ModuleList(ImageEncoder(m) for _ in spec["cameras"])
         self.text_proj = nn.Linear(m["text"]["dim"], d)
         self.state_proj = nn.Linear(spec["state_dim"], d)
         self.pos_embed = nn.Parameter(torch.zeros(1, tokens, d))
-        layer = nn.TransformerEncoderLayer(d, m["heads"], m["ff_dim"], dropout=0.0, activation="gelu",
+        layer = nn.TransformerEncoderLayer(d, m["heads"], m["ff_dim"], dropout=m.get("dropout", 0.0), activation="gelu",
                                            batch_first=True, norm_first=True)
         self.encoder = nn.TransformerEncoder(layer, m["enc_layers"], norm=nn.LayerNorm(d),
                                              enable_nested_tensor=False)
@@ -245,6 +291,7 @@ def make(name, method, prior_shape):
     t.update({f"out.{k}": v.detach().reshape(-1) if v.dim() == 0 else v.detach() for k, v in out.items()})
     model.eval()
     t["out.sample"] = model.sample(images, text, state, zeta)
+    from safetensors.torch import save_file  # only here: the benchmark (bench/) imports this module without it
     save_file({k: v.contiguous().clone() for k, v in t.items()}, OUT / f"reference_{name}.safetensors")
     return dict(method=method, model=m)
 

@@ -31,10 +31,46 @@ pub struct BenchReport {
     pub threads: usize,
     /// train: median seconds of forward, backward, clipping + AdamW.
     pub phases_s: Option<[f64; 3]>,
+    pub device: String,
+    /// What a counterpart implementation (bench/torch_policy.py) needs to build the same network.
+    pub model: crate::config::ModelConfig,
+    pub train: crate::config::TrainConfig,
+    pub shapes: Shapes,
 }
 
-fn setup(cfg: &Config, batch: usize) -> anyhow::Result<(VarStore, Policy, Batch)> {
-    let device = Device::Cpu;
+/// Input shapes of the benchmarked batch.
+#[derive(Serialize)]
+pub struct Shapes {
+    pub cameras: usize,
+    pub image_size: usize,
+    pub state_dim: usize,
+    pub action_dim: usize,
+    pub num_labels: usize,
+}
+
+/// `cpu`, `cuda` or `cuda:N`; a CUDA device in a build without `--features cuda` is an error.
+pub fn parse_device(name: &str) -> anyhow::Result<Device> {
+    let cuda = |i: usize| Device::new_cuda(i).map_err(|e| anyhow::anyhow!("--device {name}: {e}"));
+    match name {
+        "cpu" => Ok(Device::Cpu),
+        "cuda" => cuda(0),
+        other => match other.strip_prefix("cuda:").and_then(|i| i.parse().ok()) {
+            Some(i) => cuda(i),
+            None => anyhow::bail!("--device {other}: expected cpu, cuda or cuda:N"),
+        },
+    }
+}
+
+fn device_name(d: &Device) -> String {
+    match d.location() {
+        candle_core::DeviceLocation::Cpu => "cpu".into(),
+        candle_core::DeviceLocation::Cuda { gpu_id } => format!("cuda:{gpu_id}"),
+        candle_core::DeviceLocation::Metal { gpu_id } => format!("metal:{gpu_id}"),
+    }
+}
+
+fn setup(cfg: &Config, batch: usize, device: &Device) -> anyhow::Result<(VarStore, Policy, Batch)> {
+    let device = device.clone();
     let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon)?;
     let spec = ds.spec().clone();
     let table = text::embed_tasks(text::build(&cfg.model.text)?.as_ref(), &spec.tasks, cfg.model.text.cache.as_deref(), &device)?;
@@ -52,15 +88,16 @@ fn stats(times: &mut [f64]) -> (f64, f64) {
 }
 
 /// Full training steps (forward, backward, clipping, AdamW) after one warm-up step.
-pub fn train(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
+pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result<BenchReport> {
+    anyhow::ensure!(iterations > 0, "--iterations must be >= 1");
     let bs = cfg.train.batch_size;
-    let (vs, policy, batch) = setup(cfg, bs)?;
+    let (vs, policy, batch) = setup(cfg, bs, device)?;
     let mut opt = AdamW::new(&cfg.train);
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let (mut times, mut phases) = (Vec::new(), [Vec::new(), Vec::new(), Vec::new()]);
     for i in 0..=iterations {
         let t0 = Instant::now();
-        let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, &Device::Cpu)?;
+        let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, device)?;
         let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
         losses.total.to_scalar::<f32>()?;
         let t1 = Instant::now();
@@ -68,6 +105,7 @@ pub fn train(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
         let t2 = Instant::now();
         let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
         opt.step(&vs, &grads, cfg.train.lr, scale)?;
+        device.synchronize()?;
         if i > 0 {
             times.push(t0.elapsed().as_secs_f64());
             phases[0].push((t1 - t0).as_secs_f64());
@@ -76,7 +114,7 @@ pub fn train(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
         }
     }
     let (median, min) = stats(&mut times);
-    let mut r = report("train", cfg, &vs, bs, iterations, median, min);
+    let mut r = report("train", cfg, &policy, &vs, bs, iterations, median, min);
     r.phases_s = Some(phases.map(|mut p| stats(&mut p).0));
     Ok(r)
 }
@@ -103,12 +141,14 @@ pub fn resnet(size: usize, iterations: usize) -> anyhow::Result<(f64, f64)> {
 }
 
 /// One chunk at batch 1: the encoder once, then 10 Euler steps of the decoder.
-pub fn infer(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
-    let (vs, policy, batch) = setup(cfg, 1)?;
+pub fn infer(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result<BenchReport> {
+    anyhow::ensure!(iterations > 0, "--iterations must be >= 1");
+    let (vs, policy, batch) = setup(cfg, 1, device)?;
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut times = Vec::new();
     for i in 0..=iterations {
-        let zeta = randn(&mut rng, &[1, cfg.model.horizon, policy.spec.action_dim], &Device::Cpu)?;
+        let zeta = randn(&mut rng, &[1, cfg.model.horizon, policy.spec.action_dim], device)?;
+        device.synchronize()?;
         let t0 = Instant::now();
         let out = policy.sample(&batch.obs, &zeta, 10, false)?;
         out.actions.to_vec3::<f32>()?;
@@ -117,10 +157,11 @@ pub fn infer(cfg: &Config, iterations: usize) -> anyhow::Result<BenchReport> {
         }
     }
     let (median, min) = stats(&mut times);
-    Ok(report("infer", cfg, &vs, 1, iterations, median, min))
+    Ok(report("infer", cfg, &policy, &vs, 1, iterations, median, min))
 }
 
-fn report(what: &str, cfg: &Config, vs: &VarStore, bs: usize, iterations: usize, median: f64, min: f64) -> BenchReport {
+#[allow(clippy::too_many_arguments)]
+fn report(what: &str, cfg: &Config, policy: &Policy, vs: &VarStore, bs: usize, iterations: usize, median: f64, min: f64) -> BenchReport {
     let train = what == "train";
     BenchReport {
         what: what.into(),
@@ -136,5 +177,15 @@ fn report(what: &str, cfg: &Config, vs: &VarStore, bs: usize, iterations: usize,
         ms_per_chunk: (!train).then(|| median * 1e3),
         threads: candle_core::utils::get_num_threads(),
         phases_s: None,
+        device: device_name(&vs.iter().next().map(|(_, v)| v.device().clone()).unwrap_or(Device::Cpu)),
+        model: cfg.model.clone(),
+        train: cfg.train.clone(),
+        shapes: Shapes {
+            cameras: policy.spec.cameras.len(),
+            image_size: policy.spec.image_size,
+            state_dim: policy.spec.state_dim,
+            action_dim: policy.spec.action_dim,
+            num_labels: policy.spec.num_labels.unwrap_or(cfg.model.num_codes),
+        },
     }
 }

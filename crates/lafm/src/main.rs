@@ -176,6 +176,9 @@ struct BenchArgs {
     overrides: Vec<String>,
     #[arg(long)]
     json: bool,
+    /// `cpu`, `cuda` or `cuda:N` (CUDA needs a `--features cuda` build).
+    #[arg(long, default_value = "cpu")]
+    device: String,
 }
 
 #[derive(Subcommand)]
@@ -196,7 +199,22 @@ enum BenchCmd {
 
 static INTERRUPT: AtomicBool = AtomicBool::new(false);
 
+/// glibc malloc: serve buffers up to 32 MiB from the heap and never trim it, so the tensors freed
+/// and re-allocated every step reuse memory instead of fresh, page-faulting mmaps (issue 9).
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn tune_allocator() {
+    // SAFETY: mallopt only sets allocator parameters; called before any other thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 32 << 20);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
+    }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn tune_allocator() {}
+
 fn main() -> ExitCode {
+    tune_allocator();
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,
@@ -329,19 +347,20 @@ fn bench_policy(args: &BenchArgs, is_train: bool) -> anyhow::Result<ExitCode> {
         overrides.push(format!("train.batch_size={b}"));
     }
     let cfg = Config::resolve(&args.preset, None, &overrides)?;
-    let r = if is_train { lafm::bench::train(&cfg, args.iterations)? } else { lafm::bench::infer(&cfg, args.iterations)? };
+    let device = lafm::bench::parse_device(&args.device)?;
+    let r = if is_train { lafm::bench::train(&cfg, args.iterations, &device)? } else { lafm::bench::infer(&cfg, args.iterations, &device)? };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else if is_train {
         println!(
-            "bench train preset={} method={:?} params={} batch={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
-            r.preset, r.method, r.parameters, r.batch_size, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s,
+            "bench train preset={} method={:?} params={} batch={} device={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
+            r.preset, r.method, r.parameters, r.batch_size, r.device, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s,
             r.phases_s.unwrap()[0], r.phases_s.unwrap()[1], r.phases_s.unwrap()[2]
         );
     } else {
         println!(
-            "bench infer preset={} method={:?} params={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
-            r.preset, r.method, r.parameters, r.threads, r.ms_per_chunk.unwrap(), r.iterations, r.min_s * 1e3
+            "bench infer preset={} method={:?} params={} device={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
+            r.preset, r.method, r.parameters, r.device, r.threads, r.ms_per_chunk.unwrap(), r.iterations, r.min_s * 1e3
         );
     }
     Ok(ExitCode::SUCCESS)

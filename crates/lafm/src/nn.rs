@@ -13,6 +13,19 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+pub mod kernels;
+
+/// `x + b` with `b` broadcast to `x`'s shape; on CPU through [`kernels::expand`], whose gradient
+/// reduction is vectorised.
+fn badd(x: &Tensor, b: &Tensor) -> Result<Tensor> {
+    if x.device().is_cpu() { x + kernels::expand(b, x.dims())? } else { x.broadcast_add(b) }
+}
+
+/// `x * s` with `s` broadcast to `x`'s shape (see [`badd`]).
+fn bmul(x: &Tensor, s: &Tensor) -> Result<Tensor> {
+    if x.device().is_cpu() { x * kernels::expand(s, x.dims())? } else { x.broadcast_mul(s) }
+}
+
 /// Every tensor of a model, keyed by its PyTorch state-dict name: trainable parameters, and
 /// buffers (BatchNorm running statistics) that are saved and loaded but get no gradient and no
 /// optimizer update.
@@ -207,6 +220,9 @@ pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
 
 /// Softmax over the last dimension from exp/sum (the max shift is detached; softmax is shift-invariant).
 pub fn softmax(x: &Tensor) -> Result<Tensor> {
+    if x.device().is_cpu() && x.elem_count() > 0 {
+        return kernels::softmax_last_dim(x);
+    }
     let shifted = x.broadcast_sub(&x.max_keepdim(D::Minus1)?.detach())?;
     let e = shifted.exp()?;
     e.broadcast_div(&e.sum_keepdim(D::Minus1)?)
@@ -264,7 +280,7 @@ pub fn linear(x: &Tensor, w: &Tensor, b: Option<&Tensor>) -> Result<Tensor> {
     let rows = x.elem_count() / inp;
     let y = x.reshape((rows, inp))?.matmul(&w.t()?)?;
     let y = match b {
-        Some(b) => y.broadcast_add(b)?,
+        Some(b) => badd(&y, b)?,
         None => y,
     };
     let mut out = dims;
@@ -291,16 +307,20 @@ impl LayerNorm {
     }
 
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let mean = x.mean_keepdim(D::Minus1)?;
-        let xc = x.broadcast_sub(&mean)?;
-        let var = xc.sqr()?.mean_keepdim(D::Minus1)?;
-        let y = xc.broadcast_div(&(var + self.eps)?.sqrt()?)?;
+        let y = if x.device().is_cpu() && x.elem_count() > 0 {
+            kernels::normalize_last_dim(x, self.eps)?
+        } else {
+            let mean = x.mean_keepdim(D::Minus1)?;
+            let xc = x.broadcast_sub(&mean)?;
+            let var = xc.sqr()?.mean_keepdim(D::Minus1)?;
+            xc.broadcast_div(&(var + self.eps)?.sqrt()?)?
+        };
         let y = match &self.weight {
-            Some(w) => y.broadcast_mul(w)?,
+            Some(w) => bmul(&y, w)?,
             None => y,
         };
         match &self.bias {
-            Some(b) => y.broadcast_add(b),
+            Some(b) => badd(&y, b),
             None => Ok(y),
         }
     }
@@ -385,7 +405,9 @@ impl Mlp {
     }
 
     pub fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
-        let h = dropout(&self.fc1.forward(x)?.gelu_erf()?, self.dropout, ctx)?;
+        let h = self.fc1.forward(x)?;
+        let h = if h.device().is_cpu() { kernels::gelu(&h)? } else { h.gelu_erf()? };
+        let h = dropout(&h, self.dropout, ctx)?;
         self.fc2.forward(&h)
     }
 }
@@ -432,7 +454,7 @@ pub fn timestep_embedding(t: &Tensor, dim: usize, max_period: f64) -> Result<Ten
 
 /// adaLN modulation: `x * (1 + scale) + shift`, with per-item shift/scale [B, d] broadcast over tokens.
 pub fn modulate(x: &Tensor, shift: &Tensor, scale: &Tensor) -> Result<Tensor> {
-    x.broadcast_mul(&(scale.unsqueeze(1)? + 1.0)?)?.broadcast_add(&shift.unsqueeze(1)?)
+    badd(&bmul(x, &(scale.unsqueeze(1)? + 1.0)?)?, &shift.unsqueeze(1)?)
 }
 
 /// 2-D convolution with PyTorch `nn.Conv2d` layout (`weight` [out, in, k, k], `bias` [out]).
@@ -462,6 +484,9 @@ impl Conv2d {
     }
 
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        if x.device().is_cpu() {
+            return kernels::conv2d(x, &self.weight, self.bias.as_ref(), self.stride, self.padding);
+        }
         let y = x.conv2d(&self.weight, self.padding, self.stride, 1, 1)?;
         match &self.bias {
             Some(b) => y.broadcast_add(&b.reshape((1, b.elem_count(), 1, 1))?),

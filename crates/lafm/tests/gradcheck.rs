@@ -313,3 +313,63 @@ fn max_pool2d_gradients_and_torch_tie_break() {
     }
     assert_eq!(g, want);
 }
+
+/// Max |a - b| of two same-shape tensors.
+fn max_diff(a: &Tensor, b: &Tensor) -> f64 {
+    assert_eq!(a.dims(), b.dims());
+    (a - b).unwrap().abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f64>().unwrap()
+}
+
+#[test]
+fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
+    use lafm::nn::kernels;
+    let mut rng = ChaCha8Rng::seed_from_u64(21);
+    // Broadcasts over leading, middle, trailing and several dims.
+    let big = [3, 4, 5];
+    for small in [vec![5], vec![1, 4, 1], vec![3, 1, 5], vec![4, 1], vec![1, 1, 1], vec![3, 4, 5]] {
+        let s = rand_var(&mut rng, &small);
+        let want = s.as_tensor().broadcast_as(&big[..]).unwrap();
+        assert_eq!(max_diff(&kernels::expand(s.as_tensor(), &big).unwrap(), &want), 0.0, "expand {small:?}");
+        check(&format!("expand {small:?}"), &[s.clone()], || kernels::expand(s.as_tensor(), &big));
+    }
+    // Convolutions: odd sizes, strides 1-2, padding 0-3, 1x1 and 7x7 kernels, with and without bias.
+    for (c, o, h, w, k, stride, pad, bias) in
+        [(3, 4, 7, 6, 3, 2, 1, true), (2, 3, 5, 5, 1, 2, 0, false), (2, 2, 9, 8, 7, 2, 3, false), (3, 2, 4, 5, 3, 1, 1, true)]
+    {
+        let x = rand_var(&mut rng, &[2, c, h, w]);
+        let wt = rand_var(&mut rng, &[o, c, k, k]);
+        let b = rand_var(&mut rng, &[o]);
+        let bias = bias.then(|| b.as_tensor().clone());
+        let mut want = x.as_tensor().conv2d(wt.as_tensor(), pad, stride, 1, 1).unwrap();
+        if let Some(b) = &bias {
+            want = want.broadcast_add(&b.reshape((1, o, 1, 1)).unwrap()).unwrap();
+        }
+        let got = kernels::conv2d(x.as_tensor(), wt.as_tensor(), bias.as_ref(), stride, pad).unwrap();
+        assert!(max_diff(&got, &want) < 1e-12, "conv2d k{k} s{stride} p{pad}");
+        let mut vars = vec![x.clone(), wt.clone()];
+        if bias.is_some() {
+            vars.push(b.clone());
+        }
+        check(&format!("conv2d k{k} s{stride} p{pad}"), &vars, || {
+            kernels::conv2d(x.as_tensor(), wt.as_tensor(), bias.is_some().then_some(b.as_tensor()), stride, pad)
+        });
+    }
+    // Row-wise ops against their primitive compositions.
+    let x = rand_var(&mut rng, &[3, 2, 9]);
+    let xs = (x.as_tensor() * 3.0).unwrap();
+    let e = xs.broadcast_sub(&xs.max_keepdim(2).unwrap()).unwrap().exp().unwrap();
+    let want = e.broadcast_div(&e.sum_keepdim(2).unwrap()).unwrap();
+    assert!(max_diff(&kernels::softmax_last_dim(&xs).unwrap(), &want) < 1e-14);
+    check("fused softmax", &[x.clone()], || kernels::softmax_last_dim(&(x.as_tensor() * 3.0)?));
+    let xc = x.as_tensor().broadcast_sub(&x.as_tensor().mean_keepdim(2).unwrap()).unwrap();
+    let want = xc.broadcast_div(&(xc.sqr().unwrap().mean_keepdim(2).unwrap() + 1e-5).unwrap().sqrt().unwrap()).unwrap();
+    assert!(max_diff(&kernels::normalize_last_dim(x.as_tensor(), 1e-5).unwrap(), &want) < 1e-12);
+    check("fused layer norm", &[x.clone()], || kernels::normalize_last_dim(x.as_tensor(), 1e-5));
+    let want = xs.gelu_erf().unwrap();
+    assert!(max_diff(&kernels::gelu(&xs).unwrap(), &want) < 1e-12);
+    check("fused gelu", &[x.clone()], || kernels::gelu(&(x.as_tensor() * 3.0)?));
+    // f32 runs the same kernels.
+    let x32 = xs.to_dtype(DType::F32).unwrap();
+    let d = (kernels::gelu(&x32).unwrap().to_dtype(DType::F64).unwrap() - xs.gelu_erf().unwrap()).unwrap();
+    assert!(d.abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f64>().unwrap() < 1e-5);
+}

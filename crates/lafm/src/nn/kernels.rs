@@ -1,0 +1,544 @@
+//! Fused CPU kernels with their own backward (candle `CustomOp`s), for the ops whose composition
+//! from primitive ops dominated the training profile (issue 9): broadcasts (candle reduces their
+//! gradient over non-last dims with two divisions per element), im2col convolution (candle's conv
+//! backward is a direct transposed convolution), softmax, layer norm and GELU. Each op has a
+//! finite-difference test in `tests/gradcheck.rs`. On other devices the callers in `nn` use the
+//! primitive-op compositions instead.
+
+use candle_core::backend::BackendStorage;
+use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor, bail};
+use rayon::prelude::*;
+
+/// The float types the kernels run on (f32 for models, f64 for the gradient checks).
+pub trait Real: Copy + Send + Sync + Default + PartialOrd + std::ops::AddAssign + 'static {
+    fn f(v: f64) -> Self;
+    fn d(self) -> f64;
+    fn slice(s: &CpuStorage) -> Option<&[Self]>;
+    fn store(v: Vec<Self>) -> CpuStorage;
+    fn erf(self) -> Self;
+    fn exp(self) -> Self;
+    fn add(self, o: Self) -> Self;
+    fn mul(self, o: Self) -> Self;
+}
+
+macro_rules! real {
+    ($t:ty, $variant:ident, $erf:path) => {
+        impl Real for $t {
+            fn f(v: f64) -> Self {
+                v as $t
+            }
+            fn d(self) -> f64 {
+                self as f64
+            }
+            fn slice(s: &CpuStorage) -> Option<&[Self]> {
+                match s {
+                    CpuStorage::$variant(v) => Some(v),
+                    _ => None,
+                }
+            }
+            fn store(v: Vec<Self>) -> CpuStorage {
+                CpuStorage::$variant(v)
+            }
+            fn erf(self) -> Self {
+                $erf(self)
+            }
+            fn exp(self) -> Self {
+                <$t>::exp(self)
+            }
+            fn add(self, o: Self) -> Self {
+                self + o
+            }
+            fn mul(self, o: Self) -> Self {
+                self * o
+            }
+        }
+    };
+}
+real!(f32, F32, libm::erff);
+real!(f64, F64, libm::erf);
+
+/// The contiguous data of an argument (the wrappers make every argument contiguous first).
+fn data<'a, T: Real>(s: &'a CpuStorage, l: &Layout, op: &str) -> Result<&'a [T]> {
+    let Some((a, b)) = l.contiguous_offsets() else { bail!("{op}: argument is not contiguous") };
+    match T::slice(s) {
+        Some(v) => Ok(&v[a..b]),
+        None => bail!("{op}: unsupported dtype {:?}", s.dtype()),
+    }
+}
+
+/// Runs `f::<f32>` or `f::<f64>` by the storage's dtype.
+macro_rules! dispatch {
+    ($s:expr, $op:expr, $f:ident ( $($arg:expr),* )) => {
+        match $s {
+            CpuStorage::F32(_) => $f::<f32>($($arg),*),
+            CpuStorage::F64(_) => $f::<f64>($($arg),*),
+            other => bail!("{}: unsupported dtype {:?}", $op, other.dtype()),
+        }
+    };
+}
+
+// ---------------------------------------------------------------------------------------------
+// Broadcast (expand) and its adjoint (sum to a shape).
+
+/// Dims of `small` broadcast against `big` (same rank after left-padding with 1), merged into runs
+/// of (length, broadcast?) with size-1 dims dropped.
+fn runs(small: &[usize], big: &[usize]) -> Result<Vec<(usize, bool)>> {
+    if small.len() > big.len() {
+        bail!("broadcast: {small:?} has more dims than {big:?}");
+    }
+    let pad = big.len() - small.len();
+    let mut out: Vec<(usize, bool)> = Vec::new();
+    for (i, &n) in big.iter().enumerate() {
+        let s = if i < pad { 1 } else { small[i - pad] };
+        if s != n && s != 1 {
+            bail!("broadcast: {small:?} does not broadcast to {big:?}");
+        }
+        if n == 1 {
+            continue;
+        }
+        let b = s == 1;
+        match out.last_mut() {
+            Some((len, lb)) if *lb == b => *len *= n,
+            _ => out.push((n, b)),
+        }
+    }
+    Ok(out)
+}
+
+/// Walks the runs: at the innermost level calls `leaf(big_offset, small_offset, len, broadcast)`.
+fn walk(runs: &[(usize, bool)], big_off: usize, small_off: usize, leaf: &mut impl FnMut(usize, usize, usize, bool)) {
+    let Some((&(len, b), rest)) = runs.split_first() else {
+        leaf(big_off, small_off, 1, true);
+        return;
+    };
+    if rest.is_empty() {
+        leaf(big_off, small_off, len, b);
+        return;
+    }
+    let big_inner: usize = rest.iter().map(|r| r.0).product();
+    let small_inner: usize = rest.iter().filter(|r| !r.1).map(|r| r.0).product();
+    for i in 0..len {
+        walk(rest, big_off + i * big_inner, if b { small_off } else { small_off + i * small_inner }, leaf);
+    }
+}
+
+fn expand_impl<T: Real>(s: &CpuStorage, l: &Layout, shape: &Shape) -> Result<(CpuStorage, Shape)> {
+    let src = data::<T>(s, l, "expand")?;
+    let r = runs(l.dims(), shape.dims())?;
+    let mut dst = vec![T::default(); shape.elem_count()];
+    walk(&r, 0, 0, &mut |bo, so, len, b| {
+        if b {
+            dst[bo..bo + len].fill(src[so]);
+        } else {
+            dst[bo..bo + len].copy_from_slice(&src[so..so + len]);
+        }
+    });
+    Ok((T::store(dst), shape.clone()))
+}
+
+fn sum_to_impl<T: Real>(s: &CpuStorage, l: &Layout, shape: &Shape) -> Result<(CpuStorage, Shape)> {
+    let src = data::<T>(s, l, "sum_to")?;
+    let r = runs(shape.dims(), l.dims())?;
+    let mut dst = vec![T::default(); shape.elem_count()];
+    walk(&r, 0, 0, &mut |bo, so, len, b| {
+        if b {
+            let mut acc = T::default();
+            for &v in &src[bo..bo + len] {
+                acc += v;
+            }
+            dst[so] += acc;
+        } else {
+            for (d, &v) in dst[so..so + len].iter_mut().zip(&src[bo..bo + len]) {
+                *d += v;
+            }
+        }
+    });
+    Ok((T::store(dst), shape.clone()))
+}
+
+/// `broadcast_as(shape)`, materialised; its gradient is [`SumTo`].
+struct Expand(Shape);
+/// Sums over the broadcast dims down to `shape`; its gradient is [`Expand`].
+struct SumTo(Shape);
+
+impl CustomOp1 for Expand {
+    fn name(&self) -> &'static str {
+        "lafm-expand"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s, "expand", expand_impl(s, l, &self.0))
+    }
+    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(grad.contiguous()?.apply_op1(SumTo(arg.shape().clone()))?))
+    }
+}
+
+impl CustomOp1 for SumTo {
+    fn name(&self) -> &'static str {
+        "lafm-sum-to"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s, "sum_to", sum_to_impl(s, l, &self.0))
+    }
+    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(grad.contiguous()?.apply_op1(Expand(arg.shape().clone()))?))
+    }
+}
+
+/// `x` broadcast to `shape` as a new contiguous tensor whose gradient is summed back with a
+/// vectorised loop (candle's broadcast gradient divides twice per element).
+pub fn expand(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
+    if x.dims() == shape {
+        return Ok(x.clone());
+    }
+    if !x.device().is_cpu() {
+        return x.broadcast_as(shape)?.contiguous();
+    }
+    x.contiguous()?.apply_op1(Expand(Shape::from(shape)))
+}
+
+// ---------------------------------------------------------------------------------------------
+// im2col convolution.
+
+/// Geometry of a square-kernel convolution on [B, C, H, W].
+#[derive(Clone, Copy)]
+struct Geom {
+    b: usize,
+    c: usize,
+    h: usize,
+    w: usize,
+    k: usize,
+    stride: usize,
+    pad: usize,
+    ho: usize,
+    wo: usize,
+}
+
+impl Geom {
+    fn cols(&self) -> usize {
+        self.c * self.k * self.k
+    }
+}
+
+/// [B, C, H, W] → [B·Ho·Wo, C·k·k]: row (b, oy, ox), column (c, ky, kx), zero outside the image.
+struct Im2Col(Geom);
+/// The adjoint of [`Im2Col`]: scatters-adds columns back into [B, C, H, W].
+struct Col2Im(Geom);
+
+fn im2col_impl<T: Real>(s: &CpuStorage, l: &Layout, g: Geom) -> Result<(CpuStorage, Shape)> {
+    let x = data::<T>(s, l, "im2col")?;
+    let ncol = g.cols();
+    let mut dst = vec![T::default(); g.b * g.ho * g.wo * ncol];
+    dst.par_chunks_mut(g.wo * ncol).enumerate().for_each(|(row, out)| {
+        let (bi, oy) = (row / g.ho, row % g.ho);
+        for ox in 0..g.wo {
+            let o = &mut out[ox * ncol..(ox + 1) * ncol];
+            for c in 0..g.c {
+                let plane = &x[(bi * g.c + c) * g.h * g.w..(bi * g.c + c + 1) * g.h * g.w];
+                for ky in 0..g.k {
+                    let iy = (oy * g.stride + ky) as isize - g.pad as isize;
+                    if iy < 0 || iy >= g.h as isize {
+                        continue;
+                    }
+                    let line = &plane[iy as usize * g.w..(iy as usize + 1) * g.w];
+                    let base = (c * g.k + ky) * g.k;
+                    for kx in 0..g.k {
+                        let ix = (ox * g.stride + kx) as isize - g.pad as isize;
+                        if ix >= 0 && ix < g.w as isize {
+                            o[base + kx] = line[ix as usize];
+                        }
+                    }
+                }
+            }
+        }
+    });
+    Ok((T::store(dst), Shape::from((g.b * g.ho * g.wo, ncol))))
+}
+
+fn col2im_impl<T: Real>(s: &CpuStorage, l: &Layout, g: Geom) -> Result<(CpuStorage, Shape)> {
+    let cols = data::<T>(s, l, "col2im")?;
+    let ncol = g.cols();
+    let mut dst = vec![T::default(); g.b * g.c * g.h * g.w];
+    dst.par_chunks_mut(g.c * g.h * g.w).enumerate().for_each(|(bi, img)| {
+        for oy in 0..g.ho {
+            for ox in 0..g.wo {
+                let row = &cols[((bi * g.ho + oy) * g.wo + ox) * ncol..][..ncol];
+                for c in 0..g.c {
+                    let plane = &mut img[c * g.h * g.w..(c + 1) * g.h * g.w];
+                    for ky in 0..g.k {
+                        let iy = (oy * g.stride + ky) as isize - g.pad as isize;
+                        if iy < 0 || iy >= g.h as isize {
+                            continue;
+                        }
+                        let base = (c * g.k + ky) * g.k;
+                        for kx in 0..g.k {
+                            let ix = (ox * g.stride + kx) as isize - g.pad as isize;
+                            if ix >= 0 && ix < g.w as isize {
+                                plane[iy as usize * g.w + ix as usize] += row[base + kx];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    });
+    Ok((T::store(dst), Shape::from((g.b, g.c, g.h, g.w))))
+}
+
+impl CustomOp1 for Im2Col {
+    fn name(&self) -> &'static str {
+        "lafm-im2col"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s, "im2col", im2col_impl(s, l, self.0))
+    }
+    fn bwd(&self, _arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(grad.contiguous()?.apply_op1(Col2Im(self.0))?))
+    }
+}
+
+impl CustomOp1 for Col2Im {
+    fn name(&self) -> &'static str {
+        "lafm-col2im"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s, "col2im", col2im_impl(s, l, self.0))
+    }
+    fn bwd(&self, _arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(grad.contiguous()?.apply_op1(Im2Col(self.0))?))
+    }
+}
+
+/// 2-D convolution (dilation 1, groups 1) as im2col + one matmul: the weight gradient is a matmul
+/// and the input gradient a matmul + col2im. `bias` is added per output channel.
+pub fn conv2d(x: &Tensor, w: &Tensor, bias: Option<&Tensor>, stride: usize, pad: usize) -> Result<Tensor> {
+    let (b, c, h, wd) = x.dims4()?;
+    let (o, wc, k, k2) = w.dims4()?;
+    if wc != c || k != k2 {
+        bail!("conv2d: weight {:?} does not fit input {:?}", w.dims(), x.dims());
+    }
+    if h + 2 * pad < k || wd + 2 * pad < k {
+        bail!("conv2d: kernel {k} larger than padded input {:?}", x.dims());
+    }
+    let g = Geom { b, c, h, w: wd, k, stride, pad, ho: (h + 2 * pad - k) / stride + 1, wo: (wd + 2 * pad - k) / stride + 1 };
+    let cols = x.contiguous()?.apply_op1(Im2Col(g))?;
+    let y = cols.matmul(&w.reshape((o, g.cols()))?.t()?)?;
+    let y = match bias {
+        Some(bias) => (&y + expand(bias, y.dims())?)?,
+        None => y,
+    };
+    y.reshape((b, g.ho, g.wo, o))?.permute((0, 3, 1, 2))?.contiguous()
+}
+
+// ---------------------------------------------------------------------------------------------
+// Row-wise softmax and layer norm over the last dimension, and GELU.
+
+fn rows_of(l: &Layout) -> (usize, usize) {
+    let n = *l.dims().last().unwrap_or(&1);
+    (l.shape().elem_count() / n.max(1), n)
+}
+
+fn softmax_impl<T: Real>(s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+    let x = data::<T>(s, l, "softmax")?;
+    let (_, n) = rows_of(l);
+    let mut y = vec![T::default(); x.len()];
+    y.par_chunks_mut(n.max(1) * 64).zip(x.par_chunks(n.max(1) * 64)).for_each(|(yc, xc)| {
+        for (yr, xr) in yc.chunks_mut(n).zip(xc.chunks(n)) {
+            let max = xr.iter().fold(f64::NEG_INFINITY, |m, v| m.max(v.d()));
+            let mut sum = 0.0;
+            for (o, &v) in yr.iter_mut().zip(xr) {
+                let e = (v.d() - max).exp();
+                sum += e;
+                *o = T::f(e);
+            }
+            let inv = 1.0 / sum;
+            for o in yr.iter_mut() {
+                *o = T::f(o.d() * inv);
+            }
+        }
+    });
+    Ok((T::store(y), l.shape().clone()))
+}
+
+/// dx = y ⊙ (g − Σ g⊙y) per row.
+fn softmax_bwd_impl<T: Real>(ys: &CpuStorage, yl: &Layout, gs: &CpuStorage, gl: &Layout) -> Result<(CpuStorage, Shape)> {
+    let (y, g) = (data::<T>(ys, yl, "softmax bwd")?, data::<T>(gs, gl, "softmax bwd")?);
+    let (_, n) = rows_of(yl);
+    let mut dx = vec![T::default(); y.len()];
+    dx.par_chunks_mut(n.max(1) * 64).zip(y.par_chunks(n.max(1) * 64).zip(g.par_chunks(n.max(1) * 64))).for_each(|(dc, (yc, gc))| {
+        for ((dr, yr), gr) in dc.chunks_mut(n).zip(yc.chunks(n)).zip(gc.chunks(n)) {
+            let dot: f64 = yr.iter().zip(gr).map(|(a, b)| a.d() * b.d()).sum();
+            for ((d, &yv), &gv) in dr.iter_mut().zip(yr).zip(gr) {
+                *d = T::f(yv.d() * (gv.d() - dot));
+            }
+        }
+    });
+    Ok((T::store(dx), yl.shape().clone()))
+}
+
+struct Softmax;
+struct SoftmaxBwd;
+
+impl CustomOp1 for Softmax {
+    fn name(&self) -> &'static str {
+        "lafm-softmax"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s, "softmax", softmax_impl(s, l))
+    }
+    fn bwd(&self, _arg: &Tensor, res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(res.apply_op2_no_bwd(&grad.contiguous()?, &SoftmaxBwd)?))
+    }
+}
+
+impl CustomOp2 for SoftmaxBwd {
+    fn name(&self) -> &'static str {
+        "lafm-softmax-bwd"
+    }
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s1, "softmax bwd", softmax_bwd_impl(s1, l1, s2, l2))
+    }
+}
+
+/// Softmax over the last dimension (CPU tensors only; see [`crate::nn::softmax`]).
+pub fn softmax_last_dim(x: &Tensor) -> Result<Tensor> {
+    x.contiguous()?.apply_op1(Softmax)
+}
+
+fn norm_stats<T: Real>(xr: &[T], eps: f64) -> (f64, f64) {
+    let n = xr.len() as f64;
+    let mean = xr.iter().map(|v| v.d()).sum::<f64>() / n;
+    let var = xr.iter().map(|v| (v.d() - mean).powi(2)).sum::<f64>() / n;
+    (mean, 1.0 / (var + eps).sqrt())
+}
+
+fn layer_norm_impl<T: Real>(s: &CpuStorage, l: &Layout, eps: f64) -> Result<(CpuStorage, Shape)> {
+    let x = data::<T>(s, l, "layer_norm")?;
+    let (_, n) = rows_of(l);
+    let mut y = vec![T::default(); x.len()];
+    y.par_chunks_mut(n.max(1) * 16).zip(x.par_chunks(n.max(1) * 16)).for_each(|(yc, xc)| {
+        for (yr, xr) in yc.chunks_mut(n).zip(xc.chunks(n)) {
+            let (mean, rstd) = norm_stats(xr, eps);
+            for (o, &v) in yr.iter_mut().zip(xr) {
+                *o = T::f((v.d() - mean) * rstd);
+            }
+        }
+    });
+    Ok((T::store(y), l.shape().clone()))
+}
+
+/// dx = rstd ⊙ (g − mean(g) − ŷ ⊙ mean(g ⊙ ŷ)) per row, ŷ recomputed from x.
+fn layer_norm_bwd_impl<T: Real>(xs: &CpuStorage, xl: &Layout, gs: &CpuStorage, gl: &Layout, eps: f64) -> Result<(CpuStorage, Shape)> {
+    let (x, g) = (data::<T>(xs, xl, "layer_norm bwd")?, data::<T>(gs, gl, "layer_norm bwd")?);
+    let (_, n) = rows_of(xl);
+    let c = n.max(1) * 16;
+    let mut dx = vec![T::default(); x.len()];
+    dx.par_chunks_mut(c).zip(x.par_chunks(c).zip(g.par_chunks(c))).for_each(|(dc, (xc, gc))| {
+        for ((dr, xr), gr) in dc.chunks_mut(n).zip(xc.chunks(n)).zip(gc.chunks(n)) {
+            let (mean, rstd) = norm_stats(xr, eps);
+            let (mut gm, mut gy) = (0.0, 0.0);
+            for (&xv, &gv) in xr.iter().zip(gr) {
+                gm += gv.d();
+                gy += gv.d() * (xv.d() - mean) * rstd;
+            }
+            let (gm, gy) = (gm / n as f64, gy / n as f64);
+            for ((d, &xv), &gv) in dr.iter_mut().zip(xr).zip(gr) {
+                *d = T::f(rstd * (gv.d() - gm - (xv.d() - mean) * rstd * gy));
+            }
+        }
+    });
+    Ok((T::store(dx), xl.shape().clone()))
+}
+
+struct LayerNormOp(f64);
+struct LayerNormBwd(f64);
+
+impl CustomOp1 for LayerNormOp {
+    fn name(&self) -> &'static str {
+        "lafm-layer-norm"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s, "layer_norm", layer_norm_impl(s, l, self.0))
+    }
+    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(arg.apply_op2_no_bwd(&grad.contiguous()?, &LayerNormBwd(self.0))?))
+    }
+}
+
+impl CustomOp2 for LayerNormBwd {
+    fn name(&self) -> &'static str {
+        "lafm-layer-norm-bwd"
+    }
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s1, "layer_norm bwd", layer_norm_bwd_impl(s1, l1, s2, l2, self.0))
+    }
+}
+
+/// `(x − mean) / sqrt(var + eps)` over the last dimension, without affine parameters (CPU only).
+pub fn normalize_last_dim(x: &Tensor, eps: f64) -> Result<Tensor> {
+    x.contiguous()?.apply_op1(LayerNormOp(eps))
+}
+
+const SQRT_HALF: f64 = std::f64::consts::FRAC_1_SQRT_2;
+/// 1 / sqrt(2π).
+const INV_SQRT_2PI: f64 = 0.398_942_280_401_432_7;
+
+fn map_impl<T: Real>(s: &CpuStorage, l: &Layout, op: &str, f: impl Fn(T) -> T + Sync) -> Result<(CpuStorage, Shape)> {
+    let x = data::<T>(s, l, op)?;
+    let mut y = vec![T::default(); x.len()];
+    y.par_chunks_mut(4096).zip(x.par_chunks(4096)).for_each(|(yc, xc)| {
+        for (o, &v) in yc.iter_mut().zip(xc) {
+            *o = f(v);
+        }
+    });
+    Ok((T::store(y), l.shape().clone()))
+}
+
+fn gelu_impl<T: Real>(s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+    let (half, sh) = (T::f(0.5), T::f(SQRT_HALF));
+    map_impl::<T>(s, l, "gelu", |v| half.mul(v).mul(T::f(1.0).add(v.mul(sh).erf())))
+}
+
+/// dx = g ⊙ (Φ(x) + x φ(x)).
+fn gelu_bwd_impl<T: Real>(xs: &CpuStorage, xl: &Layout, gs: &CpuStorage, gl: &Layout) -> Result<(CpuStorage, Shape)> {
+    let (x, g) = (data::<T>(xs, xl, "gelu bwd")?, data::<T>(gs, gl, "gelu bwd")?);
+    let (half, sh, isp, mhalf) = (T::f(0.5), T::f(SQRT_HALF), T::f(INV_SQRT_2PI), T::f(-0.5));
+    let mut dx = vec![T::default(); x.len()];
+    dx.par_chunks_mut(4096).zip(x.par_chunks(4096).zip(g.par_chunks(4096))).for_each(|(dc, (xc, gc))| {
+        for ((d, &v), &gv) in dc.iter_mut().zip(xc).zip(gc) {
+            let cdf = half.mul(T::f(1.0).add(v.mul(sh).erf()));
+            let pdf = isp.mul(mhalf.mul(v).mul(v).exp());
+            *d = gv.mul(cdf.add(v.mul(pdf)));
+        }
+    });
+    Ok((T::store(dx), xl.shape().clone()))
+}
+
+struct Gelu;
+struct GeluBwd;
+
+impl CustomOp1 for Gelu {
+    fn name(&self) -> &'static str {
+        "lafm-gelu"
+    }
+    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s, "gelu", gelu_impl(s, l))
+    }
+    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
+        Ok(Some(arg.apply_op2_no_bwd(&grad.contiguous()?, &GeluBwd)?))
+    }
+}
+
+impl CustomOp2 for GeluBwd {
+    fn name(&self) -> &'static str {
+        "lafm-gelu-bwd"
+    }
+    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s1, "gelu bwd", gelu_bwd_impl(s1, l1, s2, l2))
+    }
+}
+
+/// Exact (erf) GELU, as torch's `F.gelu` default (CPU only).
+pub fn gelu(x: &Tensor) -> Result<Tensor> {
+    x.contiguous()?.apply_op1(Gelu)
+}

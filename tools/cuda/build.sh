@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Builds `lafm` with `--features cuda` on a machine without CUDA or a GPU (SPEC §6): toolkit from
+# PyPI (setup.sh), kernels compiled for sm_90 (H100), libcuda linked against a stand-in.
+# Prints the binary's path. Target dir: $LAFM_CUDA_TARGET (default target/cuda).
+set -euo pipefail
+here=$(cd "$(dirname "$0")" && pwd)
+repo=$(cd "$here/../.." && pwd)
+root=$("$here/setup.sh")
+export CUDA_ROOT=$root CUDA_PATH=$root CUDA_TOOLKIT_ROOT_DIR=$root
+export PATH=$root/bin:$PATH
+export LIBRARY_PATH=$root/lib${LIBRARY_PATH:+:$LIBRARY_PATH}
+export LD_LIBRARY_PATH=$root/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
+export CUDA_COMPUTE_CAP=${CUDA_COMPUTE_CAP:-90}
+export CARGO_TARGET_DIR=${LAFM_CUDA_TARGET:-$repo/target/cuda}
+cd "$repo"
+cargo build --release --locked -p lafm --bin lafm --features cuda >&2
+bin=$CARGO_TARGET_DIR/release/lafm
+strip "$bin"
+echo "$bin"
