@@ -1,6 +1,7 @@
 """Runs `lafm bench train|infer` and its PyTorch counterpart (torch_policy.py) in turn, round after
 round, with equal thread counts, and prints per-round and median speed ratios (PyTorch time / lafm
-time: > 1 means lafm is faster). Started by bench/run.sh; stdlib only, so any Python runs it.
+time: > 1 means lafm is faster), and the ratio of the best times over all rounds, which a loaded
+machine disturbs least. Started by bench/run.sh; stdlib only, so any Python runs it.
 """
 
 import argparse
@@ -68,7 +69,9 @@ def main():
     unit = "step" if args.what == "train" else "chunk (encoder + 10 Euler steps, batch 1)"
     print(f"{args.what} preset={args.preset} batch={o['batch_size']} device={args.device} threads={args.threads} "
           f"torch {rows[0][1]['torch']}: median speed ratio torch/lafm per {unit} = {statistics.median(ratios):.2f} "
-          f"(rounds {', '.join(f'{x:.2f}' for x in ratios)})")
+          f"(rounds {', '.join(f'{x:.2f}' for x in ratios)}); best-time ratio "
+          f"{min(t['min_s'] for _, t in rows) / min(o['min_s'] for o, _ in rows):.2f} "
+          f"(lafm best {min(o['min_s'] for o, _ in rows) * 1e3:.1f} ms, torch best {min(t['min_s'] for _, t in rows) * 1e3:.1f} ms)")
 
 
 if __name__ == "__main__":

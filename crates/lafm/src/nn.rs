@@ -278,7 +278,7 @@ pub fn linear(x: &Tensor, w: &Tensor, b: Option<&Tensor>) -> Result<Tensor> {
     let dims = x.dims().to_vec();
     let inp = *dims.last().expect("linear input has no dims");
     let rows = x.elem_count() / inp;
-    let y = x.reshape((rows, inp))?.matmul(&w.t()?)?;
+    let y = kernels::matmul_t(&x.reshape((rows, inp))?, w)?;
     let y = match b {
         Some(b) => badd(&y, b)?,
         None => y,
@@ -528,11 +528,20 @@ impl BatchNorm2d {
     pub fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
         let c = x.dim(1)?;
         let per_channel = |t: &Tensor| t.reshape((1, c, 1, 1));
+        let cpu = x.device().is_cpu();
         let (xc, var) = if ctx.train && !self.frozen {
-            let mean = x.mean_keepdim((0, 2, 3))?;
-            let xc = x.broadcast_sub(&mean)?;
-            let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
             let n = (x.elem_count() / c) as f64;
+            let (mean, xc, var) = if cpu {
+                let mean = (kernels::sum_to(x, &[1, c, 1, 1])? / n)?;
+                let xc = (x - kernels::expand(&mean, x.dims())?)?;
+                let var = (kernels::sum_to(&xc.sqr()?, &[1, c, 1, 1])? / n)?;
+                (mean, xc, var)
+            } else {
+                let mean = x.mean_keepdim((0, 2, 3))?;
+                let xc = x.broadcast_sub(&mean)?;
+                let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
+                (mean, xc, var)
+            };
             let m = self.momentum;
             let rm = ((self.running_mean.as_tensor() * (1.0 - m))? + (mean.detach().flatten_all()? * m)?)?;
             let unbiased = (var.detach().flatten_all()? * (n / (n - 1.0).max(1.0)))?;
@@ -547,7 +556,7 @@ impl BatchNorm2d {
             (x.broadcast_sub(&rm)?, per_channel(&self.running_var.as_tensor().detach())?)
         };
         let scale = (per_channel(&self.weight)?.broadcast_div(&(var + self.eps)?.sqrt()?))?;
-        xc.broadcast_mul(&scale)?.broadcast_add(&per_channel(&self.bias)?)
+        badd(&bmul(&xc, &scale)?, &per_channel(&self.bias)?)
     }
 }
 

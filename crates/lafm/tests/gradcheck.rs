@@ -332,6 +332,21 @@ fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
         assert_eq!(max_diff(&kernels::expand(s.as_tensor(), &big).unwrap(), &want), 0.0, "expand {small:?}");
         check(&format!("expand {small:?}"), &[s.clone()], || kernels::expand(s.as_tensor(), &big));
     }
+    let x = rand_var(&mut rng, &big);
+    for small in [vec![5], vec![1, 4, 1], vec![3, 1, 5], vec![1, 1, 1]] {
+        let dims: Vec<usize> = (0..3).filter(|&i| small.len() < 3 - i || small[i + small.len() - 3] == 1).collect();
+        let want = x.as_tensor().sum_keepdim(dims).unwrap().reshape(&small[..]).unwrap();
+        assert!(max_diff(&kernels::sum_to(x.as_tensor(), &small).unwrap(), &want) < 1e-12, "sum_to {small:?}");
+        check(&format!("sum_to {small:?}"), &[x.clone()], || kernels::sum_to(x.as_tensor(), &small));
+    }
+    // Both layouts of x @ w^T (small and large row counts).
+    let w = rand_var(&mut rng, &[4, 5]);
+    for rows in [3, 300] {
+        let x = rand_var(&mut rng, &[rows, 5]);
+        let want = x.as_tensor().matmul(&w.as_tensor().t().unwrap()).unwrap();
+        assert!(max_diff(&kernels::matmul_t(x.as_tensor(), w.as_tensor()).unwrap(), &want) < 1e-12);
+        check(&format!("matmul_t rows {rows}"), &[x.clone(), w.clone()], || kernels::matmul_t(x.as_tensor(), w.as_tensor()));
+    }
     // Convolutions: odd sizes, strides 1-2, padding 0-3, 1x1 and 7x7 kernels, with and without bias.
     for (c, o, h, w, k, stride, pad, bias) in
         [(3, 4, 7, 6, 3, 2, 1, true), (2, 3, 5, 5, 1, 2, 0, false), (2, 2, 9, 8, 7, 2, 3, false), (3, 2, 4, 5, 3, 1, 1, true)]

@@ -54,7 +54,16 @@ macro_rules! real {
         }
     };
 }
-real!(f32, F32, libm::erff);
+real!(f32, F32, erf_f32);
+
+/// erf to f32 precision (Abramowitz & Stegun 7.1.26, |error| <= 1.5e-7), a few times cheaper
+/// than libm's `erff` in the GELU kernels.
+fn erf_f32(x: f32) -> f32 {
+    let a = x.abs();
+    let t = 1.0 / (1.0 + 0.327_591_1 * a);
+    let p = t * (0.254_829_6 + t * (-0.284_496_72 + t * (1.421_413_8 + t * (-1.453_152_1 + t * 1.061_405_4))));
+    (1.0 - p * (-a * a).exp()).copysign(x)
+}
 real!(f64, F64, libm::erf);
 
 /// The contiguous data of an argument (the wrappers make every argument contiguous first).
@@ -197,6 +206,30 @@ pub fn expand(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
     x.contiguous()?.apply_op1(Expand(Shape::from(shape)))
 }
 
+/// Sums `x` over its broadcast dims down to `shape` (the adjoint of [`expand`]); differentiable.
+pub fn sum_to(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
+    if x.dims() == shape {
+        return Ok(x.clone());
+    }
+    if !x.device().is_cpu() {
+        runs(shape, x.dims())?;
+        let pad = x.rank() - shape.len();
+        let dims: Vec<usize> = (0..x.rank()).filter(|&i| i < pad || shape[i - pad] == 1 && x.dims()[i] != 1).collect();
+        return x.sum_keepdim(dims)?.reshape(shape);
+    }
+    x.contiguous()?.apply_op1(SumTo(Shape::from(shape)))
+}
+
+/// `x [rows, in] @ w[out, in]^T`. For up to 256 rows as `(w @ x^T)^T`: gemm then packs the small
+/// operand instead of transposing the whole weight (2x faster at the DiT's 10 tokens, issue 9).
+pub fn matmul_t(x: &Tensor, w: &Tensor) -> Result<Tensor> {
+    if x.device().is_cpu() && x.dim(0)? <= 256 {
+        w.matmul(&x.t()?)?.t()?.contiguous()
+    } else {
+        x.matmul(&w.t()?)
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // im2col convolution.
 
@@ -322,7 +355,7 @@ pub fn conv2d(x: &Tensor, w: &Tensor, bias: Option<&Tensor>, stride: usize, pad:
     }
     let g = Geom { b, c, h, w: wd, k, stride, pad, ho: (h + 2 * pad - k) / stride + 1, wo: (wd + 2 * pad - k) / stride + 1 };
     let cols = x.contiguous()?.apply_op1(Im2Col(g))?;
-    let y = cols.matmul(&w.reshape((o, g.cols()))?.t()?)?;
+    let y = matmul_t(&cols, &w.reshape((o, g.cols()))?)?;
     let y = match bias {
         Some(bias) => (&y + expand(bias, y.dims())?)?,
         None => y,
