@@ -83,17 +83,24 @@ class ResNet18(nn.Module):
         return self.layer4(self.layer3(self.layer2(self.layer1(x))))
 
 
-def backbone_tokens(bb):
-    """(module, output channels, cells per side) for a `model.backbone` config."""
+def backbone(bb):
+    """(module, output channels) for a `model.backbone` config."""
     if bb.get("kind", "conv_stem") == "resnet18":
-        return ResNet18(), 512, bb["image_size"] // 32
-    return ConvStem(bb["channels"]), bb["channels"][-1], bb["image_size"] >> len(bb["channels"])
+        return ResNet18(), 512
+    return ConvStem(bb["channels"]), bb["channels"][-1]
+
+
+def backbone_side(bb):
+    """Feature-map cells per side (image tokens = side^2)."""
+    if bb.get("kind", "conv_stem") == "resnet18":
+        return bb["image_size"] // 32
+    return bb["image_size"] >> len(bb["channels"])
 
 
 class ImageEncoder(nn.Module):
     def __init__(self, m):
         super().__init__()
-        self.backbone, channels, _ = backbone_tokens(m["backbone"])
+        self.backbone, channels = backbone(m["backbone"])
         self.proj = nn.Linear(channels, m["d_model"])
 
     def forward(self, img):
@@ -200,7 +207,7 @@ class Policy(nn.Module):
     def __init__(self, method, m, spec):
         super().__init__()
         d, self.method = m["d_model"], method
-        side = backbone_tokens(m["backbone"])[2]
+        side = backbone_side(m["backbone"])
         tokens = 3 + len(spec["cameras"]) * side * side
         self.prompt_token = nn.Parameter(torch.zeros(1, 1, d))
         self.image_encoders = nn.ModuleList(ImageEncoder(m) for _ in spec["cameras"])
