@@ -13,6 +13,19 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+pub mod kernels;
+
+/// `x + b` with `b` broadcast to `x`'s shape; on CPU through [`kernels::expand`], whose gradient
+/// reduction is vectorised.
+fn badd(x: &Tensor, b: &Tensor) -> Result<Tensor> {
+    if x.device().is_cpu() { x + kernels::expand(b, x.dims())? } else { x.broadcast_add(b) }
+}
+
+/// `x * s` with `s` broadcast to `x`'s shape (see [`badd`]).
+fn bmul(x: &Tensor, s: &Tensor) -> Result<Tensor> {
+    if x.device().is_cpu() { x * kernels::expand(s, x.dims())? } else { x.broadcast_mul(s) }
+}
+
 /// Every tensor of a model, keyed by its PyTorch state-dict name: trainable parameters, and
 /// buffers (BatchNorm running statistics) that are saved and loaded but get no gradient and no
 /// optimizer update.
@@ -207,6 +220,9 @@ pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
 
 /// Softmax over the last dimension from exp/sum (the max shift is detached; softmax is shift-invariant).
 pub fn softmax(x: &Tensor) -> Result<Tensor> {
+    if x.device().is_cpu() && x.elem_count() > 0 {
+        return kernels::softmax_last_dim(x);
+    }
     let shifted = x.broadcast_sub(&x.max_keepdim(D::Minus1)?.detach())?;
     let e = shifted.exp()?;
     e.broadcast_div(&e.sum_keepdim(D::Minus1)?)
@@ -262,9 +278,9 @@ pub fn linear(x: &Tensor, w: &Tensor, b: Option<&Tensor>) -> Result<Tensor> {
     let dims = x.dims().to_vec();
     let inp = *dims.last().expect("linear input has no dims");
     let rows = x.elem_count() / inp;
-    let y = x.reshape((rows, inp))?.matmul(&w.t()?)?;
+    let y = kernels::matmul_t(&x.reshape((rows, inp))?, w)?;
     let y = match b {
-        Some(b) => y.broadcast_add(b)?,
+        Some(b) => badd(&y, b)?,
         None => y,
     };
     let mut out = dims;
@@ -291,16 +307,20 @@ impl LayerNorm {
     }
 
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let mean = x.mean_keepdim(D::Minus1)?;
-        let xc = x.broadcast_sub(&mean)?;
-        let var = xc.sqr()?.mean_keepdim(D::Minus1)?;
-        let y = xc.broadcast_div(&(var + self.eps)?.sqrt()?)?;
+        let y = if x.device().is_cpu() && x.elem_count() > 0 {
+            kernels::normalize_last_dim(x, self.eps)?
+        } else {
+            let mean = x.mean_keepdim(D::Minus1)?;
+            let xc = x.broadcast_sub(&mean)?;
+            let var = xc.sqr()?.mean_keepdim(D::Minus1)?;
+            xc.broadcast_div(&(var + self.eps)?.sqrt()?)?
+        };
         let y = match &self.weight {
-            Some(w) => y.broadcast_mul(w)?,
+            Some(w) => bmul(&y, w)?,
             None => y,
         };
         match &self.bias {
-            Some(b) => y.broadcast_add(b),
+            Some(b) => badd(&y, b),
             None => Ok(y),
         }
     }
@@ -385,7 +405,9 @@ impl Mlp {
     }
 
     pub fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
-        let h = dropout(&self.fc1.forward(x)?.gelu_erf()?, self.dropout, ctx)?;
+        let h = self.fc1.forward(x)?;
+        let h = if h.device().is_cpu() { kernels::gelu(&h)? } else { h.gelu_erf()? };
+        let h = dropout(&h, self.dropout, ctx)?;
         self.fc2.forward(&h)
     }
 }
@@ -432,7 +454,7 @@ pub fn timestep_embedding(t: &Tensor, dim: usize, max_period: f64) -> Result<Ten
 
 /// adaLN modulation: `x * (1 + scale) + shift`, with per-item shift/scale [B, d] broadcast over tokens.
 pub fn modulate(x: &Tensor, shift: &Tensor, scale: &Tensor) -> Result<Tensor> {
-    x.broadcast_mul(&(scale.unsqueeze(1)? + 1.0)?)?.broadcast_add(&shift.unsqueeze(1)?)
+    badd(&bmul(x, &(scale.unsqueeze(1)? + 1.0)?)?, &shift.unsqueeze(1)?)
 }
 
 /// 2-D convolution with PyTorch `nn.Conv2d` layout (`weight` [out, in, k, k], `bias` [out]).
@@ -462,6 +484,9 @@ impl Conv2d {
     }
 
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        if x.device().is_cpu() {
+            return kernels::conv2d(x, &self.weight, self.bias.as_ref(), self.stride, self.padding);
+        }
         let y = x.conv2d(&self.weight, self.padding, self.stride, 1, 1)?;
         match &self.bias {
             Some(b) => y.broadcast_add(&b.reshape((1, b.elem_count(), 1, 1))?),
@@ -503,11 +528,20 @@ impl BatchNorm2d {
     pub fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
         let c = x.dim(1)?;
         let per_channel = |t: &Tensor| t.reshape((1, c, 1, 1));
+        let cpu = x.device().is_cpu();
         let (xc, var) = if ctx.train && !self.frozen {
-            let mean = x.mean_keepdim((0, 2, 3))?;
-            let xc = x.broadcast_sub(&mean)?;
-            let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
             let n = (x.elem_count() / c) as f64;
+            let (mean, xc, var) = if cpu {
+                let mean = (kernels::sum_to(x, &[1, c, 1, 1])? / n)?;
+                let xc = (x - kernels::expand(&mean, x.dims())?)?;
+                let var = (kernels::sum_to(&xc.sqr()?, &[1, c, 1, 1])? / n)?;
+                (mean, xc, var)
+            } else {
+                let mean = x.mean_keepdim((0, 2, 3))?;
+                let xc = x.broadcast_sub(&mean)?;
+                let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
+                (mean, xc, var)
+            };
             let m = self.momentum;
             let rm = ((self.running_mean.as_tensor() * (1.0 - m))? + (mean.detach().flatten_all()? * m)?)?;
             let unbiased = (var.detach().flatten_all()? * (n / (n - 1.0).max(1.0)))?;
@@ -522,7 +556,7 @@ impl BatchNorm2d {
             (x.broadcast_sub(&rm)?, per_channel(&self.running_var.as_tensor().detach())?)
         };
         let scale = (per_channel(&self.weight)?.broadcast_div(&(var + self.eps)?.sqrt()?))?;
-        xc.broadcast_mul(&scale)?.broadcast_add(&per_channel(&self.bias)?)
+        badd(&bmul(&xc, &scale)?, &per_channel(&self.bias)?)
     }
 }
 
