@@ -25,10 +25,10 @@ enum Command {
         #[arg(long, default_value = "runs/quickstart")]
         out: PathBuf,
         /// Training steps per policy.
-        #[arg(long, default_value_t = 1200)]
+        #[arg(long, default_value_t = 1500)]
         steps: usize,
         /// LAM training steps.
-        #[arg(long, default_value_t = 1000)]
+        #[arg(long, default_value_t = 1500)]
         lam_steps: usize,
     },
     /// Train a policy.
@@ -834,7 +834,7 @@ fn quickstart(out: &Path, steps: usize, lam_steps: usize) -> anyhow::Result<Exit
     let used = { let mut u = codes.clone(); u.sort_unstable(); u.dedup(); u.len() };
     let mut md = format!(
         "# lafm quickstart\n\nBuilt-in LeRobot v3.0 dataset `{}`: {} episodes of a square moving in one of six ways \
-         (its colour says which), {QUICKSTART_IMAGE}px, {} fps. Tiny LAM ({lam_steps} steps) → labels → tiny LAFM and FM \
+         (the task text says which), {QUICKSTART_IMAGE}px, {} fps. Tiny LAM ({lam_steps} steps) → labels → tiny LAFM and FM \
          ({steps} steps each, same seed); held-out episodes, 10 Euler steps.\n\n\
          LAM codes: {used}/{} used; NMI(code, true motion class) = {nmi:.3}.\n\n",
         raw.display(), moving.episodes, moving.fps, lam_cfg.model.num_codes

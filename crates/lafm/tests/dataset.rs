@@ -1,7 +1,6 @@
 //! LeRobot reader, samples, loader and writer on fixtures written by the independent Python
 //! writer (tools/datasets/make_fixtures.py: pyarrow + PyAV), v3.0 and v2.1, PNG / AV1 / H.264.
 
-mod common;
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -17,7 +16,7 @@ const EPISODES: [(usize, usize); 3] = [(0, 12), (12, 21), (21, 36)];
 const SIZE: usize = 64;
 
 fn fx(name: &str) -> PathBuf {
-    common::fixtures().join("lerobot").join(name)
+    std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join("lerobot").join(name)
 }
 
 fn source(cam: &str) -> Vec<u8> {

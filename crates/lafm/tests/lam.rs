@@ -351,29 +351,6 @@ fn bad_input_gives_one_clear_error() {
     assert!(e.contains("camera 'nope' not in dataset"), "{e}");
 }
 
-/// Normalised mutual information 2 I(A; B) / (H(A) + H(B)) of two label sequences.
-fn nmi(a: &[usize], b: &[usize]) -> f64 {
-    let n = a.len() as f64;
-    let (ka, kb) = (a.iter().max().unwrap() + 1, b.iter().max().unwrap() + 1);
-    let mut joint = vec![vec![0f64; kb]; ka];
-    for (&x, &y) in a.iter().zip(b) {
-        joint[x][y] += 1.0;
-    }
-    let pa: Vec<f64> = joint.iter().map(|r| r.iter().sum::<f64>() / n).collect();
-    let pb: Vec<f64> = (0..kb).map(|j| joint.iter().map(|r| r[j]).sum::<f64>() / n).collect();
-    let h = |p: &[f64]| -p.iter().filter(|&&v| v > 0.0).map(|v| v * v.ln()).sum::<f64>();
-    let mut mi = 0.0;
-    for i in 0..ka {
-        for j in 0..kb {
-            let p = joint[i][j] / n;
-            if p > 0.0 {
-                mi += p * (p / (pa[i] * pb[j])).ln();
-            }
-        }
-    }
-    2.0 * mi / (h(&pa) + h(&pb))
-}
-
 /// The tiny LAM learns motion: on held-out episodes (another seed) its prediction beats copying
 /// the last frame and its codes carry the true motion class.
 /// `cargo test --release --test lam -- --ignored --nocapture`
@@ -404,7 +381,7 @@ fn tiny_lam_learns_the_motion_classes() {
         classes.extend(chunk.iter().map(|p| held_out.motion_class(p.from).unwrap()));
     }
     let (mse, copy_mse) = (se / full.len() as f64, copy_se / full.len() as f64);
-    let score = nmi(&codes, &classes);
+    let score = lafm::eval::nmi(&codes, &classes);
     let mut hist = vec![0usize; cfg.model.num_codes];
     codes.iter().for_each(|&c| hist[c] += 1);
     let (usage, ppl) = lam::nsvq::usage_stats(&hist);

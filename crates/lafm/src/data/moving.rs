@@ -20,9 +20,9 @@ pub const CLASSES: usize = 6;
 /// Velocity (x right, y down) of each class in image widths per second: right, left, down, up,
 /// fast right, still.
 pub const VELOCITY: [[f32; 2]; CLASSES] = [[0.2, 0.0], [-0.2, 0.0], [0.0, 0.2], [0.0, -0.2], [0.4, 0.0], [0.0, 0.0]];
-/// Colour of each class in [`Moving::demonstrations`]: red, green, blue, yellow, magenta, cyan.
-pub const CLASS_COLOR: [[f32; 3]; CLASSES] =
-    [[0.9, 0.2, 0.2], [0.2, 0.9, 0.2], [0.25, 0.35, 1.0], [0.9, 0.9, 0.2], [0.9, 0.2, 0.9], [0.2, 0.9, 0.9]];
+/// Instruction of each class in [`Moving::demonstrations`].
+pub const CLASS_TASK: [&str; CLASSES] =
+    ["move the square right", "move the square left", "move the square down", "move the square up", "move the square right fast", "keep the square still"];
 /// Half side of the squares, in image widths.
 const HALF: f32 = 0.1;
 
@@ -132,14 +132,13 @@ impl Moving {
         img
     }
 
-    /// Demonstrations for a policy (`lafm quickstart`): the square's colour names its motion class,
-    /// so o_t determines the chunk; state = the square's centre, action = its velocity plus N(0,
-    /// `noise`²) per step. Returns the episodes and each episode's true motion class.
+    /// Demonstrations for a policy (`lafm quickstart`): the task text names the motion class (the
+    /// frames alone do not, so the LAM must read the motion from the pair); state = the square's
+    /// centre, action = its velocity plus N(0, `noise`²) per step. Also returns each episode's class.
     pub fn demonstrations(&self, size: usize, noise: f32) -> (Vec<NewEpisode>, Vec<usize>) {
         let normal = rand_distr::Normal::new(0.0f32, noise).expect("noise is finite and >= 0");
         let episodes = (0..self.episodes).map(|e| {
-            let mut ep = self.episode(e);
-            ep.color = CLASS_COLOR[ep.class];
+            let ep = self.episode(e);
             let mut rng = ChaCha8Rng::seed_from_u64(self.seed ^ 0xac7_0000 ^ e as u64);
             let frames = (0..self.frames_per_episode).map(|f| {
                 let chw = self.render(&ep, f, size);
@@ -148,7 +147,7 @@ impl Moving {
                 Rgb { width: size, height: size, data }
             });
             let episode = NewEpisode {
-                task: "move the square the way its colour says".into(),
+                task: CLASS_TASK[ep.class].into(),
                 state: (0..self.frames_per_episode).map(|f| self.position(&ep, f).to_vec()).collect(),
                 action: (0..self.frames_per_episode).map(|_| VELOCITY[ep.class].iter().map(|v| v + rng.sample(normal)).collect()).collect(),
                 images: BTreeMap::from([(CAMERA.to_string(), frames.collect())]),
