@@ -284,10 +284,10 @@ fn trains_on_mixed_lerobot_folders_and_labels_a_copy() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
     let never = AtomicBool::new(false);
-    // Two datasets mixed (video and PNG layouts), 10 fps: pairs T = 10 frames apart.
+    // Two datasets mixed (v3.0 video and v2.1 PNG layouts), 10 fps: pairs T = 10 frames apart.
     let mixed = vec![
         Source { dataset: lerobot("v30_video"), camera: "observation.images.top".into() },
-        Source { dataset: lerobot("v21_image"), camera: "observation.images.wrist".into() },
+        Source { dataset: lerobot("v21_image"), camera: "observation.images.top".into() },
     ];
     let (_, all) = lam::train::open_sources(&small(&[]), &mixed).unwrap();
     assert_eq!(all.len(), 72);
