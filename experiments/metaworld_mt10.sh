@@ -6,7 +6,8 @@
 # Usage: experiments/metaworld_mt10.sh [OUT]            (default runs/metaworld_mt10)
 # Knobs (env): DEMOS=20 demos per task, SIZE=64 image side, CAMERA=corner2, LAM_STEPS=3000,
 #   STEPS=6000 policy steps, SEEDS="0 1 2", METHODS="lafm fm fm_lac", EPISODES=10 eval episodes
-#   per task, EXECUTE (actions executed per chunk; default the whole chunk), ABLATION_STEPS="1 2 5 10",
+#   per task, EXECUTE (actions executed per chunk; default the whole chunk), MAX_STEPS (episode step
+#   cap; default MetaWorld's 500), ABLATION_STEPS="1 2 5 10",
 #   RESULTS=docs/results (where the table goes; empty: only OUT).
 set -euo pipefail
 out=${1:-runs/metaworld_mt10}
@@ -17,7 +18,7 @@ lafm=${LAFM:-target/release/lafm}
 key=observation.images.$camera
 [ -x "$lafm" ] || cargo build --release
 py=$(sim/setup.sh)
-venv=$(dirname "$py")
+bin=$(dirname "$py")
 mkdir -p "$out"
 t_start=$(date +%s)
 stamp() { echo "[$(date +%H:%M:%S)] $*" >&2; }
@@ -25,7 +26,7 @@ stamp() { echo "[$(date +%H:%M:%S)] $*" >&2; }
 # 1. Demos (successful expert episodes only).
 if [ ! -e "$out/demos/meta/info.json" ]; then
   stamp "generating $demos demos per MT10 task at ${size}px ($camera)"
-  MUJOCO_GL=egl "$venv/bin/metaworld" generate --tasks mt10 --episodes "$demos" --cameras "$camera" \
+  MUJOCO_GL=egl "$bin/metaworld" generate --tasks mt10 --episodes "$demos" --cameras "$camera" \
     --size "$size" --out "$out/demos" | tail -n 3
 fi
 "$lafm" dataset validate "$out/demos" >/dev/null
@@ -48,9 +49,9 @@ codes=$(python3 -c "import json;print(json.load(open('$out/lam/checkpoint/config
 train() { # method seed
   local run="$out/$1_s$2"
   if [ -e "$run/checkpoint" ]; then
-    RAYON_NUM_THREADS=1 "$lafm" train --resume "$run" --quiet 2>>"$run.log" || true
+    RAYON_NUM_THREADS=1 "$lafm" train --resume "$run" --quiet 2>>"$run.log"
   else
-    RAYON_NUM_THREADS=1 "$lafm" train --preset tiny --method "$1" --dataset "$out/labelled" --steps "$steps" \
+    RAYON_NUM_THREADS=1 "$lafm" train --preset tiny --method "${1//_/-}" --dataset "$out/labelled" --steps "$steps" \
       --seed "$2" --out "$run" --set "model.backbone.image_size=$size" --set "model.num_codes=$codes" \
       --set "data.cameras=[\"$key\"]" --quiet 2>>"$run.log"
   fi
@@ -59,9 +60,10 @@ jobs=()
 for seed in $seeds; do for m in $methods; do jobs+=("$m $seed"); done; done
 for ((i = 0; i < ${#jobs[@]}; i += 2)); do
   stamp "training ${jobs[i]}${jobs[i+1]:+ and ${jobs[i+1]}}"
-  train ${jobs[i]} &
-  [ -n "${jobs[i+1]:-}" ] && train ${jobs[i+1]} &
-  wait
+  pids=()
+  train ${jobs[i]} & pids+=($!)
+  if [ -n "${jobs[i+1]:-}" ]; then train ${jobs[i+1]} & pids+=($!); fi
+  for p in "${pids[@]}"; do wait "$p" || { echo "training failed: see $out/*.log" >&2; exit 1; }; done
 done
 
 # 5. Rollouts through the server; 6. denoising-steps ablation (seed 0, LAFM and FM).
@@ -71,8 +73,8 @@ evaluate() { # run denoise_steps seed result
   "$lafm" serve --checkpoint "$1" --port "$port" --steps "$2" --quiet &
   local pid=$!
   for _ in $(seq 100); do curl -sf "http://127.0.0.1:$port/healthz" >/dev/null && break; sleep 0.2; done
-  MUJOCO_GL=egl "$venv/bin/metaworld" eval --server "ws://127.0.0.1:$port" --tasks mt10 --episodes "$episodes" \
-    --seed "$3" --size "$size" ${EXECUTE:+--execute "$EXECUTE"} --out "$4" | tail -n 1
+  MUJOCO_GL=egl "$bin/metaworld" eval --server "ws://127.0.0.1:$port" --tasks mt10 --episodes "$episodes" \
+    --seed "$3" --size "$size" ${EXECUTE:+--execute "$EXECUTE"} ${MAX_STEPS:+--max-steps "$MAX_STEPS"} --out "$4" | tail -n 1
   kill "$pid"; wait "$pid" 2>/dev/null || true
 }
 for seed in $seeds; do for m in $methods; do
