@@ -390,3 +390,35 @@ fn tiny_lam_learns_the_motion_classes() {
     assert!(mse < 0.7 * copy_mse, "prediction MSE {mse} not clearly below the copy baseline {copy_mse}");
     assert!(score >= 0.5, "NMI {score} < 0.5");
 }
+
+/// The quickstart's demonstrations: written as LeRobot v3.0, read back as policy samples whose
+/// task names the motion and whose un-normalised chunk is that motion's velocity (+ small noise).
+#[test]
+fn quickstart_demonstrations_round_trip_as_a_lerobot_dataset() {
+    use lafm::data::lerobot::{LeRobotDataset, LeRobotSamples, write_dataset};
+    use lafm::data::{Dataset, Split};
+    let tmp = tempfile::tempdir().unwrap();
+    let m = Moving { seed: 3, episodes: 12, frames_per_episode: 16, fps: 8.0 };
+    let (demos, classes) = m.demonstrations(16, 0.01);
+    let root = tmp.path().join("demos");
+    write_dataset(&root, m.fps, &demos).unwrap();
+    let ds = std::sync::Arc::new(LeRobotDataset::open(&root).unwrap());
+    assert_eq!((ds.num_frames(), ds.fps()), (12 * 16, 8.0));
+    let cfg = lafm::config::DataConfig { val_fraction: 0.0, workers: 0, ..Default::default() };
+    let samples = LeRobotSamples::new(ds.clone(), Split::Train, 16, 4, &cfg).unwrap();
+    let norm = samples.spec().norm.clone().unwrap();
+    for i in [0, 17, 100, 191] {
+        let s = samples.get(i).unwrap();
+        let class = classes[i / 16];
+        assert_eq!(samples.spec().tasks[s.task_index], moving::CLASS_TASK[class]);
+        let mut a = s.actions.clone();
+        norm.action.unnormalize(norm.mode, &mut a);
+        for (k, v) in a.iter().enumerate() {
+            assert!((v - moving::VELOCITY[class][k % 2]).abs() < 0.05, "frame {i}: action {v} vs class {class}");
+        }
+    }
+    // The frames are the FrameSource's own (PNG round trip is exact up to 8-bit quantisation).
+    let cam = ds.camera(moving::CAMERA).unwrap();
+    let (a, b) = (cam.frame(20, 16).unwrap(), m.frame(20, 16).unwrap());
+    assert!(a.iter().zip(&b).all(|(x, y)| (x - y).abs() <= 0.5 / 255.0 + 1e-6));
+}
