@@ -177,7 +177,8 @@ def eval_policy(args):
                          "mean_length": float(np.mean([e["length"] for e in episodes])), "episodes": episodes}
     report = {"server": args.server, "server_metadata": {k: v for k, v in meta.items() if isinstance(v, (str, int, float, bool, list))},
               "tasks": results, "mean_success_rate": float(np.mean([r["success_rate"] for r in results.values()])),
-              "episodes_per_task": args.episodes, "seed": args.seed, "execute": execute, "seconds": round(time.time() - t0, 1)}
+              "episodes_per_task": args.episodes, "seed": args.seed, "execute": execute, "max_steps": args.max_steps,
+              "seconds": round(time.time() - t0, 1)}
     with open(args.out, "w") as f:
         json.dump(report, f, indent=2)
     for name, r in results.items():

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds `lafm` with `--features cuda` on a machine without CUDA or a GPU (SPEC §6): toolkit from
 # PyPI (setup.sh), kernels compiled for sm_90 (H100), libcuda linked against a stand-in.
-# Prints the binary's path. Target dir: $LAFM_CUDA_TARGET (default target/cuda).
+# Leaves the stripped binary and an xz copy to carry (a GPU machine takes 64 MiB) in
+# target/cuda-dist/ and prints their sizes. Target dir: $LAFM_CUDA_TARGET (default target/cuda).
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/../.." && pwd)
@@ -14,6 +15,9 @@ export CUDA_COMPUTE_CAP=${CUDA_COMPUTE_CAP:-90}
 export CARGO_TARGET_DIR=${LAFM_CUDA_TARGET:-$repo/target/cuda}
 cd "$repo"
 cargo build --release --locked -p lafm --bin lafm --features cuda >&2
-bin=$CARGO_TARGET_DIR/release/lafm
-strip "$bin"
-echo "$bin"
+dist=$repo/target/cuda-dist
+mkdir -p "$dist"
+strip -o "$dist/lafm" "$CARGO_TARGET_DIR/release/lafm"
+xz -T0 -6 -f -k "$dist/lafm"
+ls -l "$dist/lafm" "$dist/lafm.xz" >&2
+echo "$dist/lafm"

@@ -49,19 +49,6 @@ pub struct Shapes {
     pub num_labels: usize,
 }
 
-/// `cpu`, `cuda` or `cuda:N`; a CUDA device in a build without `--features cuda` is an error.
-pub fn parse_device(name: &str) -> anyhow::Result<Device> {
-    let cuda = |i: usize| Device::new_cuda(i).map_err(|e| anyhow::anyhow!("--device {name}: {e}"));
-    match name {
-        "cpu" => Ok(Device::Cpu),
-        "cuda" => cuda(0),
-        other => match other.strip_prefix("cuda:").and_then(|i| i.parse().ok()) {
-            Some(i) => cuda(i),
-            None => anyhow::bail!("--device {other}: expected cpu, cuda or cuda:N"),
-        },
-    }
-}
-
 fn device_name(d: &Device) -> String {
     match d.location() {
         candle_core::DeviceLocation::Cpu => "cpu".into(),

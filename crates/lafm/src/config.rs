@@ -104,6 +104,9 @@ pub struct TrainConfig {
     pub log_every: usize,
     pub checkpoint_every: usize,
     pub seed: u64,
+    /// `cpu`, `cuda` or `cuda:N` (see [`device`]).
+    #[serde(default = "cpu")]
+    pub device: String,
 }
 
 /// How a LeRobot dataset folder becomes samples (ignored by `synthetic:*` datasets).
@@ -163,6 +166,29 @@ fn one() -> f64 {
     1.0
 }
 
+fn cpu() -> String {
+    "cpu".into()
+}
+
+/// Whether `name` is `cpu`, `cuda` or `cuda:N`.
+pub fn device_name_ok(name: &str) -> bool {
+    name == "cpu" || name.strip_prefix("cuda").is_some_and(|i| i.is_empty() || i.strip_prefix(':').is_some_and(|n| n.parse::<usize>().is_ok()))
+}
+
+/// `cpu`, `cuda` or `cuda:N`; a CUDA device in a build without `--features cuda` is an error.
+pub fn device(name: &str) -> anyhow::Result<candle_core::Device> {
+    use candle_core::Device;
+    let cuda = |i: usize| Device::new_cuda(i).map_err(|e| anyhow::anyhow!("device {name}: {e}"));
+    match name {
+        "cpu" => Ok(Device::Cpu),
+        "cuda" => cuda(0),
+        other => match other.strip_prefix("cuda:").and_then(|i| i.parse().ok()) {
+            Some(i) => cuda(i),
+            None => anyhow::bail!("device {other:?}: expected cpu, cuda or cuda:N"),
+        },
+    }
+}
+
 pub const PRESETS: [&str; 2] = ["tiny", "paper"];
 
 /// The preset as TOML text, so files and overrides merge over it key by key.
@@ -212,6 +238,7 @@ prior_lr_scale = 3.0
 log_every = 50
 checkpoint_every = 500
 seed = 0
+device = "cpu"
 [data]
 cameras = []
 state_key = "observation.state"
@@ -265,6 +292,7 @@ prior_lr_scale = 1.0
 log_every = 100
 checkpoint_every = 5000
 seed = 0
+device = "cpu"
 [data]
 cameras = []
 state_key = "observation.state"
@@ -306,6 +334,7 @@ impl Config {
                 bad.push(msg)
             }
         };
+        check(device_name_ok(&t.device), format!("train.device must be cpu, cuda or cuda:N, got {:?}", t.device));
         check(m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,
             format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads));
         check(m.ff_dim > 0, "model.ff_dim must be > 0".into());

@@ -22,6 +22,9 @@ pub struct OfflineReport {
     /// The same with eps ~ N(0, I) (what plain FM transports from).
     pub transport_cost_gaussian: f64,
     pub ce_accuracy: Option<f64>,
+    /// Action L1 over the items whose predicted code is (`hit`) or is not (`miss`) the LAM label.
+    pub action_l1_code_hit: Option<f64>,
+    pub action_l1_code_miss: Option<f64>,
 }
 
 /// Runs the sampler over the whole of `data` in batches of `batch_size`.
@@ -32,6 +35,8 @@ pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, 
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let spec = data.spec();
     let (mut l1, mut cost, mut cost_g, mut valid_n, mut hits, mut n) = (0f64, 0f64, 0f64, 0f64, 0usize, 0usize);
+    // (L1 sum, valid entries) of the items whose code hit / missed the label.
+    let mut by_code = [(0f64, 0f64); 2];
     let scalar = |t: Tensor| -> anyhow::Result<f64> { Ok(t.to_dtype(DType::F64)?.to_scalar::<f64>()?) };
     for start in (0..data.len()).step_by(batch_size) {
         let samples = (start..(start + batch_size).min(data.len())).map(|i| data.get(i)).collect::<anyhow::Result<Vec<_>>>()?;
@@ -41,12 +46,20 @@ pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, 
         let out = m.policy.sample(&batch.obs, &zeta, steps, false)?;
         let valid = batch.action_is_pad.affine(-1.0, 1.0)?.unsqueeze(2)?;
         let masked = |t: Tensor| t.broadcast_mul(&valid)?.sum_all();
-        l1 += scalar(masked((&out.actions - &batch.actions)?.abs()?)?)?;
+        let err = (&out.actions - &batch.actions)?.abs()?.broadcast_mul(&valid)?;
+        l1 += scalar(err.sum_all()?)?;
         cost += scalar(masked((&batch.actions - &out.eps)?.sqr()?)?)?;
         cost_g += scalar(masked((&batch.actions - &zeta)?.sqr()?)?)?;
         valid_n += scalar(valid.sum_all()?)? * spec.action_dim as f64;
         if let (Some(code), Some(labels)) = (&out.code, &batch.latent_action) {
-            hits += code.iter().zip(labels.to_vec1::<u32>()?).filter(|(c, l)| **c == *l).count();
+            let item_err = err.sum((1, 2))?.to_vec1::<f32>()?;
+            let item_n = valid.sum((1, 2))?.to_vec1::<f32>()?;
+            for (i, (c, l)) in code.iter().zip(labels.to_vec1::<u32>()?).enumerate() {
+                hits += usize::from(*c == l);
+                let slot = &mut by_code[usize::from(*c != l)];
+                slot.0 += item_err[i] as f64;
+                slot.1 += item_n[i] as f64 * spec.action_dim as f64;
+            }
         }
         n += b;
     }
@@ -59,6 +72,8 @@ pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, 
         transport_cost: cost / n as f64,
         transport_cost_gaussian: cost_g / n as f64,
         ce_accuracy: has_cls.then(|| hits as f64 / n as f64),
+        action_l1_code_hit: (has_cls && by_code[0].1 > 0.0).then(|| by_code[0].0 / by_code[0].1),
+        action_l1_code_miss: (has_cls && by_code[1].1 > 0.0).then(|| by_code[1].0 / by_code[1].1),
     })
 }
 

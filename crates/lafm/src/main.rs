@@ -143,6 +143,9 @@ struct LamTrainArgs {
     steps: Option<usize>,
     #[arg(long)]
     seed: Option<u64>,
+    /// `cpu`, `cuda` or `cuda:N` (`train.device`; may change when resuming).
+    #[arg(long)]
+    device: Option<String>,
     /// Run folder (metrics.jsonl, checkpoint/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -276,6 +279,9 @@ struct TrainArgs {
     steps: Option<usize>,
     #[arg(long)]
     seed: Option<u64>,
+    /// `cpu`, `cuda` or `cuda:N` (`train.device`; may change when resuming).
+    #[arg(long)]
+    device: Option<String>,
     /// Run folder (metrics.jsonl, checkpoint/).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -444,6 +450,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 println!("transport_cost    {:.4} (N(0, I): {:.4})", report.transport_cost, report.transport_cost_gaussian);
                 if let Some(a) = report.ce_accuracy {
                     println!("ce_accuracy       {a:.4}");
+                }
+                if let (Some(h), Some(m)) = (report.action_l1_code_hit, report.action_l1_code_miss) {
+                    println!("action_l1 when the code is right {h:.4}, wrong {m:.4}");
                 }
             }
             Ok(ExitCode::SUCCESS)
@@ -658,8 +667,11 @@ fn lam_train_config(args: &LamTrainArgs) -> anyhow::Result<(lafm::lam::LamConfig
         );
         if let Some(s) = args.steps {
             cfg.train.steps = s;
-            cfg.validate()?;
         }
+        if let Some(d) = &args.device {
+            cfg.train.device = d.clone();
+        }
+        cfg.validate()?;
         return Ok((cfg, meta.sources, dir.clone(), true));
     }
     anyhow::ensure!(!args.dataset.is_empty(), "--dataset is required (repeat it to mix datasets)");
@@ -682,6 +694,9 @@ fn lam_train_config(args: &LamTrainArgs) -> anyhow::Result<(lafm::lam::LamConfig
     if let Some(s) = args.seed {
         overrides.push(format!("train.seed={s}"));
     }
+    if let Some(d) = &args.device {
+        overrides.push(format!("train.device={}", toml::Value::String(d.clone())));
+    }
     let cfg = lafm::lam::LamConfig::resolve(&args.preset, args.config.as_deref(), &overrides)?;
     let out = args.out.clone().context("--out DIR is required (or --resume DIR)")?;
     Ok((cfg, sources, out, false))
@@ -695,7 +710,7 @@ fn bench_policy(args: &BenchArgs, is_train: bool) -> anyhow::Result<ExitCode> {
         overrides.push(format!("train.batch_size={b}"));
     }
     let cfg = Config::resolve(&args.preset, None, &overrides)?;
-    let device = lafm::bench::parse_device(&args.device)?;
+    let device = lafm::config::device(&args.device)?;
     let r = if is_train { lafm::bench::train(&cfg, args.iterations, &device)? } else { lafm::bench::infer(&cfg, args.iterations, &device)? };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
@@ -738,8 +753,11 @@ fn train_config(args: &TrainArgs) -> anyhow::Result<(Config, PathBuf, bool)> {
         differs("config/--set", args.config.is_some() || !args.overrides.is_empty())?;
         if let Some(s) = args.steps {
             cfg.train.steps = s;
-            cfg.validate()?;
         }
+        if let Some(d) = &args.device {
+            cfg.train.device = d.clone();
+        }
+        cfg.validate()?;
         return Ok((cfg, dir.clone(), true));
     }
     let mut overrides = args.overrides.clone();
@@ -754,6 +772,9 @@ fn train_config(args: &TrainArgs) -> anyhow::Result<(Config, PathBuf, bool)> {
     }
     if let Some(s) = args.seed {
         overrides.push(format!("train.seed={s}"));
+    }
+    if let Some(d) = &args.device {
+        overrides.push(format!("train.device={}", toml::Value::String(d.clone())));
     }
     let cfg = Config::resolve(&args.preset, args.config.as_deref(), &overrides)?;
     let out = args.out.clone().context("--out DIR is required (or --resume DIR)")?;
@@ -852,11 +873,29 @@ fn quickstart(out: &Path, steps: usize, lam_steps: usize) -> anyhow::Result<Exit
     lafm::viz::curves(&runs, &plots)?;
     lafm::viz::priors(&runs[0], None, &plots, 0)?;
     md.push_str("\n![vector fields](plots/flow.png)\n\n![training curves](plots/curves.png)\n\n![learned priors](plots/priors.png)\n");
+    md.push_str(&metaworld_offer());
     let report = out.join("report.md");
     std::fs::write(&report, &md)?;
     println!("{md}\nreport: {}\ndataset: {}, labelled: {}\nruns: {}, {}/lafm, {}/fm", report.display(), raw.display(), labelled.display(),
         lam_dir.display(), out.display(), out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// The next step after the quickstart: MetaWorld rollouts, runnable now if the simulator venv
+/// (`sim/setup.sh`, or `$LAFM_SIM_PYTHON`) is installed.
+fn metaworld_offer() -> String {
+    let venv = std::env::var_os("LAFM_SIM_PYTHON").map(PathBuf::from).unwrap_or_else(|| PathBuf::from("sim/.venv/bin/python"));
+    let run = "experiments/metaworld_mt10.sh runs/metaworld_mt10";
+    if venv.with_file_name("metaworld").exists() {
+        format!(
+            "\nThe MetaWorld simulator is installed ({}): `{run}` records MT10 expert demos, trains the LAM and \
+             LAFM / FM / FM+LAC on them and evaluates rollouts through `lafm serve` (knobs and timings: \
+             `docs/results/metaworld_mt10.md`).\n",
+            venv.display()
+        )
+    } else {
+        format!("\nFor MetaWorld rollouts, install the simulator with `sim/setup.sh`, then run `{run}`.\n")
+    }
 }
 
 /// Image side of the quickstart dataset and models.

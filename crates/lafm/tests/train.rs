@@ -181,6 +181,14 @@ fn bad_input_gives_one_clear_error() {
     assert!(cli_err(&["train", "--dataset", "synthetic:nope", "--out", &d]).contains("unknown synthetic dataset"));
     assert!(cli_err(&["eval-offline", "--checkpoint", &format!("{d}/missing")]).contains("no such file"));
     assert!(cli_err(&["eval-offline", "--checkpoint", &d]).contains("no checkpoint here"));
+    assert!(cli_err(&["train", "--device", "gpu", "--out", &d]).contains("train.device must be cpu, cuda or cuda:N"));
+    let lam = ["lam", "train", "--dataset", "synthetic:moving", "--camera", "observation.image", "--device", "cuda:x", "--out", &d];
+    assert!(cli_err(&lam).contains("train.device must be cpu, cuda or cuda:N"));
+    if !cfg!(feature = "cuda") {
+        let e = cli_err(&["train", "--device", "cuda", "--out", &format!("{d}/gpu")]);
+        assert!(e.contains("device cuda"), "{e}");
+        assert!(!tmp.path().join("gpu").exists(), "a failed start writes no run folder");
+    }
 
     // A real checkpoint, then damaged copies of it.
     let cfg = small(&["train.steps=1"]);

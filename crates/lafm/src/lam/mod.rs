@@ -121,6 +121,7 @@ grad_clip = 1.0
 log_every = 50
 checkpoint_every = 500
 seed = 0
+device = "cpu"
 "#;
 
 /// Paper Table 3. The latent width and the dead-code schedule are not in the paper.
@@ -157,6 +158,7 @@ grad_clip = 1.0
 log_every = 100
 checkpoint_every = 5000
 seed = 0
+device = "cpu"
 "#;
 
 impl LamConfig {
@@ -185,6 +187,7 @@ impl LamConfig {
         let (m, v, t) = (&self.model, &self.vq, &self.train);
         let mut bad = Vec::new();
         let mut check = |ok: bool, msg: String| if !ok { bad.push(msg) };
+        check(crate::config::device_name_ok(&t.device), format!("train.device must be cpu, cuda or cuda:N, got {:?}", t.device));
         check(m.patch_size > 0 && m.image_size >= m.patch_size && m.image_size % m.patch_size == 0,
             format!("model.image_size ({}) must be a positive multiple of model.patch_size ({})", m.image_size, m.patch_size));
         check(m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,

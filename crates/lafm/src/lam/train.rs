@@ -98,7 +98,7 @@ pub fn open_sources(cfg: &LamConfig, sources: &[Source]) -> anyhow::Result<Opene
 
 /// Trains `cfg` on `sources` into `opts.out` (or continues the run there when `opts.resume`).
 pub fn run(cfg: &LamConfig, sources: &[Source], opts: &RunOptions) -> anyhow::Result<Outcome> {
-    let device = Device::Cpu;
+    let device = crate::config::device(&cfg.train.device)?;
     let out = &opts.out;
     let ckpt_dir = if opts.resume { Some(checkpoint::locate(out)?) } else { None };
     if ckpt_dir.is_none() && checkpoint::locate(out).is_ok() {

@@ -64,7 +64,7 @@ pub fn save(run: &Path, meta: &impl Serialize, vs: &VarStore, opt: &super::optim
     }
     fs::create_dir_all(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
     vs.save(&tmp.join("model.safetensors"))?;
-    let opt_state = opt.state();
+    let opt_state = opt.state()?;
     candle_core::safetensors::save(&opt_state, tmp.join("optimizer.safetensors"))?;
     write_json(&tmp.join("config.json"), meta)?;
     write_json(&tmp.join("state.json"), state)?;

@@ -11,7 +11,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use candle_core::Device;
 use rand::SeedableRng;
 use rand::seq::SliceRandom;
 use rand_chacha::ChaCha8Rng;
@@ -108,7 +107,7 @@ pub fn trim_metrics(path: &Path, upto: usize) -> anyhow::Result<()> {
 
 /// Trains `cfg` into `opts.out` (or continues the run there when `opts.resume`).
 pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
-    let device = Device::Cpu;
+    let device = crate::config::device(&cfg.train.device)?;
     let out = &opts.out;
     let ckpt_dir = if opts.resume { Some(checkpoint::locate(out)?) } else { None };
     if ckpt_dir.is_none() && checkpoint::locate(out).is_ok() {
