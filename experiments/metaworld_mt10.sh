@@ -77,7 +77,7 @@ two_at_a_time training train "${jobs[@]}"
 
 # 5. Rollouts through the server, two at a time; 6. denoising-steps ablation (seed 0, LAFM and FM).
 evaluate() { # run denoising_steps seed [result suffix]
-  local result=$out/$1$4.eval.json
+  local result=$out/$1${4:-}.eval.json
   [ -e "$result" ] && return
   local port=$((8100 + RANDOM % 800))
   "$lafm" serve --checkpoint "$out/$1" --port "$port" --steps "$2" --quiet &
