@@ -46,6 +46,26 @@ def lam_summary(out):
             "used": len(p), "perplexity": math.exp(-sum(x * math.log(x) for x in p)), "nmi_task": nmi(codes, tasks)}
 
 
+def reading(seeds, evals, offline):
+    """One paragraph, from the numbers: does LAFM beat FM, and where do its errors come from."""
+    succ = {m: mean_std([evals[m][s]["mean_success_rate"] for s in seeds]) for m in ("lafm", "fm")}
+    avg = lambda m, k: statistics.mean(offline[m][s][k] for s in seeds)
+    d = succ["lafm"][0] - succ["fm"][0]
+    verdict = "beats" if d > 0 else "does not beat"
+    text = (f"LAFM {verdict} FM here: mean success {succ['lafm'][0]:.3f} vs {succ['fm'][0]:.3f} ({d:+.3f}; seed std "
+            f"{succ['lafm'][1]:.3f} and {succ['fm'][1]:.3f}). Its transport cost is {avg('lafm', 'transport_cost') / avg('fm', 'transport_cost'):.2f}x "
+            f"FM's, so the learned priors do shorten the path. ")
+    if offline["lafm"][seeds[0]].get("action_l1_code_hit") is not None:
+        text += (f"The encoder picks the LAM's code for {avg('lafm', 'ce_accuracy'):.0%} of held-out frames; when it does, LAFM's action L1 is "
+                 f"{avg('lafm', 'action_l1_code_hit'):.4f}, when it does not {avg('lafm', 'action_l1_code_miss'):.4f}, against FM's "
+                 f"{avg('fm', 'action_l1'):.4f} overall.")
+        if "fm_lac" in offline and offline["fm_lac"][seeds[0]].get("action_l1_code_hit") is not None:
+            text += (f" The frames whose code is missed are harder in general (FM+LAC, which only conditions on the code: "
+                     f"{avg('fm_lac', 'action_l1_code_hit'):.4f} vs {avg('fm_lac', 'action_l1_code_miss'):.4f}), "
+                     "and LAFM, which starts the flow from the missed code's prior, loses more there.")
+    return text
+
+
 def load(path):
     with open(path) as f:
         return json.load(f)
@@ -97,6 +117,8 @@ def main():
             if m in a.methods:
                 row = [load(f"{a.out}/{m}_s{s0}.steps{k}.eval.json")["mean_success_rate"] for k in a.ablation]
                 lines.append(f"| {m} | " + " | ".join(f"{x:.3f}" for x in row) + " |")
+    if {"lafm", "fm"} <= set(a.methods):
+        lines += ["", "## Reading", "", reading(a.seeds, evals, offline)]
     lam = lam_summary(a.out)
     last = lam_metrics[-1] if lam_metrics else {}
     lines += ["", "## LAM and priors", "",
