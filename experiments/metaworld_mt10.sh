@@ -2,7 +2,7 @@
 # LAFM vs FM vs FM+LAC on MetaWorld MT10 (issue 7): scripted-expert demos -> LAM -> labelled dataset
 # -> three policies with identical architecture, steps and seeds -> rollouts through `lafm serve`
 # -> docs/results/metaworld_mt10.md (+ raw JSON). Every stage resumes: rerun the same command.
-# The defaults are the configuration of docs/results/metaworld_mt10.md (about 1.5 h on 2 cores).
+# The defaults are the configuration of docs/results/metaworld_mt10.md (about 1.2 h on 2 cores).
 #
 # Usage: experiments/metaworld_mt10.sh [OUT]            (default runs/metaworld_mt10)
 # Knobs (env): DEMOS=20 demos per task, SIZE=32 image side, CAMERA=corner2, LAM_STEPS=3000,
