@@ -106,7 +106,8 @@ class Writer:
         self.action_all.append(np.asarray(actions, np.float32))
         self.frames += t
 
-    def finish(self):
+    def finish(self, extra_meta=None):
+        """Writes the metadata (plus `extra_meta` {file name: JSON value} into meta/) and renames the folder into place."""
         if not self.episodes:
             shutil.rmtree(self.tmp)
             raise RuntimeError("no episode to write (every episode failed?)")
@@ -137,6 +138,9 @@ class Writer:
             json.dump(stats, f, indent=2)
         with open(os.path.join(meta, "info.json"), "w") as f:
             json.dump(self._info(), f, indent=2)
+        for name, value in (extra_meta or {}).items():
+            with open(os.path.join(meta, name), "w") as f:
+                json.dump(value, f, indent=1)
         os.rename(self.tmp, self.out)
 
     def _info(self):

@@ -4,6 +4,7 @@ rates of a policy served by `lafm serve`, driven through the real openpi-client.
 import argparse
 import json
 import os
+import pickle
 import sys
 import time
 
@@ -13,8 +14,31 @@ import numpy as np  # noqa: E402
 
 MT10 = ["reach-v3", "push-v3", "pick-place-v3", "door-open-v3", "drawer-open-v3", "drawer-close-v3",
         "button-press-topdown-v3", "peg-insert-side-v3", "window-open-v3", "window-close-v3"]
+MT50 = ["assembly-v3", "basketball-v3", "bin-picking-v3", "box-close-v3", "button-press-topdown-v3",
+        "button-press-topdown-wall-v3", "button-press-v3", "button-press-wall-v3", "coffee-button-v3", "coffee-pull-v3",
+        "coffee-push-v3", "dial-turn-v3", "disassemble-v3", "door-close-v3", "door-lock-v3", "door-open-v3",
+        "door-unlock-v3", "hand-insert-v3", "drawer-close-v3", "drawer-open-v3", "faucet-open-v3", "faucet-close-v3",
+        "hammer-v3", "handle-press-side-v3", "handle-press-v3", "handle-pull-side-v3", "handle-pull-v3", "lever-pull-v3",
+        "pick-place-wall-v3", "pick-out-of-hole-v3", "pick-place-v3", "plate-slide-v3", "plate-slide-side-v3",
+        "plate-slide-back-v3", "plate-slide-back-side-v3", "peg-insert-side-v3", "peg-unplug-side-v3", "soccer-v3",
+        "stick-push-v3", "stick-pull-v3", "push-v3", "push-wall-v3", "push-back-v3", "reach-v3", "reach-wall-v3",
+        "shelf-place-v3", "sweep-into-v3", "sweep-v3", "window-open-v3", "window-close-v3"]
+# Difficulty groups as LeRobot's MetaWorld documentation groups the MT50 tasks (28 / 11 / 6 / 5).
+GROUPS = {
+    "easy": ["button-press-v3", "button-press-topdown-v3", "button-press-topdown-wall-v3", "button-press-wall-v3",
+             "coffee-button-v3", "dial-turn-v3", "door-close-v3", "door-lock-v3", "door-open-v3", "door-unlock-v3",
+             "drawer-close-v3", "drawer-open-v3", "faucet-close-v3", "faucet-open-v3", "handle-press-v3",
+             "handle-press-side-v3", "handle-pull-v3", "handle-pull-side-v3", "lever-pull-v3", "plate-slide-v3",
+             "plate-slide-back-v3", "plate-slide-back-side-v3", "plate-slide-side-v3", "reach-v3", "reach-wall-v3",
+             "window-close-v3", "window-open-v3", "peg-unplug-side-v3"],
+    "medium": ["basketball-v3", "bin-picking-v3", "box-close-v3", "coffee-pull-v3", "coffee-push-v3", "hammer-v3",
+               "peg-insert-side-v3", "push-wall-v3", "soccer-v3", "sweep-v3", "sweep-into-v3"],
+    "hard": ["assembly-v3", "hand-insert-v3", "pick-out-of-hole-v3", "pick-place-v3", "push-v3", "push-back-v3"],
+    "very_hard": ["shelf-place-v3", "disassemble-v3", "stick-pull-v3", "stick-push-v3", "pick-place-wall-v3"],
+}
 
 # MetaWorld has no language: one instruction per task, written here (the prompt at train and eval time).
+# Every instruction is distinct: with one camera it is the policy's only certain cue of the task.
 INSTRUCTIONS = {
     "reach-v3": "reach the red goal position with the gripper",
     "push-v3": "push the puck to the goal position",
@@ -26,17 +50,60 @@ INSTRUCTIONS = {
     "peg-insert-side-v3": "insert the peg into the hole from the side",
     "window-open-v3": "slide the window open",
     "window-close-v3": "slide the window closed",
+    "assembly-v3": "pick up the ring nut and put it over the peg",
+    "basketball-v3": "pick up the ball and drop it into the basket",
+    "bin-picking-v3": "move the puck from the left bin into the right bin",
+    "box-close-v3": "pick up the lid and close the box with it",
+    "button-press-topdown-wall-v3": "reach over the wall and press the button down from above",
+    "button-press-v3": "press the button on the front of the box",
+    "button-press-wall-v3": "reach past the wall and press the button on the front of the box",
+    "coffee-button-v3": "press the button on the coffee machine",
+    "coffee-pull-v3": "pull the mug out from under the coffee machine",
+    "coffee-push-v3": "push the mug under the coffee machine",
+    "dial-turn-v3": "turn the dial half a circle",
+    "disassemble-v3": "lift the ring nut off the peg",
+    "door-close-v3": "push the door closed",
+    "door-lock-v3": "turn the door lock down to lock it",
+    "door-unlock-v3": "turn the door lock up to unlock it",
+    "hand-insert-v3": "put the gripper into the hole in the table",
+    "faucet-open-v3": "turn the faucet handle to open it",
+    "faucet-close-v3": "turn the faucet handle to close it",
+    "hammer-v3": "pick up the hammer and hit the nail into the wall",
+    "handle-press-side-v3": "press the handle down from the side",
+    "handle-press-v3": "press the handle down",
+    "handle-pull-side-v3": "pull the handle up from the side",
+    "handle-pull-v3": "pull the handle up",
+    "lever-pull-v3": "pull the lever up a quarter turn",
+    "pick-place-wall-v3": "pick up the puck, lift it over the wall and place it at the goal",
+    "pick-out-of-hole-v3": "pick the puck up out of the hole",
+    "plate-slide-v3": "slide the plate into the cabinet",
+    "plate-slide-side-v3": "slide the plate sideways into the cabinet",
+    "plate-slide-back-v3": "slide the plate back out of the cabinet",
+    "plate-slide-back-side-v3": "slide the plate sideways back out of the cabinet",
+    "peg-unplug-side-v3": "pull the peg out of the hole to the side",
+    "soccer-v3": "push the ball into the goal",
+    "stick-push-v3": "grab the stick and use it to push the bottle to the goal",
+    "stick-pull-v3": "grab the stick and use it to pull the bottle to the goal",
+    "push-wall-v3": "push the puck around the wall to the goal",
+    "push-back-v3": "pull the puck back toward the robot to the goal",
+    "reach-wall-v3": "reach over the wall to the red goal position",
+    "shelf-place-v3": "pick up the puck and place it on the shelf",
+    "sweep-into-v3": "sweep the puck into the hole",
+    "sweep-v3": "sweep the puck off the edge of the table",
 }
+assert sorted(INSTRUCTIONS) == sorted(MT50) and len(set(INSTRUCTIONS.values())) == 50
+TASK_SETS = {"mt10": MT10, "mt50": MT50, "mt50-rest": [t for t in MT50 if t not in MT10]} | GROUPS
 FPS = 80  # MetaWorld control rate: frame_skip 5 x 2.5 ms.
 STATE_NAMES = [f"obs_{i}" for i in range(39)]
 ACTION_NAMES = ["dx", "dy", "dz", "gripper"]
 
 
 def parse_tasks(spec):
-    tasks = MT10 if spec == "mt10" else [t.strip() for t in spec.split(",") if t.strip()]
+    """A task set name (mt10, mt50, mt50-rest: the 40 MT50 tasks outside MT10, or a difficulty group) or a comma list."""
+    tasks = TASK_SETS.get(spec) or [t.strip() for t in spec.split(",") if t.strip()]
     unknown = [t for t in tasks if t not in INSTRUCTIONS]
     if unknown:
-        sys.exit(f"error: no instruction written for task(s) {', '.join(unknown)} (known: {', '.join(INSTRUCTIONS)}, or mt10)")
+        sys.exit(f"error: unknown task(s) {', '.join(unknown)} (known: {', '.join(MT50)}, or one of {', '.join(TASK_SETS)})")
     return tasks
 
 
@@ -58,8 +125,12 @@ class Sim:
         self.env.model.vis.quality.offsamples = 0
         self.renderer = mujoco.Renderer(self.env.model, size, size)
 
-    def reset(self, episode, seed):
-        self.env.set_task(self.tasks[episode % len(self.tasks)])
+    def rand_vec(self, variation):
+        """The frozen object/goal positions of one of the benchmark's variations of this task."""
+        return np.asarray(pickle.loads(self.tasks[variation].data)["rand_vec"], dtype=np.float64)
+
+    def reset(self, variation, seed):
+        self.env.set_task(self.tasks[variation])
         obs, _ = self.env.reset(seed=seed)
         return obs
 
@@ -77,10 +148,18 @@ class Sim:
         self.env.close()
 
 
-def benchmark_for(tasks, seed):
+def benchmark_name(tasks, name=None):
+    """MT10 when every task is an MT10 task (unless `name` says otherwise), else MT50."""
+    name = name or ("mt10" if all(t in MT10 for t in tasks) else "mt50")
+    if name == "mt10" and any(t not in MT10 for t in tasks):
+        sys.exit(f"error: --benchmark mt10 has no task(s) {', '.join(t for t in tasks if t not in MT10)}")
+    return name
+
+
+def make_benchmark(name, seed):
     import metaworld
 
-    return metaworld.MT10(seed=seed) if all(t in MT10 for t in tasks) else metaworld.MT50(seed=seed)
+    return {"mt10": metaworld.MT10, "mt50": metaworld.MT50}[name](seed=seed)
 
 
 def generate(args):
@@ -91,15 +170,20 @@ def generate(args):
     tasks = parse_tasks(args.tasks)
     cameras = [c.strip() for c in args.cameras.split(",") if c.strip()]
     writer = Writer(args.out, FPS, cameras, args.size, STATE_NAMES, ACTION_NAMES, "sawyer", args.image_format, args.vcodec)
-    bench = benchmark_for(tasks, args.seed)
+    bench_name = benchmark_name(tasks, args.benchmark)
+    bench = make_benchmark(bench_name, args.seed)
+    attempts = args.max_attempts or 3 * args.episodes
     kept, dropped, steps, t0 = 0, 0, 0, time.time()
-    per_task = {}
+    per_task, variations = {}, []
     for name in tasks:
         sim = Sim(bench, name, cameras, args.size)
         expert = metaworld.policies.ENV_POLICY_MAP[name]()
         ok = 0
-        for ep in range(args.episodes):
-            obs = sim.reset(ep, args.seed * 100003 + ep)
+        for attempt in range(attempts):
+            if ok == args.episodes:
+                break
+            variation, reset_seed = attempt % len(sim.tasks), args.seed * 100003 + attempt
+            obs = sim.reset(variation, reset_seed)
             states, actions, frames, success = [], [], {c: [] for c in cameras}, False
             for _ in range(sim.env.max_path_length):
                 imgs = sim.images()
@@ -117,19 +201,36 @@ def generate(args):
             steps += len(states)
             if success:
                 writer.add_episode(INSTRUCTIONS[name], np.stack(states), np.stack(actions), {c: np.stack(f) for c, f in frames.items()})
+                variations.append({"episode_index": kept, "task": name, "variation": variation, "reset_seed": reset_seed,
+                                   "rand_vec": sim.rand_vec(variation).tolist()})
                 kept, ok = kept + 1, ok + 1
             else:
                 dropped += 1
-            print(f"[{kept + dropped}/{len(tasks) * args.episodes}] {name} episode {ep}: {'success' if success else 'FAILED (dropped)'} "
-                  f"after {len(states)} steps ({steps / (time.time() - t0):.1f} steps/s)", flush=True)
+            print(f"[{kept} kept, {dropped} dropped] {name} attempt {attempt} (variation {variation}): "
+                  f"{'success' if success else 'FAILED (dropped)'} after {len(states)} steps ({steps / (time.time() - t0):.1f} steps/s)", flush=True)
+        if ok < args.episodes:
+            print(f"warning: {name}: only {ok} of {args.episodes} episodes succeeded in {attempts} attempts", file=sys.stderr)
         per_task[name] = ok
         sim.close()
-    writer.finish()
+    writer.finish({"metaworld.json": {"benchmark": bench_name, "benchmark_seed": args.seed, "episodes": variations}})
     hours = (time.time() - t0) / 3600
     summary = {"out": args.out, "episodes_kept": kept, "episodes_dropped": dropped, "frames": writer.frames, "kept_per_task": per_task,
                "seconds": round(hours * 3600, 1), "episodes_per_hour": round((kept + dropped) / hours, 1), "steps_per_s": round(steps / (hours * 3600), 1)}
     print(json.dumps(summary, indent=2))
     print(f"kept {kept} successful episodes, dropped {dropped} failed ones")
+
+
+def demo_rand_vecs(dataset):
+    """{task: [rand_vec, ...]} of the demonstrations in `dataset` (meta/metaworld.json, written by `generate`)."""
+    path = os.path.join(dataset, "meta", "metaworld.json")
+    if not os.path.exists(path):
+        sys.exit(f"error: --disjoint-from {dataset}: no {path} (datasets from `metaworld generate` record their start states there)")
+    with open(path) as f:
+        meta = json.load(f)
+    out = {}
+    for e in meta["episodes"]:
+        out.setdefault(e["task"], []).append(np.asarray(e["rand_vec"], dtype=np.float64))
+    return meta, out
 
 
 def eval_policy(args):
@@ -138,6 +239,13 @@ def eval_policy(args):
     tasks = parse_tasks(args.tasks)
     if os.path.exists(args.out):
         sys.exit(f"error: {args.out} exists (results are never overwritten)")
+    bench_name = benchmark_name(tasks, args.benchmark)
+    demos = None
+    if args.disjoint_from:
+        demo_meta, demos = demo_rand_vecs(args.disjoint_from)
+        if demo_meta["benchmark"] == bench_name and demo_meta["benchmark_seed"] == args.benchmark_seed:
+            sys.exit(f"error: --benchmark-seed {args.benchmark_seed} is the seed the demonstrations in {args.disjoint_from} were "
+                     "drawn from: evaluation start states would repeat theirs; reserve another seed for evaluation")
     client = websocket_client_policy.WebsocketClientPolicy(host=args.server, api_key=args.api_key)
     meta = client.get_server_metadata()
     keys = list(meta["image_keys"])
@@ -150,13 +258,37 @@ def eval_policy(args):
     execute = args.execute or horizon
     if not 1 <= execute <= horizon:
         sys.exit(f"error: --execute {execute} must be in 1..{horizon} (the server's action horizon)")
-    bench = benchmark_for(tasks, args.seed)
-    results, t0 = {}, time.time()
+    settings = {"tasks": tasks, "benchmark": bench_name, "benchmark_seed": args.benchmark_seed, "episodes_per_task": args.episodes,
+                "execute": execute, "max_steps": args.max_steps, "disjoint_from": args.disjoint_from}
+    partial, results = args.out + ".partial", {}
+    if os.path.exists(partial):  # resume: tasks already finished under the same settings are kept
+        with open(partial) as f:
+            saved = json.load(f)
+        if saved["settings"] != settings:
+            sys.exit(f"error: {partial} was written with other settings ({saved['settings']}); remove it or use them")
+        results = saved["tasks"]
+        print(f"resuming {args.out}: {len(results)} of {len(tasks)} tasks done", flush=True)
+    bench = make_benchmark(bench_name, args.benchmark_seed)
+    t0 = time.time()
     for name in tasks:
+        if name in results:
+            continue
         sim = Sim(bench, name, cameras, args.size)
+        if args.episodes > len(sim.tasks):
+            sys.exit(f"error: --episodes {args.episodes}: a benchmark holds {len(sim.tasks)} start states per task")
+        min_dist = None
+        if demos is not None:
+            mine = np.stack([sim.rand_vec(v) for v in range(args.episodes)])
+            theirs = np.stack(demos.get(name, [np.full(mine.shape[1], np.inf)]))
+            d = np.linalg.norm(mine[:, None] - theirs[None], axis=-1)
+            min_dist = float(d.min())
+            if min_dist < 1e-9:
+                v = int(np.argmin(d.min(1)))
+                sys.exit(f"error: {name}: evaluation variation {v} starts where a demonstration in {args.disjoint_from} started")
         episodes = []
         for ep in range(args.episodes):
-            obs = sim.reset(ep, args.seed * 100003 + 7919 + ep)
+            reset_seed = args.benchmark_seed * 100003 + 7919 + ep
+            obs = sim.reset(ep, reset_seed)
             success, step, limit = False, 0, args.max_steps or sim.env.max_path_length
             while step < limit and not success:
                 request = {k: img for k, img in zip(keys, (sim.images()[c] for c in cameras))}
@@ -170,18 +302,25 @@ def eval_policy(args):
                         break
                     if truncated or step >= limit:
                         break
-            episodes.append({"success": success, "length": step})
+            episodes.append({"success": success, "length": step, "variation": ep, "reset_seed": reset_seed,
+                             "rand_vec": sim.rand_vec(ep).tolist()})
             print(f"{name} episode {ep}: {'success' if success else 'failure'} after {step} steps", flush=True)
         sim.close()
         results[name] = {"success_rate": float(np.mean([e["success"] for e in episodes])),
-                         "mean_length": float(np.mean([e["length"] for e in episodes])), "episodes": episodes}
+                         "mean_length": float(np.mean([e["length"] for e in episodes])),
+                         "min_rand_vec_distance_to_demos": min_dist, "episodes": episodes}
+        with open(partial + ".tmp", "w") as f:
+            json.dump({"settings": settings, "tasks": results}, f)
+        os.replace(partial + ".tmp", partial)
     report = {"server": args.server, "server_metadata": {k: v for k, v in meta.items() if isinstance(v, (str, int, float, bool, list))},
-              "tasks": results, "mean_success_rate": float(np.mean([r["success_rate"] for r in results.values()])),
-              "episodes_per_task": args.episodes, "seed": args.seed, "execute": execute, "max_steps": args.max_steps,
-              "seconds": round(time.time() - t0, 1)}
-    with open(args.out, "w") as f:
+              "tasks": {n: results[n] for n in tasks}, "mean_success_rate": float(np.mean([results[n]["success_rate"] for n in tasks])),
+              **settings, "seconds": round(time.time() - t0, 1)}
+    with open(args.out + ".tmp", "w") as f:
         json.dump(report, f, indent=2)
-    for name, r in results.items():
+    os.replace(args.out + ".tmp", args.out)
+    os.remove(partial)
+    for name in tasks:
+        r = results[name]
         print(f"{name:28s} success {r['success_rate']:.2f}  mean length {r['mean_length']:.1f}")
     print(f"mean success {report['mean_success_rate']:.3f}; wrote {args.out}")
 
@@ -189,25 +328,31 @@ def eval_policy(args):
 def main(argv=None):
     p = argparse.ArgumentParser(prog="metaworld", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
+    sets = ", ".join(TASK_SETS)
     g = sub.add_parser("generate", help="scripted-expert demos as a LeRobot v3.0 dataset (successful episodes only)")
-    g.add_argument("--tasks", default="mt10", help="mt10 or a comma-separated list of task names")
-    g.add_argument("--episodes", type=int, default=10, help="episodes per task")
+    g.add_argument("--tasks", default="mt10", help=f"one of {sets}, or a comma-separated list of task names")
+    g.add_argument("--episodes", type=int, default=10, help="successful episodes per task")
+    g.add_argument("--max-attempts", type=int, help="attempts per task (default 3 x --episodes)")
     g.add_argument("--cameras", default="corner2,gripperPOV")
     g.add_argument("--size", type=int, default=128)
     g.add_argument("--out", required=True)
-    g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--benchmark", choices=["mt10", "mt50"], help="whose task variations (default: mt10 if every task is in it)")
+    g.add_argument("--seed", type=int, default=0, help="benchmark seed the start states are drawn from")
     g.add_argument("--image-format", choices=["mp4", "png"], default="mp4")
     g.add_argument("--vcodec", choices=["h264", "av1"], default="h264")
     e = sub.add_parser("eval", help="success rates of a policy behind `lafm serve`")
     e.add_argument("--server", default="ws://127.0.0.1:8000")
     e.add_argument("--api-key")
-    e.add_argument("--tasks", default="mt10")
-    e.add_argument("--episodes", type=int, default=10)
-    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--tasks", default="mt10", help=f"one of {sets}, or a comma-separated list")
+    e.add_argument("--episodes", type=int, default=10, help="episodes per task: variations 0..N-1 of the evaluation benchmark")
+    e.add_argument("--benchmark", choices=["mt10", "mt50"], help="whose task variations (default: mt10 if every task is in it)")
+    e.add_argument("--benchmark-seed", type=int, default=1000,
+                   help="benchmark seed of the evaluation start states (default 1000; keep it apart from the demos' seed)")
+    e.add_argument("--disjoint-from", metavar="DATASET", help="demo dataset whose start states the evaluation must not repeat (checked)")
     e.add_argument("--size", type=int, default=128, help="rendered image side (the server resizes to its model)")
     e.add_argument("--execute", type=int, help="actions executed per chunk (default: the whole horizon)")
     e.add_argument("--max-steps", type=int, help="step cap per episode (default: MetaWorld's 500)")
-    e.add_argument("--out", required=True)
+    e.add_argument("--out", required=True, help="results JSON; progress is kept in OUT.partial and a rerun resumes from it")
     args = p.parse_args(argv)
     if args.episodes < 1:
         sys.exit("error: --episodes must be >= 1")

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use crate::config::Config;
 use crate::data::{self, Batch, Split};
-use crate::nn::{Ctx, VarStore, randn};
+use crate::nn::{Ctx, VarStore};
 use crate::policy::{Noise, Policy};
 use crate::text;
 use crate::train::optim::{AdamW, clip_factor};
@@ -176,10 +176,10 @@ pub fn infer(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut times = Vec::new();
     for i in 0..=iterations {
-        let zeta = randn(&mut rng, &[1, cfg.model.horizon, policy.spec.action_dim], device)?;
+        let noise = policy.draw_noise(&mut rng, 1, device)?;
         device.synchronize()?;
         let t0 = Instant::now();
-        let out = policy.sample(&batch.obs, &zeta, 10, false)?;
+        let out = policy.sample(&batch.obs, &noise, 10, false)?;
         out.actions.to_vec3::<f32>()?;
         if i > 0 {
             times.push(t0.elapsed().as_secs_f64());

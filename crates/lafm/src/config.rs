@@ -30,6 +30,40 @@ pub enum PriorShape {
     Chunk,
 }
 
+/// Which code selects the prior (lafm) or conditions the decoder (fm_lac) in training.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CodeTrain {
+    /// The classifier's argmax (paper §2.3).
+    #[default]
+    Argmax,
+    /// The LAM label (teacher forcing).
+    Label,
+}
+
+/// Which code selects the prior or conditions the decoder at inference.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "snake_case")]
+pub enum CodeInfer {
+    /// The classifier's argmax (paper §2.3).
+    #[default]
+    Argmax,
+    /// A code drawn from the classifier's softmax.
+    Sample,
+}
+
+/// Initial prior means mu_k.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PriorInit {
+    /// Zero: every prior starts as N(0, I) (paper §2.3).
+    #[default]
+    Zero,
+    /// The mean normalised action (prior_shape = action) or chunk (= chunk) of the training frames
+    /// labelled k; codes without frames stay at zero. Not in the paper.
+    CodeMean,
+}
+
 /// How ResNet18's BatchNorm layers behave in training.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -76,6 +110,15 @@ pub struct ModelConfig {
     /// Number of latent-action codes C = number of priors K.
     pub num_codes: usize,
     pub prior_shape: PriorShape,
+    /// Learn sigma_k (paper) or keep it at 1 and learn mu_k only.
+    #[serde(default = "yes")]
+    pub learn_sigma: bool,
+    #[serde(default)]
+    pub prior_init: PriorInit,
+    #[serde(default)]
+    pub code_train: CodeTrain,
+    #[serde(default)]
+    pub code_infer: CodeInfer,
     /// Width of the sinusoidal tau features fed to the DiT's timestep MLP.
     pub time_embed_dim: usize,
     pub backbone: BackboneConfig,
@@ -130,6 +173,10 @@ pub struct DataConfig {
     pub prefetch: usize,
     /// Decoded-frame cache, MiB.
     pub cache_mb: usize,
+    /// Leave out of training the frames whose LAM pair was clamped at the episode end (t + T past
+    /// its last frame; T from the labelled dataset's `meta/latent_action.json`).
+    #[serde(default)]
+    pub drop_clamped_pairs: bool,
 }
 
 impl Default for DataConfig {
@@ -145,6 +192,7 @@ impl Default for DataConfig {
             workers: 2,
             prefetch: 4,
             cache_mb: 1024,
+            drop_clamped_pairs: false,
         }
     }
 }
@@ -164,6 +212,10 @@ pub struct Config {
 
 fn one() -> f64 {
     1.0
+}
+
+fn yes() -> bool {
+    true
 }
 
 fn cpu() -> String {
@@ -214,6 +266,10 @@ dropout = 0.0
 horizon = 10
 num_codes = 8
 prior_shape = "action"
+learn_sigma = true
+prior_init = "zero"
+code_train = "argmax"
+code_infer = "argmax"
 time_embed_dim = 64
 lambda_ce = 1e-3
 lambda_kl = 1e-3
@@ -250,6 +306,7 @@ val_fraction = 0.1
 workers = 2
 prefetch = 4
 cache_mb = 1024
+drop_clamped_pairs = false
 "#;
 
 /// Paper Table 4 with App. C's ResNet18. Table 4 names no policy image size: 128x128 is LIBERO's
@@ -270,6 +327,10 @@ dropout = 0.1
 horizon = 10
 num_codes = 512
 prior_shape = "action"
+learn_sigma = true
+prior_init = "zero"
+code_train = "argmax"
+code_infer = "argmax"
 time_embed_dim = 256
 lambda_ce = 1e-3
 lambda_kl = 1e-3
@@ -304,6 +365,7 @@ val_fraction = 0.1
 workers = 2
 prefetch = 4
 cache_mb = 1024
+drop_clamped_pairs = false
 "#;
 
 impl Config {

@@ -7,7 +7,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::data::{Batch, Dataset};
-use crate::nn::randn;
 use crate::train::checkpoint::Loaded;
 
 #[derive(Debug, Serialize)]
@@ -42,14 +41,15 @@ pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, 
         let samples = (start..(start + batch_size).min(data.len())).map(|i| data.get(i)).collect::<anyhow::Result<Vec<_>>>()?;
         let batch = Batch::collate(&samples, spec, &m.text_table, &device)?;
         let b = samples.len();
-        let zeta = randn(&mut rng, &[b, spec.horizon, spec.action_dim], &device)?;
-        let out = m.policy.sample(&batch.obs, &zeta, steps, false)?;
+        let noise = m.policy.draw_noise(&mut rng, b, &device)?;
+        let zeta = &noise.zeta;
+        let out = m.policy.sample(&batch.obs, &noise, steps, false)?;
         let valid = batch.action_is_pad.affine(-1.0, 1.0)?.unsqueeze(2)?;
         let masked = |t: Tensor| t.broadcast_mul(&valid)?.sum_all();
         let err = (&out.actions - &batch.actions)?.abs()?.broadcast_mul(&valid)?;
         l1 += scalar(err.sum_all()?)?;
         cost += scalar(masked((&batch.actions - &out.eps)?.sqr()?)?)?;
-        cost_g += scalar(masked((&batch.actions - &zeta)?.sqr()?)?)?;
+        cost_g += scalar(masked((&batch.actions - zeta)?.sqr()?)?)?;
         valid_n += scalar(valid.sum_all()?)? * spec.action_dim as f64;
         if let (Some(code), Some(labels)) = (&out.code, &batch.latent_action) {
             let item_err = err.sum((1, 2))?.to_vec1::<f32>()?;

@@ -47,6 +47,9 @@ enum Command {
         batch_size: usize,
         #[arg(long, default_value_t = 0)]
         seed: u64,
+        /// Code choice at inference (default: the checkpoint's `model.code_infer`).
+        #[arg(long, value_enum)]
+        code_infer: Option<lafm::config::CodeInfer>,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -177,6 +180,9 @@ struct ServeArgs {
     /// Euler denoising steps per chunk.
     #[arg(long, default_value_t = 10)]
     steps: usize,
+    /// Code choice at inference (default: the checkpoint's `model.code_infer`).
+    #[arg(long, value_enum)]
+    code_infer: Option<lafm::config::CodeInfer>,
     /// Requests sampled at once.
     #[arg(long, default_value_t = 1)]
     workers: usize,
@@ -439,8 +445,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        Command::EvalOffline { checkpoint, dataset, steps, batch_size, seed, json } => {
-            let report = eval_offline(&checkpoint, dataset.as_deref(), steps, batch_size, seed)?;
+        Command::EvalOffline { checkpoint, dataset, steps, batch_size, seed, code_infer, json } => {
+            let report = eval_offline(&checkpoint, dataset.as_deref(), steps, batch_size, seed, code_infer)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&report)?);
             } else {
@@ -589,7 +595,10 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Serve(a) => {
-            let model = lafm::serve::Model::load(&a.checkpoint, a.config.as_deref(), a.mapping, a.steps)?;
+            let mut model = lafm::serve::Model::load(&a.checkpoint, a.config.as_deref(), a.mapping, a.steps)?;
+            if let Some(c) = a.code_infer {
+                model.policy.cfg.code_infer = c;
+            }
             let opts = lafm::serve::ServerOptions {
                 api_key: a.api_key,
                 max_message_bytes: a.max_message_mb << 20,
@@ -781,8 +790,18 @@ fn train_config(args: &TrainArgs) -> anyhow::Result<(Config, PathBuf, bool)> {
     Ok((cfg, out, false))
 }
 
-fn eval_offline(ckpt: &Path, dataset: Option<&str>, steps: usize, batch_size: usize, seed: u64) -> anyhow::Result<lafm::eval::OfflineReport> {
-    let loaded = checkpoint::load_policy(ckpt, &candle_core::Device::Cpu)?;
+fn eval_offline(
+    ckpt: &Path,
+    dataset: Option<&str>,
+    steps: usize,
+    batch_size: usize,
+    seed: u64,
+    code_infer: Option<lafm::config::CodeInfer>,
+) -> anyhow::Result<lafm::eval::OfflineReport> {
+    let mut loaded = checkpoint::load_policy(ckpt, &candle_core::Device::Cpu)?;
+    if let Some(c) = code_infer {
+        loaded.policy.cfg.code_infer = c;
+    }
     let cfg = &loaded.meta.config;
     let name = dataset.unwrap_or(&cfg.dataset);
     let data = data::open(name, Split::Val, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?;
@@ -850,7 +869,7 @@ fn quickstart(out: &Path, steps: usize, lam_steps: usize) -> anyhow::Result<Exit
             return Ok(quickstart_interrupted(out));
         }
         // 5. Held-out episodes.
-        rows.push((name, eval_offline(&dir, None, 10, 256, 0)?));
+        rows.push((name, eval_offline(&dir, None, 10, 256, 0, None)?));
     }
     let used = { let mut u = codes.clone(); u.sort_unstable(); u.dedup(); u.len() };
     let mut md = format!(

@@ -173,8 +173,9 @@ fn conv2d_and_embedding() {
 #[test]
 fn prior_sampling_and_kl() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);
-    for shape in [PriorShape::Action, PriorShape::Chunk] {
-        let (p, vars) = builder_run(9, |b| PriorLibrary::new(b, 5, shape, 3, 2));
+    for (shape, learn_sigma) in [(PriorShape::Action, true), (PriorShape::Chunk, true), (PriorShape::Action, false)] {
+        let (p, vars) = builder_run(9, |b| PriorLibrary::new(b, 5, shape, learn_sigma, 3, 2));
+        assert_eq!(vars.len(), if learn_sigma { 2 } else { 1 });
         let zeta = rand_var(&mut rng, &[4, 3, 2]);
         let k = Tensor::new(&[1u32, 4, 1, 0], &Device::Cpu).unwrap();
         let mut all = vars.clone();
@@ -189,9 +190,9 @@ fn prior_sampling_and_kl() {
 
 #[test]
 fn prior_kl_matches_closed_form() {
-    let (p, _) = builder_run(10, |b| PriorLibrary::new(b, 2, PriorShape::Action, 3, 2));
+    let (p, _) = builder_run(10, |b| PriorLibrary::new(b, 2, PriorShape::Action, true, 3, 2));
     let mu = p.mu.weight.to_vec2::<f64>().unwrap();
-    let ls = p.log_sigma.weight.to_vec2::<f64>().unwrap();
+    let ls = p.log_sigma_table().unwrap().to_vec2::<f64>().unwrap();
     let kl = p.kl_per_code().unwrap().to_vec1::<f64>().unwrap();
     for k in 0..2 {
         let want: f64 = (0..2).map(|d| 0.5 * (mu[k][d].powi(2) + (2.0 * ls[k][d]).exp() - 1.0 - 2.0 * ls[k][d])).sum();

@@ -48,11 +48,23 @@ pub struct Sample {
     pub latent_action: Option<u32>,
 }
 
+/// The supervised part of a [`Sample`]: its chunk, pad flags and label.
+pub struct Target {
+    pub actions: Vec<f32>,
+    pub action_is_pad: Vec<bool>,
+    pub latent_action: Option<u32>,
+}
+
 /// Random-access examples. Implementations must be deterministic for a given index.
 pub trait Dataset: Send + Sync {
     fn spec(&self) -> &DatasetSpec;
     fn len(&self) -> usize;
     fn get(&self, index: usize) -> anyhow::Result<Sample>;
+    /// The sample's target alone (implementations can skip decoding its images).
+    fn target(&self, index: usize) -> anyhow::Result<Target> {
+        let s = self.get(index)?;
+        Ok(Target { actions: s.actions, action_is_pad: s.action_is_pad, latent_action: s.latent_action })
+    }
     fn is_empty(&self) -> bool {
         self.len() == 0
     }

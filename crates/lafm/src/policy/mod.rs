@@ -10,7 +10,7 @@ use candle_core::{D, DType, Device, Result, Tensor};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::{Method, ModelConfig};
+use crate::config::{CodeInfer, CodeTrain, Method, ModelConfig};
 use crate::data::{Batch, DatasetSpec, Observation};
 use crate::nn::{Builder, Ctx, Embedding, Init, Linear, VarStore, cross_entropy, randn, softmax};
 use dit::Dit;
@@ -43,6 +43,13 @@ impl Noise {
         let tau = Tensor::from_vec(flow::sample_tau(rng, b), b, device)?;
         Ok(Self { zeta, tau })
     }
+}
+
+/// The noise of one sampling call: zeta ~ N(0, I) [B, H, A] and, when codes are drawn from the
+/// softmax, one uniform per item.
+pub struct SampleNoise {
+    pub zeta: Tensor,
+    pub code_u: Option<Vec<f32>>,
 }
 
 /// Loss terms of Eq. 8 for one batch.
@@ -78,7 +85,7 @@ impl Policy {
             false => None,
         };
         let priors = match method {
-            Method::Lafm => Some(PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.horizon, spec.action_dim)?),
+            Method::Lafm => Some(PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.learn_sigma, cfg.horizon, spec.action_dim)?),
             _ => None,
         };
         let latent_embed = match method {
@@ -109,11 +116,22 @@ impl Policy {
         }
     }
 
-    /// L = L_AFM + lambda1 L_CE + lambda2 R_KL (Eq. 8); plain FM has only the first term.
+    /// L = L_AFM + lambda1 L_CE + lambda2 R_KL (Eq. 8); plain FM has only the first term. The prior
+    /// (lafm) or the decoder's code (fm_lac) is the argmax code, or the label with `code_train = label`.
     pub fn loss(&self, batch: &Batch, noise: &Noise, ctx: &mut Ctx) -> Result<Losses> {
         let enc = self.encoder.forward(&batch.obs, ctx)?;
         let logits = self.logits(&enc)?;
-        let code = logits.as_ref().map(|l| l.argmax(D::Minus1)).transpose()?;
+        let labels = match &logits {
+            Some(_) => Some(batch.latent_action.as_ref().ok_or_else(|| {
+                candle_core::Error::Msg(format!("method {:?} needs latent-action labels; the dataset has none", self.method))
+            })?),
+            None => None,
+        };
+        let pred = logits.as_ref().map(|l| l.argmax(D::Minus1)).transpose()?;
+        let code = match self.cfg.code_train {
+            CodeTrain::Argmax => pred.clone(),
+            CodeTrain::Label => labels.cloned(),
+        };
         let eps = self.source(code.as_ref(), &noise.zeta)?;
         let (x_tau, u) = flow::interpolate(&batch.actions, &eps, &noise.tau)?;
         let v = self.decoder.forward(&x_tau, &noise.tau, &self.memory(&enc, code.as_ref())?, ctx)?;
@@ -122,15 +140,11 @@ impl Policy {
         let a = batch.actions.dim(2)? as f64;
         let fm = ((v - u)?.sqr()?.broadcast_mul(&valid)?.sum_all()? / (valid.sum_all()? * a)?)?;
         let (mut total, mut ce, mut kl, mut accuracy) = (fm.clone(), None, None, None);
-        if let Some(logits) = &logits {
-            let labels = batch.latent_action.as_ref().ok_or_else(|| {
-                candle_core::Error::Msg(format!("method {:?} needs latent-action labels; the dataset has none", self.method))
-            })?;
+        if let (Some(logits), Some(labels), Some(pred)) = (&logits, labels, &pred) {
             let c = cross_entropy(logits, labels)?;
             total = (total + (&c * self.cfg.lambda_ce)?)?;
             ce = Some(c);
-            let hits = code.as_ref().unwrap().eq(labels)?.to_dtype(DType::F32)?.mean_all()?;
-            accuracy = Some(hits.to_scalar::<f32>()?);
+            accuracy = Some(pred.eq(labels)?.to_dtype(DType::F32)?.mean_all()?.to_scalar::<f32>()?);
             if let Some(p) = &self.priors {
                 let r = p.kl(&softmax(logits)?)?;
                 total = (total + (&r * self.cfg.lambda_kl)?)?;
@@ -140,13 +154,40 @@ impl Policy {
         Ok(Losses { total, fm, ce, kl, accuracy })
     }
 
+    /// The noise one [`Policy::sample`] call needs for `b` items: zeta ~ N(0, I), then one uniform
+    /// per item when the code is drawn from the softmax (`code_infer = sample`).
+    pub fn draw_noise(&self, rng: &mut ChaCha8Rng, b: usize, device: &Device) -> Result<SampleNoise> {
+        let zeta = randn(rng, &[b, self.spec.horizon, self.spec.action_dim], device)?;
+        let code_u = (self.classifier.is_some() && self.cfg.code_infer == CodeInfer::Sample)
+            .then(|| (0..b).map(|_| rand::Rng::random::<f32>(rng)).collect());
+        Ok(SampleNoise { zeta, code_u })
+    }
+
+    /// The inference code per item: argmax, or inverse-CDF draws from softmax(logits) with `u`.
+    fn infer_code(&self, logits: &Tensor, u: Option<&[f32]>) -> Result<Tensor> {
+        let Some(u) = u else { return logits.argmax(D::Minus1) };
+        let probs = softmax(logits)?.to_dtype(DType::F32)?.to_vec2::<f32>()?;
+        let codes: Vec<u32> = probs
+            .iter()
+            .zip(u)
+            .map(|(p, &u)| {
+                let mut acc = 0.0;
+                p.iter().position(|&q| {
+                    acc += q;
+                    u < acc
+                }).unwrap_or(p.len() - 1) as u32
+            })
+            .collect();
+        Tensor::new(codes, logits.device())
+    }
+
     /// Samples one chunk per item: the encoder runs once, then `steps` Euler steps of the decoder.
-    pub fn sample(&self, obs: &Observation, zeta: &Tensor, steps: usize, keep_path: bool) -> Result<Sampled> {
+    pub fn sample(&self, obs: &Observation, noise: &SampleNoise, steps: usize, keep_path: bool) -> Result<Sampled> {
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let mut ctx = Ctx { train: false, rng: &mut rng };
         let enc = self.encoder.forward(obs, &mut ctx)?;
-        let code = self.logits(&enc)?.map(|l| l.argmax(D::Minus1)).transpose()?;
-        let eps = self.source(code.as_ref(), zeta)?;
+        let code = self.logits(&enc)?.map(|l| self.infer_code(&l, noise.code_u.as_deref())).transpose()?;
+        let eps = self.source(code.as_ref(), &noise.zeta)?;
         let memory = self.memory(&enc, code.as_ref())?;
         let (actions, path) = flow::euler(&eps, steps, keep_path, |x, tau| self.decoder.forward(x, tau, &memory, &mut ctx))?;
         let code = code.map(|k| k.to_vec1::<u32>()).transpose()?;

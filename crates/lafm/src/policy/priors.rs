@@ -1,27 +1,32 @@
 //! Prior library (paper §2.2, §3.3): K = C Gaussians N(mu_k, diag sigma_k^2) stored as two
 //! embedding tables E_mu, E_logsigma, both zero-initialised so every prior starts as N(0, I).
+//! With `learn_sigma = false` there is no E_logsigma: sigma_k = 1 and only mu_k is learned.
 
 use candle_core::{Result, Tensor};
 
 use crate::config::PriorShape;
+use crate::data::Dataset;
 use crate::nn::{Builder, Embedding};
 
 pub struct PriorLibrary {
     pub mu: Embedding,
-    pub log_sigma: Embedding,
+    pub log_sigma: Option<Embedding>,
     pub shape: PriorShape,
     pub horizon: usize,
     pub action_dim: usize,
 }
 
 impl PriorLibrary {
-    pub fn new(b: &mut Builder, codes: usize, shape: PriorShape, horizon: usize, action_dim: usize) -> Result<Self> {
+    pub fn new(b: &mut Builder, codes: usize, shape: PriorShape, learn_sigma: bool, horizon: usize, action_dim: usize) -> Result<Self> {
         let dim = match shape {
             PriorShape::Action => action_dim,
             PriorShape::Chunk => horizon * action_dim,
         };
         let mu = Embedding { weight: b.pp("mu").constant("weight", &[codes, dim], 0.0)? };
-        let log_sigma = Embedding { weight: b.pp("log_sigma").constant("weight", &[codes, dim], 0.0)? };
+        let log_sigma = match learn_sigma {
+            true => Some(Embedding { weight: b.pp("log_sigma").constant("weight", &[codes, dim], 0.0)? }),
+            false => None,
+        };
         Ok(Self { mu, log_sigma, shape, horizon, action_dim })
     }
 
@@ -38,15 +43,27 @@ impl PriorLibrary {
     /// eps_k = mu_k + sigma_k ⊙ zeta for the selected codes `k` [B] and zeta ~ N(0, I) [B, H, A].
     pub fn sample(&self, k: &Tensor, zeta: &Tensor) -> Result<Tensor> {
         let mu = self.rows(&self.mu, k)?;
-        let sigma = self.rows(&self.log_sigma, k)?.exp()?;
-        mu + sigma.mul(zeta)?
+        match &self.log_sigma {
+            Some(ls) => mu + self.rows(ls, k)?.exp()?.mul(zeta)?,
+            None => mu + zeta,
+        }
+    }
+
+    /// log sigma per code, [C, D] (zeros when sigma is fixed at 1).
+    pub fn log_sigma_table(&self) -> Result<Tensor> {
+        match &self.log_sigma {
+            Some(ls) => Ok(ls.weight.clone()),
+            None => self.mu.weight.zeros_like(),
+        }
     }
 
     /// Closed-form KL(N(mu_k, sigma_k^2) || N(0, I)) per code, [C] (Eq. 7, inner term).
     pub fn kl_per_code(&self) -> Result<Tensor> {
-        let mu = &self.mu.weight;
-        let ls = &self.log_sigma.weight;
-        let terms = ((mu.sqr()? + (ls * 2.0)?.exp()?)? - (ls * 2.0)?)?.affine(1.0, -1.0)?;
+        let mu2 = self.mu.weight.sqr()?;
+        let terms = match &self.log_sigma {
+            Some(ls) => ((mu2 + (&ls.weight * 2.0)?.exp()?)? - (&ls.weight * 2.0)?)?.affine(1.0, -1.0)?,
+            None => mu2,
+        };
         terms.sum(1)? * 0.5
     }
 
@@ -54,4 +71,27 @@ impl PriorLibrary {
     pub fn kl(&self, probs: &Tensor) -> Result<Tensor> {
         probs.broadcast_mul(&self.kl_per_code()?.unsqueeze(0)?)?.sum(1)?.mean_all()
     }
+}
+
+/// Per-code mean of the valid (unpadded) normalised actions of `data`, [C x D] row-major: per
+/// action dimension (`Action`) or per chunk element (`Chunk`); codes without frames stay zero.
+pub fn code_means(data: &dyn Dataset, codes: usize, shape: PriorShape, horizon: usize, action_dim: usize) -> anyhow::Result<Vec<f32>> {
+    let dim = match shape {
+        PriorShape::Action => action_dim,
+        PriorShape::Chunk => horizon * action_dim,
+    };
+    let (mut sum, mut n) = (vec![0f64; codes * dim], vec![0f64; codes * dim]);
+    for i in 0..data.len() {
+        let t = data.target(i)?;
+        let k = t.latent_action.ok_or_else(|| anyhow::anyhow!("model.prior_init = code_mean needs latent-action labels; sample {i} has none"))? as usize;
+        anyhow::ensure!(k < codes, "label {k} of sample {i} is not below model.num_codes = {codes}");
+        for (j, &x) in t.actions.iter().enumerate() {
+            if !t.action_is_pad[j / action_dim] {
+                let d = k * dim + if shape == PriorShape::Action { j % action_dim } else { j };
+                sum[d] += x as f64;
+                n[d] += 1.0;
+            }
+        }
+    }
+    Ok(sum.iter().zip(&n).map(|(s, &n)| if n > 0.0 { (s / n) as f32 } else { 0.0 }).collect())
 }

@@ -20,7 +20,6 @@ pub use protocol::{RawImage, Request};
 pub use server::{ServerOptions, serve, spawn};
 
 use crate::data::{DatasetSpec, Observation};
-use crate::nn::randn;
 use crate::policy::Policy;
 use crate::text::{self, TextConfig};
 use crate::train::checkpoint;
@@ -242,8 +241,8 @@ impl Model {
             state: Tensor::from_vec(state, (1, spec.state_dim), &dev)?,
             text: Tensor::from_vec(text, (1, dim), &dev)?,
         };
-        let zeta = randn(rng, &[1, spec.horizon, spec.action_dim], &dev)?;
-        let out = self.policy.sample(&obs, &zeta, self.steps, false)?;
+        let noise = self.policy.draw_noise(rng, 1, &dev)?;
+        let out = self.policy.sample(&obs, &noise, self.steps, false)?;
         let mut actions = out.actions.flatten_all()?.to_vec1::<f32>()?;
         if let Some(n) = &spec.norm {
             n.action.unnormalize(n.mode, &mut actions);

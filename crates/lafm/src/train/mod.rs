@@ -147,6 +147,12 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
         eprintln!("resuming {} from step {}", out.display(), state.step);
     } else {
         crate::policy::encoder::load_pretrained(&vs, &cfg.model.backbone, spec.cameras.len())?;
+        if let (Some(p), crate::config::PriorInit::CodeMean) = (&policy.priors, cfg.model.prior_init) {
+            let m = cfg.model.num_codes;
+            let means = crate::policy::priors::code_means(dataset.as_ref(), m, p.shape, p.horizon, p.action_dim)?;
+            let mu = vs.get("priors.mu.weight").expect("lafm registers its prior means");
+            mu.set(&candle_core::Tensor::from_vec(means, mu.dims(), &device)?)?;
+        }
     }
     fs::write(out.join("config.json"), serde_json::to_string_pretty(&meta)?)?;
     let mut metrics = fs::OpenOptions::new().create(true).append(true).open(&metrics_path)?;

@@ -17,6 +17,7 @@ use serde::Serialize;
 use crate::config::{Method, PriorShape};
 use crate::data::{self, Batch, Dataset, Sample, Split};
 use crate::nn::randn;
+use crate::policy::SampleNoise;
 use crate::train::checkpoint::{self, Loaded};
 use stats::{Pca, expected_transport, tsne};
 
@@ -54,7 +55,7 @@ fn prior_rows(m: &Loaded) -> anyhow::Result<Option<(Vec<Vec<f32>>, Vec<Vec<f32>>
         })
     };
     let mu = expand(&p.mu.weight)?;
-    let sigma2 = expand(&(p.log_sigma.weight.clone() * 2.0)?.exp()?)?;
+    let sigma2 = expand(&(p.log_sigma_table()? * 2.0)?.exp()?)?;
     Ok(Some((mu, sigma2)))
 }
 
@@ -75,7 +76,7 @@ pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyh
         bail!("{}: method {:?} has no learned priors (only lafm does)", m.dir.display(), m.meta.config.method)
     };
     let mu = p.mu.weight.to_vec2::<f32>()?;
-    let sigma2 = (p.log_sigma.weight.clone() * 2.0)?.exp()?.to_vec2::<f32>()?;
+    let sigma2 = (p.log_sigma_table()? * 2.0)?.exp()?.to_vec2::<f32>()?;
     let data = open_data(&m, dataset, Split::Train)?;
     let mut usage = vec![0usize; mu.len()];
     for i in 0..data.len() {
@@ -184,7 +185,7 @@ pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, 
     let mut panels = Vec::new();
     let mut paths = Vec::new();
     for m in &models {
-        let s = m.policy.sample(&batch.obs, &zeta, steps, true)?;
+        let s = m.policy.sample(&batch.obs, &SampleNoise { zeta: zeta.clone(), code_u: None }, steps, true)?;
         let shift = |i: usize| offset * (1.0 - i as f64 / steps as f64);
         let path: Vec<Vec<(f64, f64)>> = s
             .path
@@ -329,7 +330,7 @@ pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> a
         let samples: Vec<Sample> = (start..(start + 256).min(data.len())).map(|i| data.get(i)).collect::<anyhow::Result<_>>()?;
         let batch = Batch::collate(&samples, &spec, &m.text_table, &Device::Cpu)?;
         let zeta = randn(&mut rng, &[samples.len(), spec.horizon, spec.action_dim], &Device::Cpu)?;
-        let s = m.policy.sample(&batch.obs, &zeta, 1, false)?;
+        let s = m.policy.sample(&batch.obs, &SampleNoise { zeta: zeta.clone(), code_u: None }, 1, false)?;
         let eps = s.eps.flatten_all()?.to_vec1::<f32>()?;
         for (i, x) in samples.iter().enumerate() {
             let valid: Vec<bool> = x.action_is_pad.iter().flat_map(|&p| std::iter::repeat_n(!p, spec.action_dim)).collect();

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::LeRobotDataset;
 use crate::config::DataConfig;
-use crate::data::{Dataset, DatasetSpec, Normalization, Sample, Split};
+use crate::data::{Dataset, DatasetSpec, Normalization, Sample, Split, Target};
 
 /// Episodes are assigned to train/val with this fixed seed, so every run splits alike.
 const SPLIT_SEED: u64 = 0x5eed_da7a;
@@ -25,6 +25,15 @@ pub struct LeRobotSamples {
     labels: Option<Vec<i64>>,
     /// Side fraction of the random crop (training split only).
     crop: Option<f32>,
+}
+
+/// T of the LAM pairs a labelled dataset was made with (`meta/latent_action.json`, `lam label`).
+fn pair_offset(root: &std::path::Path) -> anyhow::Result<usize> {
+    let path = root.join("meta").join("latent_action.json");
+    let text = std::fs::read_to_string(&path)
+        .with_context(|| format!("data.drop_clamped_pairs: reading {} (written by `lafm lam label`)", path.display()))?;
+    let v: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}: not valid JSON", path.display()))?;
+    v["pair_offset"].as_u64().map(|t| t as usize).with_context(|| format!("{}: no integer field pair_offset", path.display()))
 }
 
 /// Episode indices of a split: a seeded shuffle puts round(val_fraction·E) episodes (at least one
@@ -70,10 +79,16 @@ impl LeRobotSamples {
             }
             None => None,
         };
+        // Training frames whose LAM pair (t, t + T) would run past the episode end are left out on request.
+        let tail = match cfg.drop_clamped_pairs && split == Split::Train {
+            true => pair_offset(&ds.root)?,
+            false => 0,
+        };
         let frames: Vec<usize> = split_episodes(ds.episodes.len(), cfg.val_fraction, split)
             .into_iter()
-            .flat_map(|e| ds.episodes[e].from..ds.episodes[e].to)
+            .flat_map(|e| ds.episodes[e].from..ds.episodes[e].to.saturating_sub(tail).max(ds.episodes[e].from))
             .collect();
+        anyhow::ensure!(!frames.is_empty() || tail == 0, "{root}: data.drop_clamped_pairs leaves no training frame (every episode is at most T = {tail} frames long)");
         let spec = DatasetSpec { cameras, image_size, state_dim, action_dim, horizon, tasks: ds.tasks.clone(), num_labels, norm: Some(norm) };
         let crop = (split == Split::Train && cfg.crop_scale < 1.0).then_some(cfg.crop_scale as f32);
         Ok(Self { ds, spec, frames, state_key: cfg.state_key.clone(), action_key: cfg.action_key.clone(), labels, crop })
@@ -98,10 +113,14 @@ impl Dataset for LeRobotSamples {
         self.frames.len()
     }
 
+    fn target(&self, index: usize) -> anyhow::Result<Target> {
+        let g = *self.frames.get(index).with_context(|| format!("sample {index} out of range 0..{}", self.frames.len()))?;
+        Ok(self.chunk(g))
+    }
+
     fn get(&self, index: usize) -> anyhow::Result<Sample> {
         let g = *self.frames.get(index).with_context(|| format!("sample {index} out of range 0..{}", self.frames.len()))?;
         let ds = &self.ds;
-        let ep = ds.episode_of(g).expect("split frames lie in episodes");
         let norm = self.spec.norm.as_ref().expect("LeRobot samples are normalised");
         let mut rng = ChaCha8Rng::seed_from_u64(0xc409 ^ (g as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15));
         let mut images = Vec::with_capacity(self.spec.cameras.len());
@@ -116,6 +135,25 @@ impl Dataset for LeRobotSamples {
         let (sv, sd) = &ds.columns.numeric[&self.state_key];
         let mut state = sv[g * sd..(g + 1) * sd].to_vec();
         norm.state.normalize(norm.mode, &mut state);
+        let t = self.chunk(g);
+        Ok(Sample {
+            images,
+            state,
+            task_index: ds.columns.task_index[g] as usize,
+            actions: t.actions,
+            action_is_pad: t.action_is_pad,
+            latent_action: t.latent_action,
+        })
+    }
+}
+
+impl LeRobotSamples {
+    /// The normalised chunk a_g..a_{g+H-1} of global frame `g` (clamped to its episode), its pad
+    /// flags and its label.
+    fn chunk(&self, g: usize) -> Target {
+        let ds = &self.ds;
+        let ep = ds.episode_of(g).expect("split frames lie in episodes");
+        let norm = self.spec.norm.as_ref().expect("LeRobot samples are normalised");
         let (av, ad) = &ds.columns.numeric[&self.action_key];
         let h = self.spec.horizon;
         let mut actions = Vec::with_capacity(h * ad);
@@ -128,13 +166,6 @@ impl Dataset for LeRobotSamples {
             actions.extend_from_slice(&av[j * ad..(j + 1) * ad]);
         }
         norm.action.normalize(norm.mode, &mut actions);
-        Ok(Sample {
-            images,
-            state,
-            task_index: ds.columns.task_index[g] as usize,
-            actions,
-            action_is_pad,
-            latent_action: self.labels.as_ref().map(|l| l[g] as u32),
-        })
+        Target { actions, action_is_pad, latent_action: self.labels.as_ref().map(|l| l[g] as u32) }
     }
 }

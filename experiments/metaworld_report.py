@@ -1,0 +1,344 @@
+#!/usr/bin/env python3
+"""Results pages of experiments/metaworld_run.py (issues 19, 20).
+
+    experiments/metaworld_report.py collect mt10|mt50 OUT        -> OUT/metaworld_<plan>.json
+    experiments/metaworld_report.py render OUT/metaworld_mt10.json [--results docs/results]
+
+`collect` gathers what the runs wrote (missing runs are missing, not errors); `render` writes the
+Markdown page from that JSON alone, its wording computed from the numbers. The pre-registered
+test is `paired_bootstrap`: a hierarchical bootstrap that resamples policy seeds (each method on
+its own) and, within each task, start states (the same draw for both methods, which were evaluated
+on the same start states). "beats" / "loses to" only when the 95 % interval of the difference
+excludes 0, "within noise" otherwise. Needs numpy (and pyarrow for `collect`).
+"""
+
+import argparse
+import glob
+import json
+import math
+import os
+import platform
+import shutil
+import statistics
+import subprocess
+import sys
+
+import numpy as np
+
+B, ALPHA = 10000, 0.05
+GROUPS_NOTE = "difficulty groups as LeRobot's MetaWorld documentation groups the tasks"
+
+
+# --- statistics --------------------------------------------------------------------------------
+
+def successes(evals, tasks):
+    """{seed: [T, V] 0/1 array} from {seed: eval JSON}, tasks in `tasks` order."""
+    return {s: np.array([[float(e["success"]) for e in ev["tasks"][t]["episodes"]] for t in tasks]) for s, ev in evals.items()}
+
+
+def start_states(ev, tasks):
+    return [[tuple(e.get("rand_vec") or ()) for e in ev["tasks"][t]["episodes"]] for t in tasks]
+
+
+def paired_bootstrap(a, b, iterations=B, seed=0):
+    """Difference of mean success a - b with its 95 % interval and a two-sided bootstrap p-value.
+
+    `a`, `b`: lists of [T, V] 0/1 arrays (one per policy seed) over the same T tasks x V start states.
+    Each iteration resamples the seeds of a and of b (with replacement, separately) and, per task,
+    V start states (with replacement, the same for a and b)."""
+    A, Bm = np.stack(a), np.stack(b)
+    assert A.shape[1:] == Bm.shape[1:], (A.shape, Bm.shape)
+    _, t, v = A.shape
+    rng = np.random.default_rng(seed)
+    diffs = np.empty(iterations)
+    rows = np.arange(t)[:, None]
+    for i in range(iterations):
+        cols = rng.integers(0, v, (t, v))
+        sa = rng.integers(0, len(A), len(A))
+        sb = rng.integers(0, len(Bm), len(Bm))
+        diffs[i] = A[sa][:, rows, cols].mean() - Bm[sb][:, rows, cols].mean()
+    d = float(A.mean() - Bm.mean())
+    lo, hi = np.quantile(diffs, [ALPHA / 2, 1 - ALPHA / 2])
+    p = min(1.0, 2 * min((diffs <= 0).mean(), (diffs >= 0).mean()))
+    return {"diff": d, "lo": float(lo), "hi": float(hi), "p": float(p), "seeds_a": len(A), "seeds_b": len(Bm), "tasks": t, "states": v}
+
+
+def verdict(test, a="LAFM", b="FM"):
+    if test["lo"] > 0:
+        return f"{a} beats {b}"
+    if test["hi"] < 0:
+        return f"{a} loses to {b}"
+    return f"{a} is within noise of {b}"
+
+
+def describe(test):
+    return f"{test['diff'] * 100:+.1f} points (95 % interval {test['lo'] * 100:+.1f} to {test['hi'] * 100:+.1f}, p = {test['p']:.3f})"
+
+
+def mean_std(xs):
+    xs = [x for x in xs if x is not None]
+    if not xs:
+        return None, None
+    return statistics.mean(xs), (statistics.stdev(xs) if len(xs) > 1 else None)
+
+
+def fmt(xs, digits=3):
+    m, s = mean_std(xs)
+    if m is None:
+        return "missing"
+    return f"{m:.{digits}f} ± {s:.{digits}f}" if s is not None else f"{m:.{digits}f}"
+
+
+# --- collect -----------------------------------------------------------------------------------
+
+def load(path):
+    with open(path) as f:
+        return json.load(f)
+
+
+def split_name(name):
+    """`lafm_chunk_s3` -> ("lafm_chunk", "3")."""
+    key, _, seed = name.rpartition("_s")
+    return key, seed
+
+
+def nmi(a, b):
+    n = len(a)
+    if n == 0:
+        return None
+    count = lambda xs: {k: xs.count(k) for k in set(xs)}
+    pa, pb, pab = count(a), count(b), count(list(zip(a, b)))
+    h = lambda c: -sum(v / n * math.log(v / n) for v in c.values())
+    mi = sum(v / n * math.log(v * n / (pa[x] * pb[y])) for (x, y), v in pab.items())
+    return 2 * mi / (h(pa) + h(pb)) if h(pa) + h(pb) > 0 else 0.0
+
+
+def lam_summary(labelled):
+    import pyarrow.parquet as pq
+
+    meta = load(f"{labelled}/meta/latent_action.json")
+    codes, tasks = [], []
+    for f in sorted(glob.glob(f"{labelled}/data/*/*.parquet")):
+        t = pq.read_table(f, columns=["latent_action", "task_index"]).to_pydict()
+        codes += t["latent_action"]
+        tasks += t["task_index"]
+    hist = meta["histogram"]
+    p = [h / sum(hist) for h in hist if h]
+    return {"num_codes": meta["num_codes"], "pair_offset": meta["pair_offset"], "histogram": hist, "used": len(p),
+            "perplexity": math.exp(-sum(x * math.log(x) for x in p)), "nmi_task": nmi(codes, tasks)}
+
+
+def collect(plan, out):
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import metaworld_run as driver  # noqa: E402
+
+    raw = {"plan": plan, "evals": {}, "offline": {}, "priors": {}, "lam": {}, "arms": [], "jobs": []}
+    for f in sorted(glob.glob(f"{out}/evals/*.json")):
+        key, seed = split_name(os.path.basename(f)[:-5])
+        raw["evals"].setdefault(key, {})[seed] = load(f)
+    for f in sorted(glob.glob(f"{out}/offline/*.json")):
+        key, seed = split_name(os.path.basename(f)[:-5])
+        raw["offline"].setdefault(key, {})[seed] = load(f)
+    for f in sorted(glob.glob(f"{out}/priors/*/priors.json")):
+        key, seed = split_name(os.path.basename(os.path.dirname(f)))
+        rows = [r for r in load(f) if r["usage"] > 0]
+        raw["priors"].setdefault(key, {})[seed] = {
+            "mean_norm": statistics.mean(r["mean_norm"] for r in rows), "trace_sigma": statistics.mean(r["trace_sigma"] for r in rows),
+            "min_trace_sigma": min(r["trace_sigma"] for r in rows), "codes_used": len(rows)} if rows else None
+    for labels in driver.LAMS:
+        if os.path.exists(f"{out}/{labels}/meta/latent_action.json"):
+            raw["lam"][labels] = lam_summary(f"{out}/{labels}")
+    raw["arms"] = [{"name": a.name, "methods": list(a.methods), "sets": list(a.sets), "labels": a.labels, "steps": a.steps,
+                    "code_infer": a.code_infer, "note": a.note} for a in driver.ARMS]
+    for d in ("demos", "demos_ood"):
+        if os.path.exists(f"{out}/{d}/meta/info.json"):
+            info = load(f"{out}/{d}/meta/info.json")
+            raw[d] = {"episodes": info["total_episodes"], "frames": info["total_frames"], "fps": info["fps"]}
+    if os.path.exists(f"{out}/jobs.jsonl"):
+        raw["jobs"] = [json.loads(l) for l in open(f"{out}/jobs.jsonl") if l.strip()]
+    run = lambda *c: subprocess.run(c, capture_output=True, text=True).stdout.strip()
+    mw = f"{driver.SIM}/python"
+    raw["versions"] = {"lafm": run("git", "-C", driver.ROOT, "rev-parse", "--short", "HEAD"), "python": platform.python_version(),
+                       "metaworld": run(mw, "-c", "import metaworld, importlib.metadata as m; print(m.version('metaworld'))"),
+                       "mujoco": run(mw, "-c", "import mujoco; print(mujoco.__version__)"), "machine": f"{platform.machine()}, {os.cpu_count()} cores"}
+    return raw
+
+
+# --- render ------------------------------------------------------------------------------------
+
+def task_list(raw):
+    for runs in raw["evals"].values():
+        for ev in runs.values():
+            return list(ev["tasks"])
+    return []
+
+
+def evals_at(raw, key, benchmark_seed):
+    """{seed: eval} of `key` evaluated on `benchmark_seed` start states."""
+    return {s: e for s, e in raw["evals"].get(key, {}).items() if e.get("benchmark_seed") == benchmark_seed}
+
+
+def compare(raw, a_key, b_key, benchmark_seed, tasks):
+    """The pre-registered test of a_key vs b_key on their common start states, or None when either is missing."""
+    ea, eb = evals_at(raw, a_key, benchmark_seed), evals_at(raw, b_key, benchmark_seed)
+    if not ea or not eb:
+        return None
+    states = {start_states(e, tasks).__repr__() for e in list(ea.values()) + list(eb.values())}
+    if len(states) != 1:
+        raise SystemExit(f"{a_key} and {b_key} were not evaluated on the same start states (benchmark seed {benchmark_seed})")
+    sa, sb = successes(ea, tasks), successes(eb, tasks)
+    return paired_bootstrap(list(sa.values()), list(sb.values()))
+
+
+def offline_row(raw, key, seeds):
+    o = raw["offline"].get(key, {})
+    p = raw["priors"].get(key, {})
+    col = lambda k, d=4: fmt([o[s].get(k) for s in seeds if s in o], d)
+    pcol = lambda k, d=3: fmt([(p.get(s) or {}).get(k) for s in seeds if s in p], d)
+    return [col("action_l1"), col("transport_cost", 2), col("ce_accuracy", 3), col("action_l1_code_hit"), col("action_l1_code_miss"),
+            pcol("trace_sigma", 2), pcol("mean_norm", 3)]
+
+
+OFFLINE_HEAD = "action L1 | transport cost | CE accuracy | L1, code hit | L1, code missed | trace Σ_k | ‖μ_k‖"
+
+
+def render(raw):
+    plan, tasks = raw["plan"], task_list(raw)
+    main_seed = 1000
+    confirm_seed = 2000
+    lines = [f"# LAFM vs FM on MetaWorld {plan.upper()}", ""]
+    lines += ["## Protocol (fixed before the numbers below were looked at)", "",
+              "- Demonstrations: successful scripted-expert episodes drawn from benchmark seed 0 (`metaworld generate --seed 0`).",
+              f"- Evaluation start states: benchmark seed {main_seed} (confirmation runs: {confirm_seed}), variations 0..N-1 of each task; "
+              "every evaluation checks that none of its object/goal vectors (`rand_vec`) equals a demonstration's (`--disjoint-from`), "
+              "and records the variation, reset seed and `rand_vec` of each episode.",
+              "- Paired: every method is evaluated on the same start states. The policy seed (initialisation, data order, serving noise) "
+              "is separate from the benchmark seed.",
+              "- Main table: 5 policy seeds per method, 50 episodes per task per seed (MT50: at least 20).",
+              "- Test, named in advance: a paired hierarchical bootstrap of the difference in mean success (10 000 draws; policy seeds "
+              "resampled per method, start states resampled per task with the same draw for both methods). \"beats\" or \"loses to\" "
+              "only when its 95 % interval excludes zero; \"within noise\" otherwise.",
+              "- Ablation: each arm changes one thing from the main configuration (a change that applies to several methods is applied "
+              "to all of them), screened with 1 policy seed (seed 0) on the main evaluation seed; the best arms and the paper-faithful "
+              "arm are then confirmed with 5 new policy seeds (10..14) on a new evaluation benchmark seed. An arm is only called a win "
+              "after its confirmation.", ""]
+    if "demos" in raw:
+        d = raw["demos"]
+        lines += [f"Demos: {d['episodes']} episodes, {d['frames']} frames at {d['fps']} fps. Policies: `tiny` preset at 32 px "
+                  "(corner2 camera), 10 Euler steps, whole chunk executed, episodes capped at 200 steps.", ""]
+    methods = [m for m in ("lafm", "fm", "fm_lac", "act") if evals_at(raw, m, main_seed)]
+    main = {m: evals_at(raw, m, main_seed) for m in methods}
+    lines += ["## Success rate per task (mean ± std over seeds)", "", "| task | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
+    for t in tasks:
+        lines.append(f"| {t} | " + " | ".join(fmt([e["tasks"][t]["success_rate"] for e in main[m].values() if t in e["tasks"]], 2) for m in methods) + " |")
+    lines.append("| **mean** | " + " | ".join(f"**{fmt([e['mean_success_rate'] for e in main[m].values()])}**" for m in methods) + " |")
+    lines.append("| seeds × episodes | " + " | ".join(f"{len(main[m])} × {sum(len(x['episodes']) for x in next(iter(main[m].values()))['tasks'].values())}"
+                                                       for m in methods) + " |")
+    tests = {}
+    for m in methods:
+        if m != "fm":
+            tests[m] = compare(raw, m, "fm", main_seed, tasks)
+    lines += ["", "## The test", ""]
+    reading = []
+    for m, t in tests.items():
+        if t is None:
+            lines.append(f"- {m} vs fm: missing.")
+            continue
+        name = {"lafm": "LAFM", "fm_lac": "FM+LAC", "act": "ACT"}[m]
+        lines.append(f"- {name} − FM: {describe(t)}, {t['seeds_a']} vs {t['seeds_b']} seeds, {t['tasks']} tasks × {t['states']} start states. "
+                     f"**{verdict(t, name)}.**")
+        reading.append(f"{verdict(t, name)} ({describe(t)})")
+    if "fm" not in main:
+        lines.append("- FM: missing.")
+    seeds_main = sorted({s for m in methods for s in main[m]})
+    lines += ["", "## Offline (held-out episodes, mean ± std over seeds)", "", f"| method | {OFFLINE_HEAD} |", "|---|" + "---|" * 7]
+    for m in methods:
+        lines.append(f"| {m} | " + " | ".join(offline_row(raw, m, seeds_main)) + " |")
+    arms = raw.get("arms", [])
+    screen = [(a, m) for a in arms for m in a["methods"] if evals_at(raw, f"{m}_{a['name']}", main_seed)]
+    if screen:
+        lines += ["", "## Ablation screen (policy seed 0, evaluation seed 1000; one seed: a screen, not a result)", "",
+                  "Δ is the arm minus the main configuration's seed-0 run of the same method, same start states; its interval "
+                  "resamples start states only (one seed each), so it ignores seed-to-seed variation, which the main table shows "
+                  "is a few points.", "",
+                  f"| arm | method | what changes | success | Δ vs main (95 % interval) | {OFFLINE_HEAD} |", "|---|---|---|---|---|" + "---|" * 7]
+        for m in methods:
+            if "0" in main.get(m, {}):
+                lines.append(f"| main | {m} | – | {main[m]['0']['mean_success_rate']:.3f} | – | " + " | ".join(offline_row(raw, m, ["0"])) + " |")
+        for a, m in screen:
+            key = f"{m}_{a['name']}"
+            ev = evals_at(raw, key, main_seed)
+            ref = {s: e for s, e in main.get(m, {}).items() if s in ev}
+            delta = "missing"
+            if ref:
+                t = paired_bootstrap(list(successes(ev, tasks).values()), list(successes(ref, tasks).values()))
+                delta = f"{t['diff'] * 100:+.1f} ({t['lo'] * 100:+.1f}, {t['hi'] * 100:+.1f})"
+            lines.append(f"| {a['name']} | {m} | {a['note']} | {fmt([e['mean_success_rate'] for e in ev.values()])} | {delta} | "
+                         + " | ".join(offline_row(raw, key, sorted(ev))) + " |")
+    confirmed = [a for a in arms if any(evals_at(raw, f"{m}_{a['name']}", confirm_seed) for m in a["methods"])]
+    if confirmed:
+        lines += ["", f"## Confirmation (policy seeds 10..14, evaluation seed {confirm_seed})", "",
+                  "| arm | LAFM variant success | its FM success | test vs FM | test vs LAFM (main configuration) |", "|---|---|---|---|---|"]
+        for a in confirmed:
+            key = f"lafm_{a['name']}" if "lafm" in a["methods"] else None
+            fm_key = f"fm_{a['name']}" if "fm" in a["methods"] else "fm"
+            if key is None:
+                continue
+            ev, fev = evals_at(raw, key, confirm_seed), evals_at(raw, fm_key, confirm_seed)
+            t_fm, t_lafm = compare(raw, key, fm_key, confirm_seed, tasks), compare(raw, key, "lafm", confirm_seed, tasks)
+            cell = lambda t, b: f"{describe(t)}: {verdict(t, 'the arm', b)}" if t else "missing"
+            lines.append(f"| {a['name']} | {fmt([e['mean_success_rate'] for e in ev.values()])} | {fmt([e['mean_success_rate'] for e in fev.values()])} | "
+                         f"{cell(t_fm, 'FM')} | {cell(t_lafm, 'LAFM')} |")
+            if t_fm:
+                reading.append(f"confirmed on new seeds, the `{a['name']}` arm: {verdict(t_fm, 'it', 'FM')} ({describe(t_fm)})")
+    if raw.get("lam"):
+        lines += ["", "## LAMs and their labels", "", "| labels | codes used / C | T (frames) | perplexity | NMI(code, task) |", "|---|---|---|---|---|"]
+        for k, v in raw["lam"].items():
+            lines.append(f"| {k} | {v['used']} / {v['num_codes']} | {v['pair_offset']} | {v['perplexity']:.2f} | "
+                         f"{'missing' if v['nmi_task'] is None else format(v['nmi_task'], '.3f')} |")
+    lines += ["", "## Reading", "", ("; ".join(reading) + ".") if reading else "No comparison is complete yet."]
+    jobs = raw.get("jobs", [])
+    if jobs:
+        busy = sum(j["end"] - j["start"] for j in jobs)
+        span = max(j["end"] for j in jobs) - min(j["start"] for j in jobs)
+        lines += ["", f"Compute: {len(jobs)} jobs, {busy / 3600:.1f} process-hours, {span / 3600:.1f} h from the first to the last "
+                  "(two 1-thread processes at a time, paused while benchmarks ran)."]
+    v = raw.get("versions", {})
+    if v:
+        lines += ["", f"Versions: lafm {v.get('lafm')}, MetaWorld {v.get('metaworld')}, MuJoCo {v.get('mujoco')}, Python {v.get('python')}; "
+                  f"{v.get('machine')}.", "", f"Reproduce: `experiments/metaworld_run.py {plan}` then "
+                  f"`sim/.venv/bin/python experiments/metaworld_report.py collect {plan} runs/{plan}` and `render`."]
+    return "\n".join(lines) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = ap.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("collect")
+    c.add_argument("plan", choices=["mt10", "mt50"])
+    c.add_argument("out")
+    r = sub.add_parser("render")
+    r.add_argument("json")
+    r.add_argument("--results", help="also copy the page and its JSON here")
+    a = ap.parse_args()
+    if a.cmd == "collect":
+        raw = collect(a.plan, a.out)
+        path = f"{a.out}/metaworld_{a.plan}.json"
+        with open(path, "w") as f:
+            json.dump(raw, f, indent=1)
+        print(f"wrote {path}")
+        return
+    raw = load(a.json)
+    md = render(raw)
+    path = a.json[:-5] + ".md"
+    with open(path, "w") as f:
+        f.write(md)
+    if a.results:
+        os.makedirs(a.results, exist_ok=True)
+        for p in (path, a.json):
+            shutil.copy(p, a.results)
+    print(md)
+
+
+if __name__ == "__main__":
+    main()

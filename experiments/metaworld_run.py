@@ -1,0 +1,381 @@
+#!/usr/bin/env python3
+"""MetaWorld experiments (issues 19 and 20) as a resumable job graph.
+
+    experiments/metaworld_run.py mt10 [--out runs/mt10] [--jobs 2] [--confirm ARM,...] [--dry-run]
+    experiments/metaworld_run.py mt50 [--out runs/mt50] [--jobs 2]
+    experiments/metaworld_run.py status mt10 [--out runs/mt10]
+
+Every job (demos, LAM, labels, a policy, an evaluation, offline metrics) writes one output and is
+skipped when that output exists; training resumes from its last checkpoint and `metaworld eval`
+from its last finished task, so rerunning the same command after an interruption continues. Jobs
+run `--jobs` at a time (one thread each, at lower priority), in the order the plan lists them.
+The protocol (docs/results/metaworld_mt10.md, top): demos from benchmark seed 0; evaluation start
+states from a reserved benchmark seed (1000; confirmation 2000), checked disjoint from the demos';
+the same start states for every method; the policy seed is the training and serving seed only.
+The tables are written by experiments/metaworld_report.py.
+"""
+
+import argparse
+import json
+import os
+import shlex
+import signal
+import socket
+import subprocess
+import sys
+import time
+import urllib.request
+from dataclasses import dataclass, field
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SIM = os.path.join(ROOT, "sim", ".venv", "bin")
+
+# The defaults of both experiments (issue 19's protocol; the MT10 settings of the earlier page).
+SIZE, CAMERA, LAM_STEPS, LAM_SECONDS, MAX_STEPS = 32, "corner2", 3000, 0.25, 200
+EVAL_SEED, CONFIRM_EVAL_SEED = 1000, 2000
+
+
+@dataclass
+class Job:
+    name: str
+    kind: str  # demos | lam | label | train | eval | offline | priors
+    args: dict
+    deps: list = field(default_factory=list)
+
+
+def lafm_bin():
+    return os.environ.get("LAFM", os.path.join(ROOT, "target", "release", "lafm"))
+
+
+def done_path(job, out):
+    a = job.args
+    return {"demos": lambda: f"{a['out']}/meta/info.json", "lam": lambda: f"{a['out']}/DONE", "label": lambda: f"{a['out']}/meta/info.json",
+            "train": lambda: f"{a['out']}/DONE", "eval": lambda: a["result"], "offline": lambda: a["result"],
+            "priors": lambda: f"{a['out']}/priors.json"}[job.kind]()
+
+
+def trained(run, steps):
+    state = os.path.join(run, "checkpoint", "state.json")
+    if not os.path.exists(state):
+        return False
+    with open(state) as f:
+        return json.load(f)["step"] >= steps
+
+
+def command(job):
+    """The argv of a job, decided when it starts (training resumes when a checkpoint exists)."""
+    a, lafm = job.args, lafm_bin()
+    if job.kind == "demos":
+        return [f"{SIM}/metaworld", "generate", "--tasks", a["tasks"], "--episodes", str(a["episodes"]), "--cameras", CAMERA,
+                "--size", str(SIZE), "--seed", "0", "--out", a["out"]] + (["--benchmark", a["benchmark"]] if a.get("benchmark") else [])
+    if job.kind in ("lam", "train"):
+        sub = ["lam", "train"] if job.kind == "lam" else ["train"]
+        if os.path.exists(os.path.join(a["out"], "checkpoint")):
+            return [lafm, *sub, "--resume", a["out"], "--quiet"]
+        argv = list(a["argv"])
+        if "codes_from" in a:  # the policy has as many priors as the LAM that labelled its data has codes
+            codes = json.load(open(a["codes_from"]))["config"]["model"]["num_codes"] if os.path.exists(a["codes_from"]) else "<C of the LAM>"
+            argv += ["--set", f"model.num_codes={codes}"]
+        return [lafm, *sub, *argv, "--out", a["out"], "--quiet"]
+    if job.kind == "label":
+        return [lafm, "lam", "label", "--checkpoint", a["lam"], "--dataset", a["dataset"], "--camera", f"observation.images.{CAMERA}",
+                "--out", a["out"], "--quiet"]
+    if job.kind == "eval":
+        return [sys.executable, os.path.abspath(__file__), "serve-eval", json.dumps(a)]
+    if job.kind == "offline":
+        return ["sh", "-c", f"{shlex.quote(lafm)} eval-offline --checkpoint {shlex.quote(a['run'])} --json > {shlex.quote(a['result'])}.tmp"
+                f" && mv {shlex.quote(a['result'])}.tmp {shlex.quote(a['result'])}"]
+    if job.kind == "priors":
+        return [lafm, "analyze", "priors", "--checkpoint", a["run"], "--out", a["out"]]
+    raise ValueError(job.kind)
+
+
+def finish(job):
+    """Marks LAM and policy runs complete (their checkpoint reached the planned step count)."""
+    if job.kind in ("lam", "train") and trained(job.args["out"], job.args["steps"]):
+        open(os.path.join(job.args["out"], "DONE"), "w").close()
+
+
+# --- plans -------------------------------------------------------------------------------------
+
+@dataclass
+class Arm:
+    """One row of the ablation: what changes, for which methods (a change that applies to several
+    methods applies to all of them), and on which labels."""
+    name: str
+    methods: tuple
+    sets: tuple = ()
+    labels: str = "labelled"
+    steps: int = 3000
+    code_infer: str = None
+    note: str = ""
+
+
+ARMS = [
+    Arm("paper", ("lafm",), ("train.prior_lr_scale=1",), note="paper-faithful: one lr for every parameter, lambda1 = lambda2 = 1e-3"),
+    Arm("teacher", ("lafm", "fm_lac"), ("model.code_train=\"label\"",), note="the LAM label's prior (code) in training, argmax at inference"),
+    Arm("sample", ("lafm",), code_infer="sample", note="code drawn from the classifier's softmax at inference (same checkpoints)"),
+    Arm("chunk", ("lafm",), ("model.prior_shape=\"chunk\"",), note="one prior per chunk element (H x A) instead of per action dimension"),
+    Arm("muinit", ("lafm",), ("model.prior_init=\"code_mean\"",), note="mu_k initialised at the code's mean action (beyond the paper)"),
+    Arm("chunk_muinit", ("lafm",), ("model.prior_shape=\"chunk\"", "model.prior_init=\"code_mean\""),
+        note="chunk priors initialised at the code's mean action chunk (beyond the paper)"),
+    Arm("sigma1", ("lafm",), ("model.learn_sigma=false",), note="sigma fixed at 1, mu learned only"),
+    Arm("ce1e-2", ("lafm", "fm_lac"), ("model.lambda_ce=1e-2",), note="CE weight lambda1 = 1e-2"),
+    Arm("ce1e-1", ("lafm", "fm_lac"), ("model.lambda_ce=1e-1",), note="CE weight lambda1 = 1e-1"),
+    Arm("kl1e-2", ("lafm",), ("model.lambda_kl=1e-2",), note="KL weight lambda2 = 1e-2"),
+    Arm("kl1e-1", ("lafm",), ("model.lambda_kl=1e-1",), note="KL weight lambda2 = 1e-1"),
+    Arm("drop", ("lafm", "fm", "fm_lac"), ("data.drop_clamped_pairs=true",), note="frames whose LAM pair runs past the episode end left out of training"),
+    Arm("c16", ("lafm", "fm_lac"), labels="labelled_c16", note="LAM codebook C = 16"),
+    Arm("c32", ("lafm", "fm_lac"), labels="labelled_c32", note="LAM codebook C = 32"),
+    Arm("gap0.5", ("lafm", "fm_lac"), labels="labelled_gap0.5", note="LAM pair gap 0.5 s (40 frames)"),
+    Arm("gap1", ("lafm", "fm_lac"), labels="labelled_gap1", note="LAM pair gap 1 s (80 frames; the paper's)"),
+    Arm("ood", ("lafm", "fm_lac"), labels="labelled_ood", note="LAM trained out of domain: on the 40 MT50 tasks outside MT10"),
+    Arm("steps3x", ("lafm", "fm", "fm_lac"), steps=9000, note="3x the training steps (9000)"),
+]
+# LAM variants behind the label sets: (LAM overrides, demos it trains on).
+LAMS = {"labelled": ((), "demos"), "labelled_c16": (("model.num_codes=16",), "demos"), "labelled_c32": (("model.num_codes=32",), "demos"),
+        "labelled_gap0.5": (("pairs.seconds=0.5",), "demos"), "labelled_gap1": (("pairs.seconds=1.0",), "demos"),
+        "labelled_ood": ((), "demos_ood")}
+
+
+def run_name(method, arm, seed):
+    return f"{method}{'_' + arm if arm else ''}_s{seed}"
+
+
+def label_jobs(out, labels, lam_steps=LAM_STEPS):
+    sets, demos = LAMS[labels]
+    suffix = labels[len("labelled"):]
+    lam = f"{out}/lam{suffix}"
+    argv = ["--dataset", f"{out}/{demos}", "--camera", f"observation.images.{CAMERA}", "--preset", "tiny", "--set", f"model.image_size={SIZE}",
+            "--set", f"pairs.seconds={LAM_SECONDS}", "--steps", str(lam_steps)]
+    for s in sets:
+        argv += ["--set", s]
+    return [Job(f"lam{suffix}", "lam", {"out": lam, "argv": argv, "steps": lam_steps}, [demos]),
+            Job(labels, "label", {"lam": lam, "dataset": f"{out}/demos", "out": f"{out}/{labels}"}, [f"lam{suffix}", "demos"])]
+
+
+def policy_jobs(out, method, arm, seed, eval_seed, episodes, tasks="mt10"):
+    """Train, evaluate (served), offline metrics and (lafm) prior statistics of one policy."""
+    arm = arm or Arm("", (method,))
+    name = run_name(method, arm.name, seed)
+    base = run_name(method, "", seed) if arm.code_infer and not arm.sets else name  # inference-only arms reuse the checkpoint
+    run = f"{out}/runs/{base}"
+    codes_from = f"{out}/lam{arm.labels[len('labelled'):]}/checkpoint/config.json"
+    jobs = []
+    if base == name:
+        argv = ["--preset", "tiny", "--method", method.replace("_", "-"), "--dataset", f"{out}/{arm.labels}", "--steps", str(arm.steps),
+                "--seed", str(seed), "--set", f"model.backbone.image_size={SIZE}", "--set", f"data.cameras=[\"observation.images.{CAMERA}\"]"]
+        for s in arm.sets:
+            argv += ["--set", s]
+        jobs.append(Job(f"train {name}", "train", {"out": run, "argv": argv, "steps": arm.steps, "codes_from": codes_from}, [arm.labels]))
+    ev = {"run": run, "result": f"{out}/evals/{name}.json", "seed": seed, "benchmark_seed": eval_seed, "episodes": episodes,
+          "tasks": tasks, "demos": f"{out}/demos", "code_infer": arm.code_infer}
+    jobs.append(Job(f"eval {name}", "eval", ev, [f"train {base}"]))
+    if base == name:
+        jobs.append(Job(f"offline {name}", "offline", {"run": run, "result": f"{out}/offline/{name}.json"}, [f"train {name}"]))
+        if method == "lafm":
+            jobs.append(Job(f"priors {name}", "priors", {"run": run, "out": f"{out}/priors/{name}"}, [f"train {name}"]))
+    return jobs
+
+
+def mt10_plan(out, confirm, smoke=False):
+    seeds, episodes, demos = (range(2), 2, 2) if smoke else (range(5), 50, 20)
+    lam_steps = 30 if smoke else LAM_STEPS
+    jobs = [Job("demos", "demos", {"tasks": "mt10", "episodes": demos, "out": f"{out}/demos"})]
+    jobs += label_jobs(out, "labelled", lam_steps)
+    for seed in seeds:  # 1. main table
+        for method in ("lafm", "fm", "fm_lac"):
+            jobs += policy_jobs(out, method, None, seed, EVAL_SEED, episodes)
+    jobs.append(Job("demos_ood", "demos", {"tasks": "mt50-rest", "episodes": 1 if smoke else 10, "benchmark": "mt50", "out": f"{out}/demos_ood"}))
+    for labels in LAMS:
+        if labels != "labelled":
+            jobs += label_jobs(out, labels, lam_steps)
+    smoke_arms = ("paper", "teacher", "sample", "muinit", "sigma1", "drop", "c16", "steps3x")
+    for arm in [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS:  # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference)
+        for method in arm.methods:
+            jobs += policy_jobs(out, method, arm, 0, EVAL_SEED, episodes)
+    for name in confirm:  # 3. confirmation: new policy seeds, new evaluation benchmark seed
+        arm = next((a for a in ARMS if a.name == name), None)
+        if arm is None:
+            sys.exit(f"error: --confirm {name}: no such arm (arms: {', '.join(a.name for a in ARMS)})")
+        for seed in range(10, 15):
+            for method in arm.methods:
+                jobs += policy_jobs(out, method, arm, seed, CONFIRM_EVAL_SEED, episodes)
+    if confirm:
+        for seed in range(10, 15):
+            for method in ("fm", "lafm"):
+                jobs += policy_jobs(out, method, None, seed, CONFIRM_EVAL_SEED, episodes)
+    if smoke:
+        for j in jobs:
+            if j.kind == "train":
+                j.args["steps"] = 30 * j.args["steps"] // 3000
+                j.args["argv"][j.args["argv"].index("--steps") + 1] = str(j.args["steps"])
+    return dedupe(jobs)
+
+
+def mt50_plan(out, chosen, episodes=20, mt10_out="runs/mt10"):
+    """Issue 20: every MT50 task, FM and LAFM in the configuration chosen on MT10 (5 seeds each), LAFM
+    paper-faithful and FM+LAC (3 seeds), trained for as many passes over the demos as the MT10 runs."""
+    arm = next((a for a in ARMS if a.name == chosen), None) if chosen else Arm("", ("lafm",))
+    if arm is None:
+        sys.exit(f"error: --chosen {chosen}: no such arm (arms: {', '.join(a.name for a in ARMS)})")
+    frames = lambda d: json.load(open(f"{d}/meta/info.json"))["total_frames"]
+    jobs = [Job("demos", "demos", {"tasks": "mt50", "episodes": 10, "out": f"{out}/demos"})]
+    if not os.path.exists(f"{out}/demos/meta/info.json") or not os.path.exists(f"{mt10_out}/demos/meta/info.json"):
+        steps = None  # known once both demo sets exist
+    else:  # same epochs: steps_50 / frames_50 = steps_10 / frames_10
+        steps = round(arm.steps * frames(f"{out}/demos") / frames(f"{mt10_out}/demos"))
+    jobs += label_jobs(out, arm.labels if arm.labels in LAMS and LAMS[arm.labels][1] == "demos" else "labelled")
+    if steps is None:
+        return jobs
+    scaled = lambda a: Arm(a.name, a.methods, a.sets, a.labels, steps, a.code_infer, a.note)
+    for seed in range(5):
+        for method in ("fm", "lafm"):
+            jobs += policy_jobs(out, method, scaled(arm) if method in arm.methods else None, seed, EVAL_SEED, episodes, "mt50")
+    paper = next(a for a in ARMS if a.name == "paper")
+    for seed in range(3):
+        jobs += policy_jobs(out, "lafm", scaled(paper), seed, EVAL_SEED, episodes, "mt50")
+        jobs += policy_jobs(out, "fm_lac", scaled(arm) if "fm_lac" in arm.methods else None, seed, EVAL_SEED, episodes, "mt50")
+    for j in jobs:
+        if j.kind == "train" and j.args["steps"] != steps:
+            j.args["steps"] = steps
+            i = j.args["argv"].index("--steps")
+            j.args["argv"][i + 1] = str(steps)
+    return dedupe(jobs)
+
+
+def dedupe(jobs):
+    seen, out = set(), []
+    for j in jobs:
+        if j.name not in seen:
+            seen.add(j.name)
+            out.append(j)
+    return out
+
+
+# --- runner ------------------------------------------------------------------------------------
+
+def run_plan(jobs, out, parallel, dry_run):
+    by_name = {j.name: j for j in jobs}
+    for j in jobs:
+        missing = [d for d in j.deps if d not in by_name]
+        assert not missing, f"{j.name}: unknown dependencies {missing}"
+    done = {j.name for j in jobs if os.path.exists(done_path(j, out))}
+    if dry_run:
+        for j in jobs:
+            print(f"{'done ' if j.name in done else 'todo '} {j.name}: {shlex.join(command(j))}")
+        return 0
+    os.makedirs(f"{out}/logs", exist_ok=True)
+    failed, running = set(), {}
+    stop = {"now": False}
+
+    def on_signal(sig, _):
+        stop["now"] = True
+        for p, _, _ in running.values():
+            p.send_signal(signal.SIGINT)
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    t0 = time.time()
+    while True:
+        for name, (p, log, _) in list(running.items()):
+            if p.poll() is not None:
+                log.close()
+                started = running.pop(name)[2]
+                job = by_name[name]
+                finish(job)
+                with open(f"{out}/jobs.jsonl", "a") as f:
+                    f.write(json.dumps({"job": name, "start": round(started), "end": round(time.time()), "rc": p.returncode}) + "\n")
+                if os.path.exists(done_path(job, out)):
+                    done.add(name)
+                    stamp(f"done {name} ({len(done)}/{len(jobs)})")
+                else:
+                    failed.add(name)
+                    stamp(f"FAILED {name} (rc {p.returncode}): see {out}/logs/{slug(name)}.log")
+        if stop["now"] and not running:
+            stamp("interrupted; rerun the same command to continue")
+            return 130
+        ready = [j for j in jobs if j.name not in done | failed and j.name not in running and all(d in done for d in j.deps)]
+        while ready and len(running) < parallel and not stop["now"]:
+            job = ready.pop(0)
+            if job.kind == "train" and not os.path.exists(os.path.join(job.args["out"], "checkpoint")) and os.path.isdir(job.args["out"]):
+                subprocess.run(["rm", "-r", job.args["out"]], check=True)  # interrupted before its first checkpoint: nothing to keep
+            log = open(f"{out}/logs/{slug(job.name)}.log", "a")
+            env = dict(os.environ, RAYON_NUM_THREADS="1", MUJOCO_GL="egl")
+            stamp(f"start {job.name}")
+            proc = subprocess.Popen(["nice", "-n", "10", *command(job)], stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT)
+            running[job.name] = (proc, log, time.time())
+        if not running:
+            left = [j.name for j in jobs if j.name not in done]
+            stamp(f"{len(done)}/{len(jobs)} jobs done in {(time.time() - t0) / 3600:.2f} h" + (f"; failed: {', '.join(sorted(failed))}" if failed else "")
+                  + (f"; not run: {len(left) - len(failed)}" if len(left) > len(failed) else ""))
+            return 1 if failed else 0
+        time.sleep(2)
+
+
+def slug(name):
+    return name.replace(" ", "_").replace("/", "_")
+
+
+def stamp(msg):
+    print(f"[{time.strftime('%H:%M:%S')}] {msg}", flush=True)
+
+
+def serve_eval(spec):
+    """Starts `lafm serve` on a free port, runs `metaworld eval` against it, stops the server."""
+    a = json.loads(spec)
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    serve = [lafm_bin(), "serve", "--checkpoint", a["run"], "--port", str(port), "--seed", str(a["seed"]), "--quiet"]
+    if a.get("code_infer"):
+        serve += ["--code-infer", a["code_infer"]]
+    server = subprocess.Popen(serve)
+    try:
+        for _ in range(300):
+            try:
+                urllib.request.urlopen(f"http://127.0.0.1:{port}/healthz", timeout=1)
+                break
+            except OSError:
+                if server.poll() is not None:
+                    sys.exit(f"lafm serve exited with {server.returncode}")
+                time.sleep(0.2)
+        os.makedirs(os.path.dirname(a["result"]), exist_ok=True)
+        ev = [f"{SIM}/metaworld", "eval", "--server", f"ws://127.0.0.1:{port}", "--tasks", a["tasks"], "--episodes", str(a["episodes"]),
+              "--benchmark-seed", str(a["benchmark_seed"]), "--disjoint-from", a["demos"], "--size", str(SIZE), "--max-steps", str(MAX_STEPS),
+              "--out", a["result"]]
+        sys.exit(subprocess.run(ev).returncode)
+    finally:
+        server.terminate()
+        server.wait()
+
+
+def main():
+    if len(sys.argv) > 2 and sys.argv[1] == "serve-eval":
+        return serve_eval(sys.argv[2])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("plan", nargs="+", help="mt10 | mt50 | status mt10 | status mt50")
+    ap.add_argument("--out")
+    ap.add_argument("--jobs", type=int, default=2, help="jobs at a time (one thread each)")
+    ap.add_argument("--confirm", default="", help="mt10: comma-separated arms to confirm with 5 new seeds on a new evaluation seed")
+    ap.add_argument("--chosen", default="", help="mt50: the arm chosen on MT10 (default: the main-table configuration)")
+    ap.add_argument("--dry-run", action="store_true", help="list the jobs and their commands")
+    ap.add_argument("--smoke", action="store_true", help="mt10: the whole graph at toy size (2 demos, 30 steps, 2 episodes) to check the plumbing")
+    a = ap.parse_args()
+    status = a.plan[0] == "status"
+    name = a.plan[-1]
+    out = os.path.abspath(a.out or f"runs/{name}{'_smoke' if a.smoke else ''}")
+    confirm = [c for c in a.confirm.split(",") if c]
+    if name == "mt10":
+        jobs = mt10_plan(out, confirm, a.smoke)
+    elif name == "mt50":
+        jobs = mt50_plan(out, a.chosen)
+    else:
+        sys.exit(f"error: unknown plan {name} (mt10, mt50)")
+    if not os.path.exists(lafm_bin()):
+        sys.exit(f"error: {lafm_bin()} not found: cargo build --release (or set LAFM)")
+    return run_plan(jobs, out, a.jobs, a.dry_run or status)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
