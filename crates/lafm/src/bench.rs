@@ -122,7 +122,14 @@ pub struct DataBenchReport {
 
 /// Samples/s of [`data::loader::Loader`] (frame decoding, resize, chunking, normalisation) in
 /// shuffled order, timed from the loader's start (threads start cold, nothing prefetched).
-pub fn data(path: &std::path::Path, size: usize, workers: usize, batch_size: usize, batches: usize, cache_mb: usize) -> anyhow::Result<DataBenchReport> {
+pub fn data(
+    path: &std::path::Path,
+    size: usize,
+    workers: usize,
+    batch_size: usize,
+    batches: usize,
+    cache_mb: usize,
+) -> anyhow::Result<DataBenchReport> {
     anyhow::ensure!(batches > 0 && batch_size > 0, "--batches and --batch-size must be >= 1");
     let cfg = crate::config::DataConfig { val_fraction: 0.0, workers, cache_mb, ..Default::default() };
     let name = path.to_str().with_context(|| format!("{}: not a UTF-8 path", path.display()))?;
@@ -156,7 +163,10 @@ pub fn resnet(size: usize, iterations: usize) -> anyhow::Result<(f64, f64)> {
     let mut vs = VarStore::default();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let net = crate::policy::resnet::ResNet18::new(
-        &mut crate::nn::Builder::new(&mut vs, &mut rng, Device::Cpu, candle_core::DType::F32), size, false)?;
+        &mut crate::nn::Builder::new(&mut vs, &mut rng, Device::Cpu, candle_core::DType::F32),
+        size,
+        false,
+    )?;
     let x = candle_core::Tensor::rand(0f32, 1f32, (1, 3, size, size), &Device::Cpu)?;
     let mut times = Vec::new();
     for i in 0..=iterations {
@@ -337,13 +347,19 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
     let sample = ds.get(0)?;
     let size = request_size.unwrap_or(spec.image_size);
     let s = spec.image_size;
-    let images: Vec<RawImage> = sample.images.iter().map(|chw| {
-        let data = (0..size * size).flat_map(|p| {
-            let (y, x) = (p / size * s / size, p % size * s / size);
-            (0..3).map(move |c| (chw[c * s * s + y * s + x] * 255.0).round().clamp(0.0, 255.0) as u8)
-        }).collect();
-        RawImage { height: size, width: size, data }
-    }).collect();
+    let images: Vec<RawImage> = sample
+        .images
+        .iter()
+        .map(|chw| {
+            let data = (0..size * size)
+                .flat_map(|p| {
+                    let (y, x) = (p / size * s / size, p % size * s / size);
+                    (0..3).map(move |c| (chw[c * s * s + y * s + x] * 255.0).round().clamp(0.0, 255.0) as u8)
+                })
+                .collect();
+            RawImage { height: size, width: size, data }
+        })
+        .collect();
     let serve_cfg = ServeConfig::preset(Mapping::Dataset, &spec)?;
     let model = Arc::new(Model::new(policy, &table, &cfg.model.text, serve_cfg, 10)?);
     let request = model.request(&images, &sample.state, &spec.tasks[0]);

@@ -224,7 +224,8 @@ fn cpu() -> String {
 
 /// Whether `name` is `cpu`, `cuda` or `cuda:N`.
 pub fn device_name_ok(name: &str) -> bool {
-    name == "cpu" || name.strip_prefix("cuda").is_some_and(|i| i.is_empty() || i.strip_prefix(':').is_some_and(|n| n.parse::<usize>().is_ok()))
+    name == "cpu"
+        || name.strip_prefix("cuda").is_some_and(|i| i.is_empty() || i.strip_prefix(':').is_some_and(|n| n.parse::<usize>().is_ok()))
 }
 
 /// `cpu`, `cuda` or `cuda:N`; a CUDA device in a build without `--features cuda` is an error.
@@ -374,8 +375,7 @@ impl Config {
         let mut value: toml::Value = toml::from_str(preset_toml(preset)?).expect("built-in preset parses");
         if let Some(path) = file {
             let text = std::fs::read_to_string(path).with_context(|| format!("reading config {}", path.display()))?;
-            let user: toml::Value =
-                toml::from_str(&text).with_context(|| format!("{}: not valid TOML", path.display()))?;
+            let user: toml::Value = toml::from_str(&text).with_context(|| format!("{}: not valid TOML", path.display()))?;
             merge(&mut value, user);
         }
         for o in overrides {
@@ -397,8 +397,10 @@ impl Config {
             }
         };
         check(device_name_ok(&t.device), format!("train.device must be cpu, cuda or cuda:N, got {:?}", t.device));
-        check(m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,
-            format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads));
+        check(
+            m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,
+            format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads),
+        );
         check(m.ff_dim > 0, "model.ff_dim must be > 0".into());
         check(m.dec_layers > 0, "model.dec_layers must be > 0".into());
         check((0.0..1.0).contains(&m.dropout), format!("model.dropout must be in [0, 1), got {}", m.dropout));
@@ -411,12 +413,16 @@ impl Config {
             "conv_stem" => {
                 check(!bb.channels.is_empty(), "model.backbone.channels must not be empty for conv_stem".into());
                 let down = 1usize << bb.channels.len().min(16);
-                check(bb.image_size >= down && bb.image_size % down == 0, format!(
-                    "model.backbone.image_size ({}) must be a multiple of 2^len(channels) = {down}", bb.image_size));
+                check(
+                    bb.image_size >= down && bb.image_size % down == 0,
+                    format!("model.backbone.image_size ({}) must be a multiple of 2^len(channels) = {down}", bb.image_size),
+                );
                 check(bb.weights.is_none(), "model.backbone.weights applies to resnet18 only".into());
             }
-            "resnet18" => check(bb.image_size >= 32 && bb.image_size % 32 == 0, format!(
-                "model.backbone.image_size ({}) must be a multiple of 32 for resnet18", bb.image_size)),
+            "resnet18" => check(
+                bb.image_size >= 32 && bb.image_size % 32 == 0,
+                format!("model.backbone.image_size ({}) must be a multiple of 32 for resnet18", bb.image_size),
+            ),
             other => check(false, format!("model.backbone.kind '{other}' is not available (known: conv_stem, resnet18)")),
         }
         check(t.steps > 0, "train.steps must be > 0".into());
@@ -502,7 +508,9 @@ mod tests {
         let p = Config::resolve("paper", None, &[]).unwrap();
         assert_eq!((p.model.d_model, p.model.ff_dim, p.train.batch_size), (512, 3200, 448));
         assert_eq!((p.model.backbone.kind.as_str(), p.model.backbone.image_size), ("resnet18", 128));
-        let w = Config::resolve("paper", None, &["model.backbone.weights=/w/resnet18.pth".into(), "model.backbone.batch_norm=frozen".into()]).unwrap();
+        let w =
+            Config::resolve("paper", None, &["model.backbone.weights=/w/resnet18.pth".into(), "model.backbone.batch_norm=frozen".into()])
+                .unwrap();
         assert_eq!(w.model.backbone.weights.as_deref(), Some(std::path::Path::new("/w/resnet18.pth")));
         assert_eq!(w.model.backbone.batch_norm, BatchNormMode::Frozen);
     }

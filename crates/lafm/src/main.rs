@@ -468,7 +468,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 let (median, min) = lafm::bench::resnet(size, iterations)?;
                 println!(
                     "bench resnet lafm resnet18 {size}x{size} batch 1 threads {}: {:.2} ms per image (median of {iterations}, best {:.2} ms)",
-                    candle_core::utils::get_num_threads(), median * 1e3, min * 1e3
+                    candle_core::utils::get_num_threads(),
+                    median * 1e3,
+                    min * 1e3
                 );
             }
             Ok(ExitCode::SUCCESS)
@@ -484,7 +486,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             } else {
                 println!(
                     "bench lam preset={} params={} image={} batch={} threads={}: {:.3} train steps/s ({:.1} samples/s), {:.1} labelling frames/s (batch {}; median of {})",
-                    r.preset, r.parameters, r.image_size, r.batch_size, r.threads, r.train_steps_per_s, r.train_samples_per_s, r.label_frames_per_s, r.label_batch, r.iterations
+                    r.preset,
+                    r.parameters,
+                    r.image_size,
+                    r.batch_size,
+                    r.threads,
+                    r.train_steps_per_s,
+                    r.train_samples_per_s,
+                    r.label_frames_per_s,
+                    r.label_batch,
+                    r.iterations
                 );
             }
             Ok(ExitCode::SUCCESS)
@@ -496,7 +507,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             } else {
                 println!(
                     "bench data {} {size}x{size} cameras {} workers {workers} batch {batch_size} cache {cache_mb} MiB: {:.1} samples/s ({} batches in {:.2} s)",
-                    path.display(), r.cameras, r.samples_per_s, r.batches, r.seconds
+                    path.display(),
+                    r.cameras,
+                    r.samples_per_s,
+                    r.batches,
+                    r.seconds
                 );
             }
             Ok(ExitCode::SUCCESS)
@@ -510,8 +525,20 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             } else {
                 println!(
                     "bench serve preset={} method={:?} threads={} request {} bytes ({}x{} images), {} iterations:\n  in-process  p50 {:.3} ms  p99 {:.3} ms\n  round trip  p50 {:.3} ms  p99 {:.3} ms\n  protocol overhead at p50: {:.3} ms (server-side decode + sampling p50 {:.3} ms; msgpack encode/decode alone p50 {:.3} ms)",
-                    r.preset, r.method, r.threads, r.request_bytes, r.image_size, r.image_size, r.iterations,
-                    r.in_process_p50_ms, r.in_process_p99_ms, r.round_trip_p50_ms, r.round_trip_p99_ms, r.overhead_p50_ms, r.server_infer_p50_ms, r.codec_p50_ms
+                    r.preset,
+                    r.method,
+                    r.threads,
+                    r.request_bytes,
+                    r.image_size,
+                    r.image_size,
+                    r.iterations,
+                    r.in_process_p50_ms,
+                    r.in_process_p99_ms,
+                    r.round_trip_p50_ms,
+                    r.round_trip_p99_ms,
+                    r.overhead_p50_ms,
+                    r.server_infer_p50_ms,
+                    r.codec_p50_ms
                 );
             }
             Ok(ExitCode::SUCCESS)
@@ -571,9 +598,19 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                 AnalyzeCmd::Flow { checkpoint, dataset, out, items, steps, offset, seed } => {
                     let r = lafm::viz::flow(&checkpoint, dataset.as_deref(), &out, items, steps, offset, seed)?;
                     for p in &r.panels {
-                        println!("{:?} ({}): action L1 {:.4}, transport cost {:.3}", p.method, p.checkpoint.display(), p.action_l1, p.transport_cost);
+                        println!(
+                            "{:?} ({}): action L1 {:.4}, transport cost {:.3}",
+                            p.method,
+                            p.checkpoint.display(),
+                            p.action_l1,
+                            p.transport_cost
+                        );
                     }
-                    println!("PCA explained variance: PC1 {:.3}, PC2 {:.3}", r.explained_variance_ratio[0], r.explained_variance_ratio.get(1).copied().unwrap_or(0.0));
+                    println!(
+                        "PCA explained variance: PC1 {:.3}, PC2 {:.3}",
+                        r.explained_variance_ratio[0],
+                        r.explained_variance_ratio.get(1).copied().unwrap_or(0.0)
+                    );
                     out
                 }
                 AnalyzeCmd::Curves { checkpoint, out } => {
@@ -586,7 +623,13 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     println!("{:>5} {:>7} {:>14} {:>10} {:>7}", "code", "items", "learned prior", "N(0, I)", "ratio");
                     for r in &rows {
                         let code = r.code.map(|c| c.to_string()).unwrap_or_else(|| "all".into());
-                        println!("{code:>5} {:>7} {:>14.3} {:>10.3} {:>7.3}", r.items, r.learned_prior, r.standard_normal, r.learned_prior / r.standard_normal);
+                        println!(
+                            "{code:>5} {:>7} {:>14.3} {:>10.3} {:>7.3}",
+                            r.items,
+                            r.learned_prior,
+                            r.standard_normal,
+                            r.learned_prior / r.standard_normal
+                        );
                     }
                     out
                 }
@@ -643,7 +686,12 @@ fn lam(cmd: LamCmd) -> anyhow::Result<ExitCode> {
         LamCmd::Label { checkpoint, dataset, camera, out, batch_size, quiet } => {
             let f = lafm::lam::label::run(&checkpoint, &dataset, &camera, &out, batch_size, !quiet)?;
             let used = f.histogram.iter().filter(|&&n| n > 0).count();
-            println!("labelled {} frames of {dataset} ({camera}, T = {} frames) with {used}/{} codes", f.latent_action.len(), f.pair_offset, f.num_codes);
+            println!(
+                "labelled {} frames of {dataset} ({camera}, T = {} frames) with {used}/{} codes",
+                f.latent_action.len(),
+                f.pair_offset,
+                f.num_codes
+            );
             println!("wrote {}", out.display());
             Ok(ExitCode::SUCCESS)
         }
@@ -720,19 +768,38 @@ fn bench_policy(args: &BenchArgs, is_train: bool) -> anyhow::Result<ExitCode> {
     }
     let cfg = Config::resolve(&args.preset, None, &overrides)?;
     let device = lafm::config::device(&args.device)?;
-    let r = if is_train { lafm::bench::train(&cfg, args.iterations, &device)? } else { lafm::bench::infer(&cfg, args.iterations, &device)? };
+    let r =
+        if is_train { lafm::bench::train(&cfg, args.iterations, &device)? } else { lafm::bench::infer(&cfg, args.iterations, &device)? };
     if args.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else if is_train {
         println!(
             "bench train preset={} method={:?} params={} batch={} device={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
-            r.preset, r.method, r.parameters, r.batch_size, r.device, r.threads, r.steps_per_s.unwrap(), r.samples_per_s.unwrap(), r.iterations, r.min_s,
-            r.phases_s.unwrap()[0], r.phases_s.unwrap()[1], r.phases_s.unwrap()[2]
+            r.preset,
+            r.method,
+            r.parameters,
+            r.batch_size,
+            r.device,
+            r.threads,
+            r.steps_per_s.unwrap(),
+            r.samples_per_s.unwrap(),
+            r.iterations,
+            r.min_s,
+            r.phases_s.unwrap()[0],
+            r.phases_s.unwrap()[1],
+            r.phases_s.unwrap()[2]
         );
     } else {
         println!(
             "bench infer preset={} method={:?} params={} device={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
-            r.preset, r.method, r.parameters, r.device, r.threads, r.ms_per_chunk.unwrap(), r.iterations, r.min_s * 1e3
+            r.preset,
+            r.method,
+            r.parameters,
+            r.device,
+            r.threads,
+            r.ms_per_chunk.unwrap(),
+            r.iterations,
+            r.min_s * 1e3
         );
     }
     Ok(ExitCode::SUCCESS)
@@ -755,7 +822,9 @@ fn train_config(args: &TrainArgs) -> anyhow::Result<(Config, PathBuf, bool)> {
             }
         }
         let mut cfg = checkpoint::read_meta(&checkpoint::locate(dir)?)?.config;
-        let differs = |name: &str, given: bool| if given { Err(anyhow::anyhow!("--{name} cannot change when resuming (the checkpoint fixes it)")) } else { Ok(()) };
+        let differs = |name: &str, given: bool| {
+            if given { Err(anyhow::anyhow!("--{name} cannot change when resuming (the checkpoint fixes it)")) } else { Ok(()) }
+        };
         differs("method", args.method.is_some_and(|m| m != cfg.method))?;
         differs("dataset", args.dataset.as_ref().is_some_and(|d| *d != cfg.dataset))?;
         differs("seed", args.seed.is_some_and(|s| s != cfg.train.seed))?;
@@ -846,7 +915,8 @@ fn quickstart(out: &Path, steps: usize, lam_steps: usize) -> anyhow::Result<Exit
         lafm::lam::label::run(&lam_dir, &raw.display().to_string(), CAMERA, &labelled, 64, true)?;
     }
     let labelled_ds = data::lerobot::LeRobotDataset::open(&labelled)?;
-    let labels = labelled_ds.columns.integer.get("latent_action").with_context(|| format!("{}: no latent_action column", labelled.display()))?;
+    let labels =
+        labelled_ds.columns.integer.get("latent_action").with_context(|| format!("{}: no latent_action column", labelled.display()))?;
     let frame_classes: Vec<usize> = classes.iter().flat_map(|&c| std::iter::repeat_n(c, moving.frames_per_episode)).collect();
     let codes: Vec<usize> = labels.iter().map(|&l| l as usize).collect();
     let nmi = lafm::eval::nmi(&codes, &frame_classes);
@@ -871,13 +941,21 @@ fn quickstart(out: &Path, steps: usize, lam_steps: usize) -> anyhow::Result<Exit
         // 5. Held-out episodes.
         rows.push((name, eval_offline(&dir, None, 10, 256, 0, None)?));
     }
-    let used = { let mut u = codes.clone(); u.sort_unstable(); u.dedup(); u.len() };
+    let used = {
+        let mut u = codes.clone();
+        u.sort_unstable();
+        u.dedup();
+        u.len()
+    };
     let mut md = format!(
         "# lafm quickstart\n\nBuilt-in LeRobot v3.0 dataset `{}`: {} episodes of a square moving in one of six ways \
          (the task text says which), {QUICKSTART_IMAGE}px, {} fps. Tiny LAM ({lam_steps} steps) → labels → tiny LAFM and FM \
          ({steps} steps each, same seed); held-out episodes, 10 Euler steps.\n\n\
          LAM codes: {used}/{} used; NMI(code, true motion class) = {nmi:.3}.\n\n",
-        raw.display(), moving.episodes, moving.fps, lam_cfg.model.num_codes
+        raw.display(),
+        moving.episodes,
+        moving.fps,
+        lam_cfg.model.num_codes
     );
     md.push_str("| method | action L1 | transport cost | transport cost N(0,I) | CE accuracy |\n|---|---|---|---|---|\n");
     for (name, r) in &rows {
@@ -895,8 +973,15 @@ fn quickstart(out: &Path, steps: usize, lam_steps: usize) -> anyhow::Result<Exit
     md.push_str(&metaworld_offer());
     let report = out.join("report.md");
     std::fs::write(&report, &md)?;
-    println!("{md}\nreport: {}\ndataset: {}, labelled: {}\nruns: {}, {}/lafm, {}/fm", report.display(), raw.display(), labelled.display(),
-        lam_dir.display(), out.display(), out.display());
+    println!(
+        "{md}\nreport: {}\ndataset: {}, labelled: {}\nruns: {}, {}/lafm, {}/fm",
+        report.display(),
+        raw.display(),
+        labelled.display(),
+        lam_dir.display(),
+        out.display(),
+        out.display()
+    );
     Ok(ExitCode::SUCCESS)
 }
 

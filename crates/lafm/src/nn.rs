@@ -77,15 +77,14 @@ impl VarStore {
     }
 
     pub fn save(&self, path: &Path) -> anyhow::Result<()> {
-        candle_core::safetensors::save(&self.tensors(), path)
-            .with_context(|| format!("writing {}", path.display()))
+        candle_core::safetensors::save(&self.tensors(), path).with_context(|| format!("writing {}", path.display()))
     }
 
     /// Loads every parameter from `path`; missing, unexpected or mis-shaped keys are one error.
     pub fn load(&self, path: &Path) -> anyhow::Result<()> {
         let file = path.display();
-        let loaded = candle_core::safetensors::load(path, &Device::Cpu)
-            .with_context(|| format!("{file}: not a readable safetensors file"))?;
+        let loaded =
+            candle_core::safetensors::load(path, &Device::Cpu).with_context(|| format!("{file}: not a readable safetensors file"))?;
         self.assign(&loaded).with_context(|| format!("{file}: does not match this model"))
     }
 
@@ -110,11 +109,9 @@ impl VarStore {
         for (name, var) in &entries {
             match tensors.get(*name) {
                 None => problems.push(format!("missing key {name}")),
-                Some(t) if t.dims() != var.dims() => problems.push(format!(
-                    "{name}: shape {:?} in file, model expects {:?}",
-                    t.dims(),
-                    var.dims()
-                )),
+                Some(t) if t.dims() != var.dims() => {
+                    problems.push(format!("{name}: shape {:?} in file, model expects {:?}", t.dims(), var.dims()))
+                }
                 Some(_) => {}
             }
         }
@@ -148,8 +145,7 @@ impl<'a> Builder<'a> {
 
     /// A builder for the sub-module `name` (`encoder` → `encoder.layers.0` ...).
     pub fn pp<'b>(&'b mut self, name: impl std::fmt::Display) -> Builder<'b> {
-        let prefix =
-            if self.prefix.is_empty() { name.to_string() } else { format!("{}.{name}", self.prefix) };
+        let prefix = if self.prefix.is_empty() { name.to_string() } else { format!("{}.{name}", self.prefix) };
         Builder { vs: self.vs, rng: self.rng, prefix, device: self.device.clone(), dtype: self.dtype }
     }
 
@@ -170,7 +166,12 @@ impl<'a> Builder<'a> {
 
     pub fn normal(&mut self, name: &str, shape: &[usize], std: f64) -> Result<Tensor> {
         let n = shape.iter().product();
-        let v = (0..n).map(|_| { let z: f64 = StandardNormal.sample(&mut *self.rng); std * z }).collect();
+        let v = (0..n)
+            .map(|_| {
+                let z: f64 = StandardNormal.sample(&mut *self.rng);
+                std * z
+            })
+            .collect();
         self.register(name, v, shape)
     }
 
@@ -212,8 +213,7 @@ pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
         return Ok(x.clone());
     }
     let keep = 1.0 / (1.0 - p);
-    let mask: Vec<f32> =
-        (0..x.elem_count()).map(|_| if ctx.rng.random::<f64>() < p { 0.0 } else { keep as f32 }).collect();
+    let mask: Vec<f32> = (0..x.elem_count()).map(|_| if ctx.rng.random::<f64>() < p { 0.0 } else { keep as f32 }).collect();
     let mask = Tensor::from_vec(mask, x.dims(), x.device())?.to_dtype(x.dtype())?;
     x.mul(&mask)
 }
@@ -343,10 +343,8 @@ impl MultiheadAttention {
         let in_proj_weight = b.uniform("in_proj_weight", &[3 * dim, dim], bound)?;
         let in_proj_bias = b.constant("in_proj_bias", &[3 * dim], 0.0)?;
         let mut ob = b.pp("out_proj");
-        let out_proj = Linear {
-            weight: ob.uniform("weight", &[dim, dim], 1.0 / (dim as f64).sqrt())?,
-            bias: Some(ob.constant("bias", &[dim], 0.0)?),
-        };
+        let out_proj =
+            Linear { weight: ob.uniform("weight", &[dim, dim], 1.0 / (dim as f64).sqrt())?, bias: Some(ob.constant("bias", &[dim], 0.0)?) };
         Ok(Self { in_proj_weight, in_proj_bias, out_proj, heads, dropout })
     }
 
@@ -445,8 +443,7 @@ impl EncoderLayer {
 /// DiT's sinusoidal timestep features: `[cos(t f), sin(t f)]`, `f_i = max_period^(-i/half)`.
 pub fn timestep_embedding(t: &Tensor, dim: usize, max_period: f64) -> Result<Tensor> {
     let half = dim / 2;
-    let freqs: Vec<f32> =
-        (0..half).map(|i| (-(max_period.ln()) * i as f64 / half as f64).exp() as f32).collect();
+    let freqs: Vec<f32> = (0..half).map(|i| (-(max_period.ln()) * i as f64 / half as f64).exp() as f32).collect();
     let freqs = Tensor::from_vec(freqs, (1, half), t.device())?.to_dtype(t.dtype())?;
     let args = t.unsqueeze(1)?.broadcast_mul(&freqs)?;
     Tensor::cat(&[args.cos()?, args.sin()?], 1)
@@ -469,12 +466,7 @@ pub struct Conv2d {
 impl Conv2d {
     pub fn new(b: &mut Builder, inp: usize, out: usize, k: usize, stride: usize, padding: usize) -> Result<Self> {
         let bound = 1.0 / ((inp * k * k) as f64).sqrt();
-        Ok(Self {
-            weight: b.uniform("weight", &[out, inp, k, k], bound)?,
-            bias: Some(b.uniform("bias", &[out], bound)?),
-            stride,
-            padding,
-        })
+        Ok(Self { weight: b.uniform("weight", &[out, inp, k, k], bound)?, bias: Some(b.uniform("bias", &[out], bound)?), stride, padding })
     }
 
     /// Bias-free, torchvision ResNet init: `kaiming_normal_(mode="fan_out", nonlinearity="relu")`.
@@ -515,7 +507,10 @@ pub struct BatchNorm2d {
 impl BatchNorm2d {
     pub fn new(b: &mut Builder, channels: usize, frozen: bool) -> Result<Self> {
         let (weight, bias) = if frozen {
-            (b.buffer_constant("weight", &[channels], 1.0)?.as_tensor().detach(), b.buffer_constant("bias", &[channels], 0.0)?.as_tensor().detach())
+            (
+                b.buffer_constant("weight", &[channels], 1.0)?.as_tensor().detach(),
+                b.buffer_constant("bias", &[channels], 0.0)?.as_tensor().detach(),
+            )
         } else {
             (b.constant("weight", &[channels], 1.0)?, b.constant("bias", &[channels], 0.0)?)
         };
@@ -594,8 +589,7 @@ fn max_pool_dim(x: &Tensor, dim: usize, k: usize, s: usize, p: usize) -> Result<
     shape[dim] = rows;
     shape.insert(dim + 1, s);
     let split = Tensor::cat(&parts, dim)?.reshape(shape)?;
-    let views =
-        (0..k).map(|d| split.narrow(dim, d / s, out)?.narrow(dim + 1, d % s, 1)?.squeeze(dim + 1)).collect::<Result<Vec<_>>>()?;
+    let views = (0..k).map(|d| split.narrow(dim, d / s, out)?.narrow(dim + 1, d % s, 1)?.squeeze(dim + 1)).collect::<Result<Vec<_>>>()?;
     let mut max = views[0].detach();
     for v in &views[1..] {
         max = max.maximum(&v.detach())?;

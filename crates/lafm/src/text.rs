@@ -129,7 +129,8 @@ pub fn embed_tasks(enc: &dyn TextEncoder, tasks: &[String], cache: Option<&Path>
     let mut file = match cache {
         Some(p) if p.is_file() => {
             let text = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
-            serde_json::from_str::<Cache>(&text).with_context(|| format!("{}: not a lafm text cache (delete it to rebuild)", p.display()))?
+            serde_json::from_str::<Cache>(&text)
+                .with_context(|| format!("{}: not a lafm text cache (delete it to rebuild)", p.display()))?
         }
         _ => Cache::default(),
     };

@@ -82,9 +82,18 @@ fn expected_transport_matches_monte_carlo() {
 
 fn train_small(out: &Path, method: &str) {
     let o: Vec<String> = [
-        &format!("method=\"{method}\"")[..], "model.d_model=32", "model.ff_dim=64", "model.enc_layers=1", "model.dec_layers=1",
-        "model.backbone.channels=[8,16]", "model.backbone.image_size=16", "train.batch_size=16", "train.steps=30",
-        "train.warmup_steps=5", "train.log_every=5", "train.lr=3e-3",
+        &format!("method=\"{method}\"")[..],
+        "model.d_model=32",
+        "model.ff_dim=64",
+        "model.enc_layers=1",
+        "model.dec_layers=1",
+        "model.backbone.channels=[8,16]",
+        "model.backbone.image_size=16",
+        "train.batch_size=16",
+        "train.steps=30",
+        "train.warmup_steps=5",
+        "train.log_every=5",
+        "train.lr=3e-3",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -135,5 +144,10 @@ fn every_analysis_runs_on_synthetic_checkpoints() {
     assert_eq!(all.items, 512);
     assert_eq!(t.iter().filter(|r| r.code.is_some()).map(|r| r.items).sum::<usize>(), 512);
     // One Monte-Carlo draw per item over 512 items agrees with the closed form to a few percent.
-    assert!((all.learned_prior_sampled - all.learned_prior).abs() / all.learned_prior < 0.05, "{} vs {}", all.learned_prior_sampled, all.learned_prior);
+    assert!(
+        (all.learned_prior_sampled - all.learned_prior).abs() / all.learned_prior < 0.05,
+        "{} vs {}",
+        all.learned_prior_sampled,
+        all.learned_prior
+    );
 }

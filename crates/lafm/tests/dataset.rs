@@ -1,7 +1,6 @@
 //! LeRobot reader, samples, loader and writer on fixtures written by the independent Python
 //! writer (tools/datasets/make_fixtures.py: pyarrow + PyAV), v3.0 and v2.1, PNG / AV1 / H.264.
 
-
 use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
@@ -294,7 +293,15 @@ fn dataset_info_and_validate_cli() {
     let out = Command::new(env!("CARGO_BIN_EXE_lafm")).args(["dataset", "info"]).arg(fx("v30_video")).output().unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let text = String::from_utf8(out.stdout).unwrap();
-    for want in ["codebase_version  v3.0", "episodes          3", "frames            36", "fps               10", "[64, 64, 3] (av1)", "[64, 64, 3] (h264)", "open the top drawer"] {
+    for want in [
+        "codebase_version  v3.0",
+        "episodes          3",
+        "frames            36",
+        "fps               10",
+        "[64, 64, 3] (av1)",
+        "[64, 64, 3] (h264)",
+        "open the top drawer",
+    ] {
         assert!(text.contains(want), "missing '{want}' in\n{text}");
     }
     let out = Command::new(env!("CARGO_BIN_EXE_lafm")).args(["dataset", "info", "--json"]).arg(fx("v21_image")).output().unwrap();
@@ -337,7 +344,11 @@ fn writer_adds_a_label_column_as_v30() {
         }
         for cam in src.camera_keys() {
             for g in [0, 11, 12, 20, 21, 35] {
-                assert_eq!(out.camera(&cam).unwrap().frame(g, 32).unwrap(), src.camera(&cam).unwrap().frame(g, 32).unwrap(), "{name} {cam} {g}");
+                assert_eq!(
+                    out.camera(&cam).unwrap().frame(g, 32).unwrap(),
+                    src.camera(&cam).unwrap().frame(g, 32).unwrap(),
+                    "{name} {cam} {g}"
+                );
             }
         }
         let s = LeRobotSamples::new(out, Split::Train, 32, 3, &all_episodes()).unwrap();
@@ -351,7 +362,8 @@ fn writer_adds_a_label_column_as_v30() {
         let e = err(write_with_column(&fx(name), &dst, "latent_action", &labels));
         assert!(e.contains("already exists"), "{e}");
     }
-    let leftovers = |d: &Path| std::fs::read_dir(d).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("partial")).count();
+    let leftovers =
+        |d: &Path| std::fs::read_dir(d).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().contains("partial")).count();
     // Wrong number of values: nothing written.
     let dst = dir.path().join("short");
     let e = err(write_with_column(&fx("v30_image"), &dst, "latent_action", &labels[..10]));
@@ -370,14 +382,18 @@ fn writer_adds_a_label_column_as_v30() {
 
 #[test]
 fn threaded_loader_matches_the_inline_order() {
-    let ds: Arc<dyn Dataset> = Arc::new(LeRobotSamples::new(Arc::new(LeRobotDataset::open(&fx("v30_video")).unwrap()), Split::Train, 32, 4, &all_episodes()).unwrap());
+    let ds: Arc<dyn Dataset> = Arc::new(
+        LeRobotSamples::new(Arc::new(LeRobotDataset::open(&fx("v30_video")).unwrap()), Split::Train, 32, 4, &all_episodes()).unwrap(),
+    );
     let run = |workers: usize| {
         let sampler = lafm::train::Sampler::new(7, ds.len(), Default::default());
         let mut l = lafm::data::loader::Loader::new(ds.clone(), sampler, 8, workers, 2);
-        (0..7).map(|_| {
-            let (b, st) = l.next_batch().unwrap();
-            (b.iter().map(|s| (s.actions.clone(), s.images[1][100])).collect::<Vec<_>>(), st)
-        }).collect::<Vec<_>>()
+        (0..7)
+            .map(|_| {
+                let (b, st) = l.next_batch().unwrap();
+                (b.iter().map(|s| (s.actions.clone(), s.images[1][100])).collect::<Vec<_>>(), st)
+            })
+            .collect::<Vec<_>>()
     };
     let inline = run(0);
     let threaded = run(3);
@@ -397,9 +413,26 @@ fn train_cli_on_a_lerobot_folder() {
     for (method, data) in [("fm", fx("v21_image")), ("lafm", labelled)] {
         let out = dir.path().join(format!("run_{method}"));
         let o = Command::new(env!("CARGO_BIN_EXE_lafm"))
-            .args(["train", "--preset", "tiny", "--method", method, "--steps", "2", "--quiet", "--set", "train.batch_size=8", "--set", "data.val_fraction=0.34"])
-            .arg("--dataset").arg(&data).arg("--out").arg(&out)
-            .output().unwrap();
+            .args([
+                "train",
+                "--preset",
+                "tiny",
+                "--method",
+                method,
+                "--steps",
+                "2",
+                "--quiet",
+                "--set",
+                "train.batch_size=8",
+                "--set",
+                "data.val_fraction=0.34",
+            ])
+            .arg("--dataset")
+            .arg(&data)
+            .arg("--out")
+            .arg(&out)
+            .output()
+            .unwrap();
         assert!(o.status.success(), "{method}: {}", String::from_utf8_lossy(&o.stderr));
         let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("checkpoint/config.json")).unwrap()).unwrap();
         assert_eq!(meta["spec"]["norm"]["mode"], "mean_std");
@@ -407,8 +440,12 @@ fn train_cli_on_a_lerobot_folder() {
     }
     let o = Command::new(env!("CARGO_BIN_EXE_lafm"))
         .args(["train", "--steps", "1", "--quiet", "--set", "data.cameras=[\"observation.images.side\"]"])
-        .arg("--dataset").arg(fx("v30_video")).arg("--out").arg(dir.path().join("bad"))
-        .output().unwrap();
+        .arg("--dataset")
+        .arg(fx("v30_video"))
+        .arg("--out")
+        .arg(dir.path().join("bad"))
+        .output()
+        .unwrap();
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("observation.images.side") && e.contains(TOP), "{e}");
@@ -417,7 +454,11 @@ fn train_cli_on_a_lerobot_folder() {
 #[test]
 fn writer_creates_a_dataset_from_frames() {
     use lafm::data::lerobot::{NewEpisode, frames::Rgb, write_dataset};
-    let img = |e: usize, f: usize| Rgb { width: 20, height: 16, data: (0..20 * 16 * 3).map(|i| ((i * 7 + f * 31 + e * 101) % 256) as u8).collect() };
+    let img = |e: usize, f: usize| Rgb {
+        width: 20,
+        height: 16,
+        data: (0..20 * 16 * 3).map(|i| ((i * 7 + f * 31 + e * 101) % 256) as u8).collect(),
+    };
     let episodes: Vec<NewEpisode> = [(5, "push the block"), (3, "lift the lid"), (4, "push the block")]
         .iter()
         .enumerate()

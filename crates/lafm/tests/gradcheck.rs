@@ -20,12 +20,8 @@ fn rand_var(rng: &mut ChaCha8Rng, shape: &[usize]) -> Var {
 fn check(name: &str, vars: &[Var], f: impl Fn() -> Result<Tensor>) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let out = f().unwrap();
-    let r = Tensor::from_vec(
-        (0..out.elem_count()).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>(),
-        out.dims(),
-        &Device::Cpu,
-    )
-    .unwrap();
+    let r = Tensor::from_vec((0..out.elem_count()).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>(), out.dims(), &Device::Cpu)
+        .unwrap();
     let scalar = || -> f64 { f().unwrap().mul(&r).unwrap().sum_all().unwrap().to_scalar::<f64>().unwrap() };
     let loss = out.mul(&r).unwrap().sum_all().unwrap();
     let grads = loss.backward().unwrap();

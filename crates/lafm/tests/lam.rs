@@ -23,9 +23,21 @@ fn lafm_bin() -> Command {
 /// A LAM small enough to train a few steps in a second or two.
 fn small(extra: &[&str]) -> LamConfig {
     let mut o: Vec<String> = [
-        "model.image_size=16", "model.patch_size=8", "model.d_model=32", "model.ff_dim=64", "model.enc_layers=1",
-        "model.dec_layers=1", "model.latent_dim=8", "model.num_codes=8", "model.dropout=0.1", "train.batch_size=8",
-        "train.steps=12", "train.warmup_steps=2", "train.log_every=2", "train.checkpoint_every=4", "vq.replace_every=3",
+        "model.image_size=16",
+        "model.patch_size=8",
+        "model.d_model=32",
+        "model.ff_dim=64",
+        "model.enc_layers=1",
+        "model.dec_layers=1",
+        "model.latent_dim=8",
+        "model.num_codes=8",
+        "model.dropout=0.1",
+        "train.batch_size=8",
+        "train.steps=12",
+        "train.warmup_steps=2",
+        "train.log_every=2",
+        "train.checkpoint_every=4",
+        "vq.replace_every=3",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -62,7 +74,8 @@ fn nsvq_gradients_match_finite_differences() {
     let grads = nsvq_f64(&vq, x.as_tensor()).mul(&r).unwrap().sum_all().unwrap().backward().unwrap();
     let picked = vq.nearest(x.as_tensor()).unwrap();
     for (name, var) in [("x", &x), ("codebook", &codebook)] {
-        let g = grads.get(var.as_tensor()).unwrap_or_else(|| panic!("{name}: no gradient")).flatten_all().unwrap().to_vec1::<f64>().unwrap();
+        let g =
+            grads.get(var.as_tensor()).unwrap_or_else(|| panic!("{name}: no gradient")).flatten_all().unwrap().to_vec1::<f64>().unwrap();
         let base = var.as_tensor().flatten_all().unwrap().to_vec1::<f64>().unwrap();
         for i in 0..base.len() {
             let h = 1e-6;
@@ -133,7 +146,13 @@ fn dead_code_replacement_revives_unused_codes() {
         assert!(to_live > 0.0 && to_live < 0.2 * dist(&after[0], &after[1]), "code {k} is a perturbed live code ({to_live})");
     }
     // Data around the live codes now also picks revived codes.
-    let rows: Vec<f32> = (0..400).flat_map(|i| { let mut r = near(i % 2, &mut rng); r.iter_mut().for_each(|v| *v += rng.random_range(-0.1..0.1)); r }).collect();
+    let rows: Vec<f32> = (0..400)
+        .flat_map(|i| {
+            let mut r = near(i % 2, &mut rng);
+            r.iter_mut().for_each(|v| *v += rng.random_range(-0.1..0.1));
+            r
+        })
+        .collect();
     let idx = vq.nearest(&Tensor::from_vec(rows, (400, 4), &Device::Cpu).unwrap()).unwrap();
     assert!(idx.iter().any(|&k| k >= 2), "no revived code is ever picked");
 }
@@ -158,7 +177,13 @@ fn every_parameter_receives_a_gradient() {
         .map(|(n, _)| n)
         .collect();
     assert!(missing.is_empty(), "no gradient for {missing:?}");
-    for name in ["encoder.blocks.0.spatial_attn.in_proj_weight", "encoder.blocks.0.temporal_attn.in_proj_weight", "vq.codebook", "decoder.layers.0.self_attn.in_proj_weight", "decoder.head.weight"] {
+    for name in [
+        "encoder.blocks.0.spatial_attn.in_proj_weight",
+        "encoder.blocks.0.temporal_attn.in_proj_weight",
+        "vq.codebook",
+        "decoder.layers.0.self_attn.in_proj_weight",
+        "decoder.head.weight",
+    ] {
         assert!(vs.get(name).is_some(), "{name}");
     }
 }
@@ -166,7 +191,13 @@ fn every_parameter_receives_a_gradient() {
 #[test]
 fn temporal_attention_is_causal() {
     // The first frame's tokens must not depend on the second frame.
-    let blk = lafm::nn::MultiheadAttention::new(&mut Builder::new(&mut VarStore::default(), &mut ChaCha8Rng::seed_from_u64(0), Device::Cpu, DType::F32), 32, 4, 0.0).unwrap();
+    let blk = lafm::nn::MultiheadAttention::new(
+        &mut Builder::new(&mut VarStore::default(), &mut ChaCha8Rng::seed_from_u64(0), Device::Cpu, DType::F32),
+        32,
+        4,
+        0.0,
+    )
+    .unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let a = Tensor::randn(0f32, 1.0, (3, 2, 32), &Device::Cpu).unwrap();
     let b = Tensor::cat(&[a.narrow(1, 0, 1).unwrap(), Tensor::randn(0f32, 1.0, (3, 1, 32), &Device::Cpu).unwrap()], 1).unwrap();
@@ -174,7 +205,10 @@ fn temporal_attention_is_causal() {
     let yb = lam::model::causal_self_attn(&blk, &b, &mut Ctx { train: false, rng: &mut rng }).unwrap();
     let first = |y: &Tensor| y.narrow(1, 0, 1).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
     assert_eq!(first(&ya), first(&yb));
-    assert_ne!(ya.narrow(1, 1, 1).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap(), yb.narrow(1, 1, 1).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap());
+    assert_ne!(
+        ya.narrow(1, 1, 1).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap(),
+        yb.narrow(1, 1, 1).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap()
+    );
 }
 
 #[test]
@@ -245,12 +279,26 @@ fn labelling_is_deterministic_and_complete() {
     lam::train::run(&small(&["train.steps=4"]), &sources(), &opts(&run, false, &never)).unwrap();
     let label = |out: &str, batch: &str| {
         let o = lafm_bin()
-            .args(["lam", "label", "--checkpoint", run.to_str().unwrap(), "--dataset", "synthetic:moving", "--camera", moving::CAMERA, "--quiet", "--batch-size", batch, "--out"])
+            .args([
+                "lam",
+                "label",
+                "--checkpoint",
+                run.to_str().unwrap(),
+                "--dataset",
+                "synthetic:moving",
+                "--camera",
+                moving::CAMERA,
+                "--quiet",
+                "--batch-size",
+                batch,
+                "--out",
+            ])
             .arg(tmp.path().join(out))
             .output()
             .unwrap();
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(tmp.path().join(out).join("latent_action.json")).unwrap()).unwrap();
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(tmp.path().join(out).join("latent_action.json")).unwrap()).unwrap();
         assert!(tmp.path().join(out).join("latent_action_histogram.png").is_file());
         v
     };
@@ -262,12 +310,20 @@ fn labelling_is_deterministic_and_complete() {
     let hist: Vec<u64> = a["histogram"].as_array().unwrap().iter().map(|v| v.as_u64().unwrap()).collect();
     assert_eq!(hist.iter().sum::<u64>() as usize, la.len());
     // Never overwrites.
-    let o = lafm_bin().args(["lam", "label", "--checkpoint", run.to_str().unwrap(), "--dataset", "synthetic:moving", "--camera", moving::CAMERA, "--out"]).arg(tmp.path().join("a")).output().unwrap();
+    let o = lafm_bin()
+        .args(["lam", "label", "--checkpoint", run.to_str().unwrap(), "--dataset", "synthetic:moving", "--camera", moving::CAMERA, "--out"])
+        .arg(tmp.path().join("a"))
+        .output()
+        .unwrap();
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("already exists"));
 
     // inspect writes its PNGs.
     let out = tmp.path().join("inspect");
-    let o = lafm_bin().args(["lam", "inspect", "--checkpoint", run.to_str().unwrap(), "--dataset", "synthetic:moving", "--pairs", "64", "--out"]).arg(&out).output().unwrap();
+    let o = lafm_bin()
+        .args(["lam", "inspect", "--checkpoint", run.to_str().unwrap(), "--dataset", "synthetic:moving", "--pairs", "64", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for f in ["predictions.png", "codes.png", "usage.png", "inspect.json"] {
         assert!(out.join(f).is_file(), "{f}");
@@ -296,7 +352,18 @@ fn trains_on_mixed_lerobot_folders_and_labels_a_copy() {
 
     let out = tmp.path().join("labelled");
     let o = lafm_bin()
-        .args(["lam", "label", "--checkpoint", run.to_str().unwrap(), "--dataset", &lerobot("v30_video"), "--camera", "observation.images.top", "--quiet", "--out"])
+        .args([
+            "lam",
+            "label",
+            "--checkpoint",
+            run.to_str().unwrap(),
+            "--dataset",
+            &lerobot("v30_video"),
+            "--camera",
+            "observation.images.top",
+            "--quiet",
+            "--out",
+        ])
         .arg(&out)
         .output()
         .unwrap();
@@ -310,7 +377,18 @@ fn trains_on_mixed_lerobot_folders_and_labels_a_copy() {
     assert_eq!(ds.columns.integer["latent_action"], labels, "the column holds the labels, one per frame");
     assert_eq!(ds.feature("latent_action").unwrap().dtype, "int64");
 
-    let e = cli_err(&["lam", "label", "--checkpoint", run.to_str().unwrap(), "--dataset", &lerobot("v30_video"), "--camera", "observation.images.side", "--out", tmp.path().join("x").to_str().unwrap()]);
+    let e = cli_err(&[
+        "lam",
+        "label",
+        "--checkpoint",
+        run.to_str().unwrap(),
+        "--dataset",
+        &lerobot("v30_video"),
+        "--camera",
+        "observation.images.side",
+        "--out",
+        tmp.path().join("x").to_str().unwrap(),
+    ]);
     assert!(e.contains("no camera 'observation.images.side'"), "{e}");
 }
 
@@ -339,15 +417,48 @@ fn bad_input_gives_one_clear_error() {
     // A policy checkpoint is not a LAM, and a LAM is not a policy.
     let never = AtomicBool::new(false);
     let policy_run = tmp.path().join("policy");
-    let pcfg = lafm::config::Config::resolve("tiny", None, &["model.d_model=32".into(), "model.backbone.image_size=16".into(), "model.backbone.channels=[8,16]".into(), "train.steps=1".into(), "train.batch_size=4".into()]).unwrap();
+    let pcfg = lafm::config::Config::resolve(
+        "tiny",
+        None,
+        &[
+            "model.d_model=32".into(),
+            "model.backbone.image_size=16".into(),
+            "model.backbone.channels=[8,16]".into(),
+            "train.steps=1".into(),
+            "train.batch_size=4".into(),
+        ],
+    )
+    .unwrap();
     lafm::train::run(&pcfg, &opts(&policy_run, false, &never)).unwrap();
-    let e = cli_err(&["lam", "label", "--checkpoint", policy_run.to_str().unwrap(), "--dataset", "synthetic:moving", "--camera", moving::CAMERA, "--out", &d]);
+    let e = cli_err(&[
+        "lam",
+        "label",
+        "--checkpoint",
+        policy_run.to_str().unwrap(),
+        "--dataset",
+        "synthetic:moving",
+        "--camera",
+        moving::CAMERA,
+        "--out",
+        &d,
+    ]);
     assert!(e.contains("kind 'lafm-policy' is not a latent action model"), "{e}");
     let lam_run = tmp.path().join("lam");
     lam::train::run(&small(&["train.steps=1"]), &sources(), &opts(&lam_run, false, &never)).unwrap();
     let e = cli_err(&["eval-offline", "--checkpoint", lam_run.to_str().unwrap()]);
     assert!(e.contains("kind 'lafm-lam' is not a policy"), "{e}");
-    let e = cli_err(&["lam", "inspect", "--checkpoint", lam_run.to_str().unwrap(), "--dataset", "synthetic:moving", "--camera", "nope", "--out", &d]);
+    let e = cli_err(&[
+        "lam",
+        "inspect",
+        "--checkpoint",
+        lam_run.to_str().unwrap(),
+        "--dataset",
+        "synthetic:moving",
+        "--camera",
+        "nope",
+        "--out",
+        &d,
+    ]);
     assert!(e.contains("camera 'nope' not in dataset"), "{e}");
 }
 
@@ -360,7 +471,12 @@ fn tiny_lam_learns_the_motion_classes() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
     let steps = std::env::var("LAM_TEST_STEPS").map(|s| s.parse().unwrap()).unwrap_or(1500);
-    let cfg = LamConfig::resolve("tiny", None, &["model.image_size=32".into(), "model.patch_size=8".into(), format!("train.steps={steps}"), "train.log_every=100".into()]).unwrap();
+    let cfg = LamConfig::resolve(
+        "tiny",
+        None,
+        &["model.image_size=32".into(), "model.patch_size=8".into(), format!("train.steps={steps}"), "train.log_every=100".into()],
+    )
+    .unwrap();
     let never = AtomicBool::new(false);
     lam::train::run(&cfg, &sources(), &RunOptions { out: run.clone(), resume: false, show_progress: true, interrupt: &never }).unwrap();
     let m = lam::load(&run, &Device::Cpu).unwrap();
@@ -385,8 +501,21 @@ fn tiny_lam_learns_the_motion_classes() {
     let mut hist = vec![0usize; cfg.model.num_codes];
     codes.iter().for_each(|&c| hist[c] += 1);
     let (usage, ppl) = lam::nsvq::usage_stats(&hist);
-    println!("held-out pairs {}: MSE {mse:.5}, copy-last-frame MSE {copy_mse:.5} (ratio {:.3}), NMI(code, motion class) {score:.3}, codebook usage {usage:.3}, perplexity {ppl:.2}", full.len(), mse / copy_mse);
-    println!("codes per class: {:?}", (0..moving::CLASSES).map(|c| { let mut h = vec![0; cfg.model.num_codes]; codes.iter().zip(&classes).filter(|(_, k)| **k == c).for_each(|(k, _)| h[*k] += 1); h }).collect::<Vec<_>>());
+    println!(
+        "held-out pairs {}: MSE {mse:.5}, copy-last-frame MSE {copy_mse:.5} (ratio {:.3}), NMI(code, motion class) {score:.3}, codebook usage {usage:.3}, perplexity {ppl:.2}",
+        full.len(),
+        mse / copy_mse
+    );
+    println!(
+        "codes per class: {:?}",
+        (0..moving::CLASSES)
+            .map(|c| {
+                let mut h = vec![0; cfg.model.num_codes];
+                codes.iter().zip(&classes).filter(|(_, k)| **k == c).for_each(|(k, _)| h[*k] += 1);
+                h
+            })
+            .collect::<Vec<_>>()
+    );
     assert!(mse < 0.7 * copy_mse, "prediction MSE {mse} not clearly below the copy baseline {copy_mse}");
     assert!(score >= 0.5, "NMI {score} < 0.5");
 }

@@ -65,11 +65,8 @@ fn resnet18_matches_torchvision() {
     let t = read_safetensors(&fixtures().join("resnet18_reference.safetensors")).unwrap();
     let (vs, net) = build(false);
     let names: BTreeSet<String> = vs.iter().chain(vs.buffers()).map(|(k, _)| k.clone()).collect();
-    let want: BTreeSet<String> = t
-        .keys()
-        .filter_map(|k| k.strip_prefix("after.").or_else(|| k.strip_prefix("gradnorm.")))
-        .map(String::from)
-        .collect();
+    let want: BTreeSet<String> =
+        t.keys().filter_map(|k| k.strip_prefix("after.").or_else(|| k.strip_prefix("gradnorm."))).map(String::from).collect();
     assert_eq!(names, want, "state-dict names differ from torchvision's (minus fc)");
     set_formula(&vs);
 
@@ -92,7 +89,13 @@ fn resnet18_matches_torchvision() {
     let y = net.forward(&f64_of("input.images"), &mut Ctx { train: true, rng: &mut rng }).unwrap();
     let grads = y.mul(&f64_of("input.r")).unwrap().sum_all().unwrap().backward().unwrap();
     for (name, var) in vs.iter() {
-        let g = grads.get(var.as_tensor()).unwrap_or_else(|| panic!("{name}: no gradient")).to_dtype(DType::F32).unwrap().flatten_all().unwrap();
+        let g = grads
+            .get(var.as_tensor())
+            .unwrap_or_else(|| panic!("{name}: no gradient"))
+            .to_dtype(DType::F32)
+            .unwrap()
+            .flatten_all()
+            .unwrap();
         let norm = g.sqr().unwrap().sum_all().unwrap().sqrt().unwrap().reshape(1).unwrap();
         assert_close(&format!("grad norm {name}"), &norm, &t[&format!("gradnorm.{name}")]);
         let first = g.narrow(0, 0, g.elem_count().min(32)).unwrap();

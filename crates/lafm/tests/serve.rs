@@ -57,7 +57,8 @@ fn serve(ckpt: &Path, extra: &[&str]) -> Served {
         .unwrap();
     let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
     let first = lines.next().expect("serve printed nothing").unwrap();
-    let url = first.split_whitespace().find(|w| w.starts_with("ws://")).unwrap_or_else(|| panic!("no ws:// address in '{first}'")).to_string();
+    let url =
+        first.split_whitespace().find(|w| w.starts_with("ws://")).unwrap_or_else(|| panic!("no ws:// address in '{first}'")).to_string();
     // Keep draining the log so the server never blocks on a full pipe.
     std::thread::spawn(move || for _ in lines {});
     Served(child, url)
@@ -66,7 +67,9 @@ fn serve(ckpt: &Path, extra: &[&str]) -> Served {
 #[test]
 fn openpi_client_drives_the_server() {
     let Ok(python) = std::env::var("LAFM_SIM_PYTHON") else {
-        eprintln!("SKIPPED openpi_client_drives_the_server: set LAFM_SIM_PYTHON to a python with openpi-client (bash .ci/run does: .ci/setup-sim.sh)");
+        eprintln!(
+            "SKIPPED openpi_client_drives_the_server: set LAFM_SIM_PYTHON to a python with openpi-client (bash .ci/run does: .ci/setup-sim.sh)"
+        );
         return;
     };
     let ckpt = checkpoint();
@@ -76,7 +79,8 @@ fn openpi_client_drives_the_server() {
     let out = Command::new(python).arg(script).args([&open.1, &keyed.1, "s3cret", &(1usize << 20).to_string()]).output().unwrap();
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "serve_client.py failed:\n{stderr}");
-    let found: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)));
+    let found: serde_json::Value =
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)));
     let meta = &found["metadata"];
     assert_eq!((meta["action_horizon"].as_u64(), meta["action_dim"].as_u64()), (Some(10), Some(4)));
     assert_eq!(meta["image_keys"], serde_json::json!(["observation.images.top"]));
@@ -175,7 +179,12 @@ fn rotation_resize_and_normalisation_match_the_model() {
     let e = strict.handle(&bytes, &mut ChaCha8Rng::seed_from_u64(0)).unwrap_err();
     assert!(format!("{e:#}").contains("resize = false"), "{e:#}");
     // State normalised in, actions un-normalised out with the checkpoint's statistics.
-    let stats = |d: usize, k: f32| FeatureStats { mean: (0..d).map(|i| i as f32 * k).collect(), std: vec![2.0; d], min: vec![-1.0; d], max: vec![1.0; d] };
+    let stats = |d: usize, k: f32| FeatureStats {
+        mean: (0..d).map(|i| i as f32 * k).collect(),
+        std: vec![2.0; d],
+        min: vec![-1.0; d],
+        max: vec![1.0; d],
+    };
     let norm = Normalization { mode: NormMode::MeanStd, state: stats(6, 1.0), action: stats(4, -3.0) };
     let normed = twin(dataset_keys, Some(norm.clone()));
     let mut s = state.to_vec();
@@ -234,7 +243,22 @@ fn metaworld_eval_episode_end_to_end() {
     let served = serve(&ckpt, &[]);
     let out = dir.path().join("results.json");
     let st = Command::new(&bin)
-        .args(["eval", "--server", &served.1, "--tasks", "reach-v3", "--episodes", "1", "--seed", "0", "--execute", "5", "--max-steps", "40", "--out"])
+        .args([
+            "eval",
+            "--server",
+            &served.1,
+            "--tasks",
+            "reach-v3",
+            "--episodes",
+            "1",
+            "--seed",
+            "0",
+            "--execute",
+            "5",
+            "--max-steps",
+            "40",
+            "--out",
+        ])
         .arg(&out)
         .status()
         .unwrap();

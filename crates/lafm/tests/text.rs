@@ -28,7 +28,9 @@ fn bert_cfg(path: &Path, dim: usize) -> TextConfig {
 #[test]
 fn minilm_matches_sentence_transformers() {
     let Ok(dir) = std::env::var("LAFM_MINILM_DIR") else {
-        eprintln!("SKIPPED minilm_matches_sentence_transformers: set LAFM_MINILM_DIR to the all-MiniLM-L6-v2 folder (bash .ci/run does: tools/test-assets.sh)");
+        eprintln!(
+            "SKIPPED minilm_matches_sentence_transformers: set LAFM_MINILM_DIR to the all-MiniLM-L6-v2 folder (bash .ci/run does: tools/test-assets.sh)"
+        );
         return;
     };
     let fixture = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/minilm_reference.json");
@@ -88,9 +90,9 @@ fn tiny_bert(dir: &Path, hidden: usize) {
         put(format!("{name}.weight"), &[o, i]);
         put(format!("{name}.bias"), &[o]);
     };
-    for name in ["embeddings.LayerNorm".to_string()].into_iter().chain((0..layers).flat_map(|l| {
-        [format!("encoder.layer.{l}.attention.output.LayerNorm"), format!("encoder.layer.{l}.output.LayerNorm")]
-    })) {
+    for name in ["embeddings.LayerNorm".to_string()].into_iter().chain(
+        (0..layers).flat_map(|l| [format!("encoder.layer.{l}.attention.output.LayerNorm"), format!("encoder.layer.{l}.output.LayerNorm")]),
+    ) {
         put(format!("{name}.weight"), &[hidden]);
         put(format!("{name}.bias"), &[hidden]);
     }
@@ -143,7 +145,10 @@ fn tiny_bert_padding_pooling_and_errors() {
     sd.insert("bert.embeddings.word_embeddings.weight".into(), Tensor::zeros((3, 8), DType::F32, &Device::Cpu).unwrap());
     candle_core::safetensors::save(&sd, dir.join("model.safetensors")).unwrap();
     let e = format!("{:#}", BertText::load(&dir, None, None).err().unwrap());
-    assert!(e.contains("missing key encoder.layer.1.output.dense.weight") && e.contains("embeddings.word_embeddings.weight: shape [3, 8]"), "{e}");
+    assert!(
+        e.contains("missing key encoder.layer.1.output.dense.weight") && e.contains("embeddings.word_embeddings.weight: shape [3, 8]"),
+        "{e}"
+    );
     let e = format!("{:#}", BertText::load(&tmp.path().join("nope"), None, None).err().unwrap());
     assert!(e.contains("nope: no such folder"), "{e}");
 }
@@ -173,7 +178,17 @@ fn cli_text_embed() {
     let dir = tmp.path().join("bert");
     tiny_bert(&dir, 8);
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_lafm"))
-        .args(["text", "embed", "--model", &dir.display().to_string(), "--pooling", "cls", "pick up the red block", "open the drawer", "--json"])
+        .args([
+            "text",
+            "embed",
+            "--model",
+            &dir.display().to_string(),
+            "--pooling",
+            "cls",
+            "pick up the red block",
+            "open the drawer",
+            "--json",
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -181,7 +196,8 @@ fn cli_text_embed() {
     assert_eq!(v.as_array().unwrap().len(), 2);
     assert_eq!(v[1]["text"], "open the drawer");
     assert_eq!(v[0]["embedding"].as_array().unwrap().len(), 8);
-    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_lafm")).args(["text", "embed", "--model", "/nonexistent", "x"]).output().unwrap();
+    let bad =
+        std::process::Command::new(env!("CARGO_BIN_EXE_lafm")).args(["text", "embed", "--model", "/nonexistent", "x"]).output().unwrap();
     assert!(!bad.status.success());
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(err.contains("/nonexistent: no such folder") && !err.contains("panicked"), "{err}");
@@ -203,7 +219,8 @@ fn assert_matches(a: &[f32], b: &[f32], what: &str) {
 #[test]
 fn modernbert_matches_transformers() {
     let dir = fixture_path("tiny_modernbert");
-    let want: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture_path("modernbert_reference.json")).unwrap()).unwrap();
+    let want: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(fixture_path("modernbert_reference.json")).unwrap()).unwrap();
     let texts: Vec<String> = serde_json::from_value(want["texts"].clone()).unwrap();
     let lens: Vec<usize> = serde_json::from_value(want["lengths"].clone()).unwrap();
     assert!(lens.iter().any(|&n| n > 8), "one input is longer than the local window");
@@ -221,7 +238,10 @@ fn modernbert_matches_transformers() {
     let ids: Vec<u32> = serde_json::from_value(want["hidden_ids"].clone()).unwrap();
     let hidden: Vec<Vec<f32>> = serde_json::from_value(want["hidden"].clone()).unwrap();
     let n = ids.len();
-    let h = m.model.forward(&Tensor::from_vec(ids, (1, n), &Device::Cpu).unwrap(), &Tensor::ones((1, n), DType::F32, &Device::Cpu).unwrap()).unwrap();
+    let h = m
+        .model
+        .forward(&Tensor::from_vec(ids, (1, n), &Device::Cpu).unwrap(), &Tensor::ones((1, n), DType::F32, &Device::Cpu).unwrap())
+        .unwrap();
     let h = h.squeeze(0).unwrap().to_vec2::<f32>().unwrap();
     assert_eq!(h.len(), hidden.len());
     for (i, (a, b)) in h.iter().zip(&hidden).enumerate() {

@@ -18,9 +18,18 @@ use rand_chacha::ChaCha8Rng;
 /// A configuration small enough for a test to train in a second or two.
 fn small(extra: &[&str]) -> Config {
     let mut o: Vec<String> = [
-        "model.d_model=32", "model.ff_dim=64", "model.enc_layers=1", "model.dec_layers=1",
-        "model.backbone.channels=[8,16]", "model.backbone.image_size=16", "model.dropout=0.1",
-        "train.batch_size=8", "train.steps=24", "train.warmup_steps=4", "train.log_every=4", "train.checkpoint_every=8",
+        "model.d_model=32",
+        "model.ff_dim=64",
+        "model.enc_layers=1",
+        "model.dec_layers=1",
+        "model.backbone.channels=[8,16]",
+        "model.backbone.image_size=16",
+        "model.dropout=0.1",
+        "train.batch_size=8",
+        "train.steps=24",
+        "train.warmup_steps=4",
+        "train.log_every=4",
+        "train.checkpoint_every=8",
     ]
     .iter()
     .map(|s| s.to_string())
@@ -36,7 +45,9 @@ fn lafm_bin() -> Command {
 #[test]
 fn every_parameter_receives_a_gradient() {
     let resnet = ["method=\"lafm\"", "model.backbone.kind=\"resnet18\"", "model.backbone.image_size=32"];
-    for extra in [&["method=\"lafm\""][..], &["method=\"lafm\"", "model.prior_shape=\"chunk\""], &["method=\"fm\""], &["method=\"fm_lac\""], &resnet] {
+    for extra in
+        [&["method=\"lafm\""][..], &["method=\"lafm\"", "model.prior_shape=\"chunk\""], &["method=\"fm\""], &["method=\"fm_lac\""], &resnet]
+    {
         let cfg = small(extra);
         let dev = Device::Cpu;
         let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data).unwrap();
@@ -106,9 +117,19 @@ fn interrupted_then_resumed_equals_uninterrupted() {
 #[test]
 fn ctrl_c_on_the_cli_checkpoints_and_resume_matches() {
     let tmp = tempfile::tempdir().unwrap();
-    let set = ["model.d_model=32", "model.enc_layers=1", "model.dec_layers=1", "model.backbone.image_size=16", "model.backbone.channels=[8,16]", "train.batch_size=8", "train.log_every=1", "train.checkpoint_every=1000"];
+    let set = [
+        "model.d_model=32",
+        "model.enc_layers=1",
+        "model.dec_layers=1",
+        "model.backbone.image_size=16",
+        "model.backbone.channels=[8,16]",
+        "train.batch_size=8",
+        "train.log_every=1",
+        "train.checkpoint_every=1000",
+    ];
     let args = |out: &Path| {
-        let mut a: Vec<String> = vec!["train".into(), "--quiet".into(), "--steps".into(), "400".into(), "--out".into(), out.display().to_string()];
+        let mut a: Vec<String> =
+            vec!["train".into(), "--quiet".into(), "--steps".into(), "400".into(), "--out".into(), out.display().to_string()];
         for s in set {
             a.push("--set".into());
             a.push(s.into());

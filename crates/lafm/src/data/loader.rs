@@ -20,8 +20,16 @@ pub struct Loader {
 
 enum Inner {
     /// `workers = 0`: batches are built on the calling thread.
-    Inline { dataset: Arc<dyn Dataset>, sampler: Sampler, batch_size: usize },
-    Threads { results: Receiver<Done>, pending: BTreeMap<u64, (anyhow::Result<Vec<Sample>>, SamplerState)>, next: u64 },
+    Inline {
+        dataset: Arc<dyn Dataset>,
+        sampler: Sampler,
+        batch_size: usize,
+    },
+    Threads {
+        results: Receiver<Done>,
+        pending: BTreeMap<u64, (anyhow::Result<Vec<Sample>>, SamplerState)>,
+        next: u64,
+    },
 }
 
 fn load(dataset: &dyn Dataset, idx: &[usize]) -> anyhow::Result<Vec<Sample>> {

@@ -88,7 +88,13 @@ pub enum Split {
 
 /// Opens a dataset by name (`synthetic:modes`) or LeRobot folder path, at the model's image size
 /// and chunk length; `data` says how a LeRobot folder becomes samples.
-pub fn open(name: &str, split: Split, image_size: usize, horizon: usize, data: &crate::config::DataConfig) -> anyhow::Result<Box<dyn Dataset>> {
+pub fn open(
+    name: &str,
+    split: Split,
+    image_size: usize,
+    horizon: usize,
+    data: &crate::config::DataConfig,
+) -> anyhow::Result<Box<dyn Dataset>> {
     let path = std::path::Path::new(name);
     if !name.starts_with("synthetic:") && path.is_dir() {
         let mut ds = lerobot::LeRobotDataset::open(path)?;

@@ -21,8 +21,14 @@ pub const CLASSES: usize = 6;
 /// fast right, still.
 pub const VELOCITY: [[f32; 2]; CLASSES] = [[0.2, 0.0], [-0.2, 0.0], [0.0, 0.2], [0.0, -0.2], [0.4, 0.0], [0.0, 0.0]];
 /// Instruction of each class in [`Moving::demonstrations`].
-pub const CLASS_TASK: [&str; CLASSES] =
-    ["move the square right", "move the square left", "move the square down", "move the square up", "move the square right fast", "keep the square still"];
+pub const CLASS_TASK: [&str; CLASSES] = [
+    "move the square right",
+    "move the square left",
+    "move the square down",
+    "move the square up",
+    "move the square right fast",
+    "keep the square still",
+];
 /// Half side of the squares, in image widths.
 const HALF: f32 = 0.1;
 

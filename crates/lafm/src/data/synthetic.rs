@@ -90,12 +90,7 @@ impl Dataset for Modes {
             let t = (step + 1) as f32 / h as f32;
             let jitter: [f32; 3] = [gauss(), gauss(), gauss()];
             let n = |i: usize| SIGMA[k] * (drift[i] * t + 0.3 * jitter[i]);
-            actions.extend([
-                p[0] + REACH * theta.cos() * t + n(0),
-                p[1] + REACH * theta.sin() * t + n(1),
-                LIFT[k] * t + n(2),
-                grip,
-            ]);
+            actions.extend([p[0] + REACH * theta.cos() * t + n(0), p[1] + REACH * theta.sin() * t + n(1), LIFT[k] * t + n(2), grip]);
         }
         let mut action_is_pad = vec![false; h];
         if h > 1 && rng.random_bool(PAD_PROB) {

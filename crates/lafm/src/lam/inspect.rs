@@ -87,7 +87,14 @@ pub struct InspectReport {
 }
 
 /// Writes `predictions.png`, `codes.png`, `usage.png` and `inspect.json` into `out`.
-pub fn run(ckpt: &Path, dataset: &str, camera: Option<&str>, out: &Path, examples: usize, max_pairs: usize) -> anyhow::Result<InspectReport> {
+pub fn run(
+    ckpt: &Path,
+    dataset: &str,
+    camera: Option<&str>,
+    out: &Path,
+    examples: usize,
+    max_pairs: usize,
+) -> anyhow::Result<InspectReport> {
     let m: Loaded = super::load(ckpt, &Device::Cpu)?;
     let cfg = &m.meta.config;
     let camera = camera.map(str::to_string).unwrap_or_else(|| m.meta.sources[0].camera.clone());
@@ -97,7 +104,10 @@ pub fn run(ckpt: &Path, dataset: &str, camera: Option<&str>, out: &Path, example
     // Evenly spaced, unclamped where possible: full-T motion.
     let full: Vec<Pair> = all.iter().copied().filter(|p| p.to == p.from + offset).collect();
     let pool = if full.is_empty() { &all } else { &full };
-    let pick = |n: usize| -> Vec<Pair> { let n = n.min(pool.len()).max(1); (0..n).map(|i| pool[i * pool.len() / n]).collect() };
+    let pick = |n: usize| -> Vec<Pair> {
+        let n = n.min(pool.len()).max(1);
+        (0..n).map(|i| pool[i * pool.len() / n]).collect()
+    };
     let (size, patch) = (cfg.model.image_size, cfg.model.patch_size);
     let sources = [src.as_ref()];
     let mut rng = ChaCha8Rng::seed_from_u64(0);

@@ -62,7 +62,10 @@ pub fn run(ckpt: &Path, dataset: &str, camera: &str, out: &Path, batch: usize, s
     let src = open_frames(dataset, camera)?;
     let n = src.episodes().iter().map(|r| r.end).max().unwrap_or(0);
     let bar = if show_progress { indicatif::ProgressBar::new(n as u64) } else { indicatif::ProgressBar::hidden() };
-    bar.set_style(indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} frames ({per_sec}, eta {eta})").expect("valid template"));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} frames ({per_sec}, eta {eta})")
+            .expect("valid template"),
+    );
     let latent_action = labels(&m, dataset, src.as_ref(), batch, &bar)?;
     bar.finish();
     let c = m.meta.config.model.num_codes;

@@ -186,12 +186,20 @@ impl LamConfig {
     pub fn validate(&self) -> anyhow::Result<()> {
         let (m, v, t) = (&self.model, &self.vq, &self.train);
         let mut bad = Vec::new();
-        let mut check = |ok: bool, msg: String| if !ok { bad.push(msg) };
+        let mut check = |ok: bool, msg: String| {
+            if !ok {
+                bad.push(msg)
+            }
+        };
         check(crate::config::device_name_ok(&t.device), format!("train.device must be cpu, cuda or cuda:N, got {:?}", t.device));
-        check(m.patch_size > 0 && m.image_size >= m.patch_size && m.image_size % m.patch_size == 0,
-            format!("model.image_size ({}) must be a positive multiple of model.patch_size ({})", m.image_size, m.patch_size));
-        check(m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,
-            format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads));
+        check(
+            m.patch_size > 0 && m.image_size >= m.patch_size && m.image_size % m.patch_size == 0,
+            format!("model.image_size ({}) must be a positive multiple of model.patch_size ({})", m.image_size, m.patch_size),
+        );
+        check(
+            m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,
+            format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads),
+        );
         check(m.ff_dim > 0 && m.latent_dim > 0, "model.ff_dim and model.latent_dim must be > 0".into());
         check(m.enc_layers > 0 && m.dec_layers > 0, "model.enc_layers and model.dec_layers must be > 0".into());
         check((0.0..1.0).contains(&m.dropout), format!("model.dropout must be in [0, 1), got {}", m.dropout));
@@ -203,7 +211,10 @@ impl LamConfig {
         check(self.pairs.frames > 0 || self.pairs.seconds > 0.0, "pairs.seconds must be > 0 (or pairs.frames >= 1)".into());
         check(t.steps > 0 && t.batch_size > 0, "train.steps and train.batch_size must be > 0".into());
         check(t.lr > 0.0 && t.lr.is_finite(), format!("train.lr must be a positive number, got {}", t.lr));
-        check(t.weight_decay >= 0.0 && t.eps > 0.0 && t.grad_clip >= 0.0, "train.weight_decay, train.eps, train.grad_clip must be >= 0".into());
+        check(
+            t.weight_decay >= 0.0 && t.eps > 0.0 && t.grad_clip >= 0.0,
+            "train.weight_decay, train.eps, train.grad_clip must be >= 0".into(),
+        );
         check(t.betas.iter().all(|b| (0.0..1.0).contains(b)), "train.betas must be in [0, 1)".into());
         check(t.log_every > 0 && t.checkpoint_every > 0, "train.log_every and train.checkpoint_every must be > 0".into());
         if !bad.is_empty() {

@@ -149,16 +149,31 @@ impl Lam {
         let dec_patch = Linear::new(&mut dc.pp("patch_embed"), pix, d, Init::Default)?;
         let dec_pos = dc.normal("pos_embed", &[patches, d], 0.02)?;
         let action_proj = Linear::new(&mut dc.pp("action_proj"), c.latent_dim, d, Init::Default)?;
-        let dec_layers =
-            (0..c.dec_layers).map(|i| EncoderLayer::new(&mut dc.pp(format!("layers.{i}")), d, c.ff_dim, c.heads, c.dropout)).collect::<Result<_>>()?;
+        let dec_layers = (0..c.dec_layers)
+            .map(|i| EncoderLayer::new(&mut dc.pp(format!("layers.{i}")), d, c.ff_dim, c.heads, c.dropout))
+            .collect::<Result<_>>()?;
         let dec_norm = LayerNorm::new(&mut dc.pp("norm"), d, 1e-5)?;
         // Small initial output: the prediction starts near the copy of o_t.
         let mut hb = dc.pp("head");
-        let head = Linear { weight: hb.normal("weight", &[pix, d], 0.01 / (d as f64).sqrt())?, bias: Some(hb.constant("bias", &[pix], 0.0)?) };
+        let head =
+            Linear { weight: hb.normal("weight", &[pix, d], 0.01 / (d as f64).sqrt())?, bias: Some(hb.constant("bias", &[pix], 0.0)?) };
         let codebook_var = vs.get("vq.codebook").expect("just registered").clone();
         Ok(Self {
-            cfg: c.clone(), enc_patch, enc_pos, enc_time, blocks, enc_norm, to_latent, vq, codebook_var,
-            dec_patch, dec_pos, action_proj, dec_layers, dec_norm, head,
+            cfg: c.clone(),
+            enc_patch,
+            enc_pos,
+            enc_time,
+            blocks,
+            enc_norm,
+            to_latent,
+            vq,
+            codebook_var,
+            dec_patch,
+            dec_pos,
+            action_proj,
+            dec_layers,
+            dec_norm,
+            head,
         })
     }
 
@@ -167,7 +182,11 @@ impl Lam {
     pub fn encode(&self, x0: &Tensor, x1: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
         let x = Tensor::stack(&[x0, x1], 1)?;
         let d = self.cfg.d_model;
-        let mut h = self.enc_patch.forward(&x)?.broadcast_add(&self.enc_pos.unsqueeze(0)?.unsqueeze(0)?)?.broadcast_add(&self.enc_time.reshape((1, 2, 1, d))?)?;
+        let mut h = self
+            .enc_patch
+            .forward(&x)?
+            .broadcast_add(&self.enc_pos.unsqueeze(0)?.unsqueeze(0)?)?
+            .broadcast_add(&self.enc_time.reshape((1, 2, 1, d))?)?;
         for blk in &self.blocks {
             h = blk.forward(&h, ctx)?;
         }

@@ -87,7 +87,13 @@ impl Nsvq {
                 }
             }
             let rms = (rows[src].iter().map(|v| v * v).sum::<f32>() / self.dim as f32).sqrt();
-            let new: Vec<f32> = rows[src].iter().map(|v| { let z: f32 = StandardNormal.sample(&mut *rng); v + noise as f32 * rms * z }).collect();
+            let new: Vec<f32> = rows[src]
+                .iter()
+                .map(|v| {
+                    let z: f32 = StandardNormal.sample(&mut *rng);
+                    v + noise as f32 * rms * z
+                })
+                .collect();
             rows[k] = new;
         }
         let flat: Vec<f32> = rows.into_iter().flatten().collect();
@@ -103,6 +109,13 @@ pub fn usage_stats(counts: &[usize]) -> (f64, f64) {
         return (0.0, 0.0);
     }
     let used = counts.iter().filter(|&&c| c > 0).count() as f64 / counts.len() as f64;
-    let h: f64 = counts.iter().filter(|&&c| c > 0).map(|&c| { let p = c as f64 / total as f64; -p * p.ln() }).sum();
+    let h: f64 = counts
+        .iter()
+        .filter(|&&c| c > 0)
+        .map(|&c| {
+            let p = c as f64 / total as f64;
+            -p * p.ln()
+        })
+        .sum();
     (used, h.exp())
 }

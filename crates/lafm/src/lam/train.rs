@@ -47,7 +47,13 @@ pub fn pairs(name: &str, src: &dyn FrameSource, offset: usize, source: usize) ->
 }
 
 /// A batch of pairs as patch tensors x0, x1 [B, P, p·p·3], plus the copy-last-frame MSE.
-pub fn load_batch(sources: &[&dyn FrameSource], pairs: &[Pair], size: usize, patch: usize, device: &Device) -> anyhow::Result<(Tensor, Tensor, f32)> {
+pub fn load_batch(
+    sources: &[&dyn FrameSource],
+    pairs: &[Pair],
+    size: usize,
+    patch: usize,
+    device: &Device,
+) -> anyhow::Result<(Tensor, Tensor, f32)> {
     let frames = pairs
         .par_iter()
         .map(|p| {
@@ -56,7 +62,8 @@ pub fn load_batch(sources: &[&dyn FrameSource], pairs: &[Pair], size: usize, pat
         })
         .collect::<anyhow::Result<Vec<_>>>()?;
     let (n, np, pix) = (pairs.len(), (size / patch).pow(2), patch * patch * 3);
-    let copy = frames.iter().map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>()).sum::<f32>() / (n * np * pix) as f32;
+    let copy =
+        frames.iter().map(|(a, b)| a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum::<f32>()).sum::<f32>() / (n * np * pix) as f32;
     let (x0, x1): (Vec<Vec<f32>>, Vec<Vec<f32>>) = frames.into_iter().unzip();
     let x0 = Tensor::from_vec(x0.concat(), (n, np, pix), device)?;
     let x1 = Tensor::from_vec(x1.concat(), (n, np, pix), device)?;
@@ -165,7 +172,10 @@ pub fn run(cfg: &LamConfig, sources: &[Source], opts: &RunOptions) -> anyhow::Re
         lam.vq.record(&o.codes)?;
         state.step += 1;
         if state.step % cfg.vq.replace_every == 0 && state.step <= replace_until {
-            window.replaced += lam.vq.replace_dead(&lam.codebook_var, cfg.vq.replace_every, cfg.vq.dead_threshold, cfg.vq.replace_noise, &mut state.rng)?.len();
+            window.replaced += lam
+                .vq
+                .replace_dead(&lam.codebook_var, cfg.vq.replace_every, cfg.vq.dead_threshold, cfg.vq.replace_noise, &mut state.rng)?
+                .len();
         }
         state.sampler = sampler.state;
         window.add(mse, copy, grad_norm, &o.codes);

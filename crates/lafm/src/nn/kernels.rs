@@ -223,11 +223,7 @@ pub fn sum_to(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
 /// `x [rows, in] @ w[out, in]^T`. For up to 256 rows as `(w @ x^T)^T`: gemm then packs the small
 /// operand instead of transposing the whole weight (2x faster at the DiT's 10 tokens, issue 9).
 pub fn matmul_t(x: &Tensor, w: &Tensor) -> Result<Tensor> {
-    if x.device().is_cpu() && x.dim(0)? <= 256 {
-        w.matmul(&x.t()?)?.t()?.contiguous()
-    } else {
-        x.matmul(&w.t()?)
-    }
+    if x.device().is_cpu() && x.dim(0)? <= 256 { w.matmul(&x.t()?)?.t()?.contiguous() } else { x.matmul(&w.t()?) }
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -66,9 +66,7 @@ impl Dit {
             Linear::new(&mut b.pp("t_embedder.mlp.0"), cfg.time_embed_dim, d, Init::Default)?,
             Linear::new(&mut b.pp("t_embedder.mlp.2"), d, d, Init::Default)?,
         ];
-        let blocks = (0..cfg.dec_layers)
-            .map(|i| DitBlock::new(&mut b.pp(format!("blocks.{i}")), cfg))
-            .collect::<Result<Vec<_>>>()?;
+        let blocks = (0..cfg.dec_layers).map(|i| DitBlock::new(&mut b.pp(format!("blocks.{i}")), cfg)).collect::<Result<Vec<_>>>()?;
         let mut fb = b.pp("final_layer");
         let final_ada = Linear::new(&mut fb.pp("adaLN_modulation.1"), d, 2 * d, Init::Zero)?;
         let final_linear = Linear::new(&mut fb.pp("linear"), d, action_dim, Init::Zero)?;

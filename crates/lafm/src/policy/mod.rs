@@ -85,7 +85,9 @@ impl Policy {
             false => None,
         };
         let priors = match method {
-            Method::Lafm => Some(PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.learn_sigma, cfg.horizon, spec.action_dim)?),
+            Method::Lafm => {
+                Some(PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.learn_sigma, cfg.horizon, spec.action_dim)?)
+            }
             _ => None,
         };
         let latent_embed = match method {
@@ -172,10 +174,12 @@ impl Policy {
             .zip(u)
             .map(|(p, &u)| {
                 let mut acc = 0.0;
-                p.iter().position(|&q| {
-                    acc += q;
-                    u < acc
-                }).unwrap_or(p.len() - 1) as u32
+                p.iter()
+                    .position(|&q| {
+                        acc += q;
+                        u < acc
+                    })
+                    .unwrap_or(p.len() - 1) as u32
             })
             .collect();
         Tensor::new(codes, logits.device())

@@ -83,7 +83,10 @@ pub fn code_means(data: &dyn Dataset, codes: usize, shape: PriorShape, horizon: 
     let (mut sum, mut n) = (vec![0f64; codes * dim], vec![0f64; codes * dim]);
     for i in 0..data.len() {
         let t = data.target(i)?;
-        let k = t.latent_action.ok_or_else(|| anyhow::anyhow!("model.prior_init = code_mean needs latent-action labels; sample {i} has none"))? as usize;
+        let k = t
+            .latent_action
+            .ok_or_else(|| anyhow::anyhow!("model.prior_init = code_mean needs latent-action labels; sample {i} has none"))?
+            as usize;
         anyhow::ensure!(k < codes, "label {k} of sample {i} is not below model.num_codes = {codes}");
         for (j, &x) in t.actions.iter().enumerate() {
             if !t.action_is_pad[j / action_dim] {

@@ -110,7 +110,8 @@ pub fn load_torchvision(vs: &VarStore, prefixes: &[String], path: &Path) -> anyh
     let mut sd = read_state_dict(path)?;
     sd.retain(|k, _| !k.starts_with("fc."));
     for prefix in prefixes {
-        vs.assign_under(prefix, &sd).with_context(|| format!("model.backbone.weights {}: not torchvision ResNet18 weights", path.display()))?;
+        vs.assign_under(prefix, &sd)
+            .with_context(|| format!("model.backbone.weights {}: not torchvision ResNet18 weights", path.display()))?;
     }
     Ok(())
 }

@@ -75,7 +75,11 @@ impl ServeConfig {
     /// Every checkpoint camera is fed by exactly one request key.
     pub fn validate(&self, spec: &DatasetSpec) -> anyhow::Result<()> {
         for (key, feature) in &self.cameras {
-            ensure!(spec.cameras.contains(feature), "serve config: cameras.\"{key}\" = \"{feature}\" is not a camera of the checkpoint ({})", spec.cameras.join(", "));
+            ensure!(
+                spec.cameras.contains(feature),
+                "serve config: cameras.\"{key}\" = \"{feature}\" is not a camera of the checkpoint ({})",
+                spec.cameras.join(", ")
+            );
         }
         for feature in &spec.cameras {
             let n = self.cameras.values().filter(|f| *f == feature).count();
@@ -229,7 +233,8 @@ impl Model {
         let spec = self.spec();
         let dev = Device::Cpu;
         let s = spec.image_size;
-        let images = req.images.iter().map(|im| Ok(Tensor::from_vec(self.image(im)?, (1, 3, s, s), &dev)?)).collect::<anyhow::Result<Vec<_>>>()?;
+        let images =
+            req.images.iter().map(|im| Ok(Tensor::from_vec(self.image(im)?, (1, 3, s, s), &dev)?)).collect::<anyhow::Result<Vec<_>>>()?;
         let mut state = req.state.clone();
         if let Some(n) = &spec.norm {
             n.state.normalize(n.mode, &mut state);
@@ -252,7 +257,11 @@ impl Model {
 
     /// A request in this server's keys (what a client sends).
     pub fn request(&self, images: &[RawImage], state: &[f32], prompt: &str) -> rmpv::Value {
-        let mut entries: Vec<(&str, rmpv::Value)> = self.spec().cameras.iter().zip(images)
+        let mut entries: Vec<(&str, rmpv::Value)> = self
+            .spec()
+            .cameras
+            .iter()
+            .zip(images)
             .map(|(c, im)| (self.serve.request_key(c), protocol::ndarray("|u1", &[im.height, im.width, 3], im.data.clone())))
             .collect();
         entries.push((&self.serve.state_key, protocol::f32_array(&[state.len()], state)));

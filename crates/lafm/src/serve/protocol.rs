@@ -150,17 +150,25 @@ pub fn parse_request(bytes: &[u8], cfg: &ServeConfig, spec: &DatasetSpec) -> any
     let mut images = Vec::with_capacity(spec.cameras.len());
     for feature in &spec.cameras {
         let key = cfg.request_key(feature);
-        let a = as_ndarray(get(key)?).with_context(|| format!("'{key}'"))?.with_context(|| format!("'{key}': expected an image ndarray"))?;
+        let a =
+            as_ndarray(get(key)?).with_context(|| format!("'{key}'"))?.with_context(|| format!("'{key}': expected an image ndarray"))?;
         images.push(image(&a).with_context(|| format!("'{key}'"))?);
     }
     let sv = get(&cfg.state_key)?;
     let state = match as_ndarray(sv).with_context(|| format!("'{}'", cfg.state_key))? {
         Some(a) => {
-            ensure!(a.shape.len() <= 1 || a.shape.iter().rev().skip(1).all(|&d| d == 1), "'{}': state shape {:?} is not a vector", cfg.state_key, a.shape);
+            ensure!(
+                a.shape.len() <= 1 || a.shape.iter().rev().skip(1).all(|&d| d == 1),
+                "'{}': state shape {:?} is not a vector",
+                cfg.state_key,
+                a.shape
+            );
             a.to_f32()?
         }
         None => match sv {
-            Value::Array(xs) => xs.iter().map(|x| x.as_f64().map(|f| f as f32).context("state list holds a non-number")).collect::<anyhow::Result<_>>()?,
+            Value::Array(xs) => {
+                xs.iter().map(|x| x.as_f64().map(|f| f as f32).context("state list holds a non-number")).collect::<anyhow::Result<_>>()?
+            }
             other => bail!("'{}': expected a state ndarray, got {}", cfg.state_key, kind(other)),
         },
     };

@@ -234,9 +234,17 @@ impl BertText {
                 if let Some(p) = cfg.position_embedding_type.as_deref().filter(|p| *p != "absolute") {
                     bail!("{}: position_embedding_type '{p}' is not supported (known: absolute)", cfg_path.display());
                 }
-                anyhow::ensure!(cfg.hidden_act == "gelu", "{}: hidden_act '{}' is not supported (known: gelu)", cfg_path.display(), cfg.hidden_act);
-                anyhow::ensure!(cfg.num_attention_heads > 0 && cfg.hidden_size % cfg.num_attention_heads == 0,
-                    "{}: hidden_size must be a multiple of num_attention_heads", cfg_path.display());
+                anyhow::ensure!(
+                    cfg.hidden_act == "gelu",
+                    "{}: hidden_act '{}' is not supported (known: gelu)",
+                    cfg_path.display(),
+                    cfg.hidden_act
+                );
+                anyhow::ensure!(
+                    cfg.num_attention_heads > 0 && cfg.hidden_size % cfg.num_attention_heads == 0,
+                    "{}: hidden_size must be a multiple of num_attention_heads",
+                    cfg_path.display()
+                );
                 let weights = weights()?;
                 (Encoder::Bert(Bert::load(dir, &cfg, &weights)?), weights, cfg.max_position_embeddings)
             }

@@ -92,14 +92,25 @@ impl ModernBertConfig {
     /// Checks the settings this implementation covers; returns (local per layer, global θ, local θ).
     pub(super) fn resolve(&self, file: &Path) -> anyhow::Result<(Vec<bool>, f64, f64)> {
         let f = file.display();
-        anyhow::ensure!(self.num_attention_heads > 0 && self.hidden_size.is_multiple_of(self.num_attention_heads),
-            "{f}: hidden_size must be a multiple of num_attention_heads");
+        anyhow::ensure!(
+            self.num_attention_heads > 0 && self.hidden_size.is_multiple_of(self.num_attention_heads),
+            "{f}: hidden_size must be a multiple of num_attention_heads"
+        );
         anyhow::ensure!((self.hidden_size / self.num_attention_heads).is_multiple_of(2), "{f}: rotary embeddings need an even head size");
-        anyhow::ensure!(self.hidden_activation == "gelu", "{f}: hidden_activation '{}' is not supported (known: gelu)", self.hidden_activation);
+        anyhow::ensure!(
+            self.hidden_activation == "gelu",
+            "{f}: hidden_activation '{}' is not supported (known: gelu)",
+            self.hidden_activation
+        );
         anyhow::ensure!(self.rope_scaling.as_ref().is_none_or(|v| v.is_null()), "{f}: rope_scaling is not supported");
         let local = match &self.layer_types {
             Some(t) => {
-                anyhow::ensure!(t.len() == self.num_hidden_layers, "{f}: layer_types has {} entries for {} layers", t.len(), self.num_hidden_layers);
+                anyhow::ensure!(
+                    t.len() == self.num_hidden_layers,
+                    "{f}: layer_types has {} entries for {} layers",
+                    t.len(),
+                    self.num_hidden_layers
+                );
                 t.iter()
                     .map(|k| match k.as_str() {
                         "full_attention" => Ok(false),
@@ -120,7 +131,11 @@ impl ModernBertConfig {
             }
             Ok(p.and_then(|p| p["rope_theta"].as_f64()).or(legacy).unwrap_or(default))
         };
-        Ok((local, theta("full_attention", self.global_rope_theta, 160_000.0)?, theta("sliding_attention", self.local_rope_theta, 10_000.0)?))
+        Ok((
+            local,
+            theta("full_attention", self.global_rope_theta, 160_000.0)?,
+            theta("sliding_attention", self.local_rope_theta, 10_000.0)?,
+        ))
     }
 }
 

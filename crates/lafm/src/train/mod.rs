@@ -115,7 +115,8 @@ pub fn run(cfg: &Config, opts: &RunOptions) -> anyhow::Result<Outcome> {
     }
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
-    let dataset: std::sync::Arc<dyn data::Dataset> = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?.into();
+    let dataset: std::sync::Arc<dyn data::Dataset> =
+        data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?.into();
     let spec = dataset.spec().clone();
     if cfg.method.has_classifier() {
         let n = spec.num_labels.with_context(|| format!("method {:?} needs latent-action labels; {} has none", cfg.method, cfg.dataset))?;

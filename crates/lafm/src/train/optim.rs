@@ -26,7 +26,14 @@ pub struct AdamW {
 
 impl AdamW {
     pub fn new(cfg: &TrainConfig) -> Self {
-        Self { moments: BTreeMap::new(), t: 0, betas: cfg.betas, eps: cfg.eps, weight_decay: cfg.weight_decay, prior_lr_scale: cfg.prior_lr_scale }
+        Self {
+            moments: BTreeMap::new(),
+            t: 0,
+            betas: cfg.betas,
+            eps: cfg.eps,
+            weight_decay: cfg.weight_decay,
+            prior_lr_scale: cfg.prior_lr_scale,
+        }
     }
 
     /// One update with learning rate `lr`; each gradient is multiplied by `grad_scale` (clipping).
@@ -78,7 +85,12 @@ impl AdamW {
         for (key, tensor) in tensors {
             let (kind, name) = key.split_once('.').ok_or_else(|| anyhow::anyhow!("optimizer state: bad key {key}"))?;
             let var = vs.get(name).ok_or_else(|| anyhow::anyhow!("optimizer state: {key} names no model parameter"))?;
-            anyhow::ensure!(tensor.dims() == var.dims(), "optimizer state: {key} has shape {:?}, parameter has {:?}", tensor.dims(), var.dims());
+            anyhow::ensure!(
+                tensor.dims() == var.dims(),
+                "optimizer state: {key} has shape {:?}, parameter has {:?}",
+                tensor.dims(),
+                var.dims()
+            );
             let slot = match kind {
                 "m" => 0,
                 "v" => 1,

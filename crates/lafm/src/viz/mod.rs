@@ -124,12 +124,16 @@ pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyh
         }))
         .map_err(plot_err)?;
     chart
-        .draw_series(rows.iter().filter(|r| r.usage > 0).map(|r| {
-            Text::new(format!("{} (n={})", r.code, r.usage), (r.tsne.0, r.tsne.1), ("sans-serif", 14).into_font())
-        }))
+        .draw_series(
+            rows.iter()
+                .filter(|r| r.usage > 0)
+                .map(|r| Text::new(format!("{} (n={})", r.code, r.usage), (r.tsne.0, r.tsne.1), ("sans-serif", 14).into_font())),
+        )
         .map_err(plot_err)?;
     root.draw(&Text::new(
-        format!("colour and size: trace(Sigma_k) from {tmin:.3} (dark, small) to {tmax:.3} (yellow, large); grey: code unused in the labels"),
+        format!(
+            "colour and size: trace(Sigma_k) from {tmin:.3} (dark, small) to {tmax:.3} (yellow, large); grey: code unused in the labels"
+        ),
         (20, 735),
         ("sans-serif", 14).into_font(),
     ))
@@ -165,7 +169,15 @@ fn flat(t: &candle_core::Tensor) -> anyhow::Result<Vec<Vec<f64>>> {
 /// Appendix A's vector-field figure: one panel per checkpoint, shared PCA of the targets.
 /// As in the paper, `offset` shifts each A^tau left along PC1 by `offset * (1 - tau)` so the
 /// transport is visible (0: no shift).
-pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, steps: usize, offset: f64, seed: u64) -> anyhow::Result<FlowReport> {
+pub fn flow(
+    ckpts: &[PathBuf],
+    dataset: Option<&str>,
+    out: &Path,
+    items: usize,
+    steps: usize,
+    offset: f64,
+    seed: u64,
+) -> anyhow::Result<FlowReport> {
     anyhow::ensure!(!ckpts.is_empty(), "give at least one --checkpoint");
     anyhow::ensure!(steps > 0 && items >= 2, "--steps must be >= 1 and --items >= 2");
     let models = ckpts.iter().map(|c| checkpoint::load_policy(c, &Device::Cpu)).collect::<anyhow::Result<Vec<_>>>()?;
@@ -195,7 +207,9 @@ pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, 
             .collect::<anyhow::Result<_>>()?;
         let (pred, eps) = (flat(&s.actions)?, flat(&s.eps)?);
         let n = targets.len() as f64;
-        let l1 = pred.iter().zip(&targets).map(|(p, t)| p.iter().zip(t).map(|(a, b)| (a - b).abs()).sum::<f64>() / t.len() as f64).sum::<f64>() / n;
+        let l1 =
+            pred.iter().zip(&targets).map(|(p, t)| p.iter().zip(t).map(|(a, b)| (a - b).abs()).sum::<f64>() / t.len() as f64).sum::<f64>()
+                / n;
         let cost = eps.iter().zip(&targets).map(|(e, t)| e.iter().zip(t).map(|(a, b)| (a - b).powi(2)).sum::<f64>()).sum::<f64>() / n;
         panels.push(FlowPanel { checkpoint: m.dir.clone(), method: m.meta.config.method, action_l1: l1, transport_cost: cost });
         paths.push(path);
@@ -209,7 +223,10 @@ pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, 
     root.fill(&WHITE).map_err(plot_err)?;
     for ((area, panel), path) in root.split_evenly((1, models.len())).iter().zip(&panels).zip(&paths) {
         let mut chart = ChartBuilder::on(area)
-            .caption(format!("{:?}: L1 {:.3}, transport cost {:.2}", panel.method, panel.action_l1, panel.transport_cost), ("sans-serif", 20))
+            .caption(
+                format!("{:?}: L1 {:.3}, transport cost {:.2}", panel.method, panel.action_l1, panel.transport_cost),
+                ("sans-serif", 20),
+            )
             .margin(15)
             .x_label_area_size(40)
             .y_label_area_size(50)
@@ -225,10 +242,22 @@ pub fn flow(ckpts: &[PathBuf], dataset: Option<&str>, out: &Path, items: usize, 
             chart.draw_series(LineSeries::new(path.iter().map(|step| step[i]), BLUE.mix(0.15))).map_err(plot_err)?;
         }
         let dots = |pts: &Vec<(f64, f64)>, c: RGBColor| pts.iter().map(move |&p| Circle::new(p, 2, c.filled())).collect::<Vec<_>>();
-        chart.draw_series(dots(&path[0], RGBColor(160, 160, 160))).map_err(plot_err)?.label("noise eps").legend(|p| Circle::new(p, 3, RGBColor(160, 160, 160).filled()));
-        chart.draw_series(dots(path.last().unwrap(), BLACK)).map_err(plot_err)?.label("prediction").legend(|p| Circle::new(p, 3, BLACK.filled()));
+        chart
+            .draw_series(dots(&path[0], RGBColor(160, 160, 160)))
+            .map_err(plot_err)?
+            .label("noise eps")
+            .legend(|p| Circle::new(p, 3, RGBColor(160, 160, 160).filled()));
+        chart
+            .draw_series(dots(path.last().unwrap(), BLACK))
+            .map_err(plot_err)?
+            .label("prediction")
+            .legend(|p| Circle::new(p, 3, BLACK.filled()));
         chart.draw_series(tgt.iter().map(|&p| Cross::new(p, 4, RED))).map_err(plot_err)?.label("target").legend(|p| Cross::new(p, 4, RED));
-        chart.draw_series(std::iter::once(PathElement::new(vec![], BLUE))).map_err(plot_err)?.label("Euler path").legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLUE));
+        chart
+            .draw_series(std::iter::once(PathElement::new(vec![], BLUE)))
+            .map_err(plot_err)?
+            .label("Euler path")
+            .legend(|(x, y)| PathElement::new(vec![(x - 8, y), (x + 8, y)], BLUE));
         chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(plot_err)?;
     }
     root.present().map_err(plot_err)?;
@@ -270,10 +299,8 @@ pub fn curves(runs: &[PathBuf], out: &Path) -> anyhow::Result<usize> {
     root.fill(&WHITE).map_err(plot_err)?;
     let mut drawn = 0;
     for (area, key) in root.split_evenly((4, 2)).iter().zip(CURVES) {
-        let series: Vec<Vec<(f64, f64)>> = logs
-            .iter()
-            .map(|log| log.iter().filter_map(|r| Some((r["step"].as_f64()?, r[key].as_f64()?))).collect())
-            .collect();
+        let series: Vec<Vec<(f64, f64)>> =
+            logs.iter().map(|log| log.iter().filter_map(|r| Some((r["step"].as_f64()?, r[key].as_f64()?))).collect()).collect();
         if series.iter().all(|s| s.is_empty()) {
             continue;
         }
@@ -398,11 +425,23 @@ pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> a
         .draw()
         .map_err(plot_err)?;
     let bar = |i: usize, off: f64, v: f64, c: RGBColor| Rectangle::new([(i as f64 + off, 0.0), (i as f64 + off + 0.38, v)], c.filled());
-    chart.draw_series(rows.iter().enumerate().map(|(i, r)| bar(i, 0.1, r.standard_normal, RGBColor(160, 160, 160)))).map_err(plot_err)?
-        .label("N(0, I)").legend(|(x, y)| Rectangle::new([(x - 6, y - 6), (x + 6, y + 6)], RGBColor(160, 160, 160).filled()));
-    chart.draw_series(rows.iter().enumerate().map(|(i, r)| bar(i, 0.5, r.learned_prior, BLUE))).map_err(plot_err)?
-        .label("learned prior").legend(|(x, y)| Rectangle::new([(x - 6, y - 6), (x + 6, y + 6)], BLUE.filled()));
-    chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.85)).border_style(BLACK).draw().map_err(plot_err)?;
+    chart
+        .draw_series(rows.iter().enumerate().map(|(i, r)| bar(i, 0.1, r.standard_normal, RGBColor(160, 160, 160))))
+        .map_err(plot_err)?
+        .label("N(0, I)")
+        .legend(|(x, y)| Rectangle::new([(x - 6, y - 6), (x + 6, y + 6)], RGBColor(160, 160, 160).filled()));
+    chart
+        .draw_series(rows.iter().enumerate().map(|(i, r)| bar(i, 0.5, r.learned_prior, BLUE)))
+        .map_err(plot_err)?
+        .label("learned prior")
+        .legend(|(x, y)| Rectangle::new([(x - 6, y - 6), (x + 6, y + 6)], BLUE.filled()));
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(plot_err)?;
     root.present().map_err(plot_err)?;
     Ok(rows)
 }

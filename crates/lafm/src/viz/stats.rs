@@ -62,12 +62,5 @@ pub fn tsne(points: &[Vec<f64>], seed: u64) -> anyhow::Result<Vec<(f64, f64)>> {
 /// Expected transport cost E_eps ||A - eps||^2 over the `valid` entries, for eps ~ N(mu, diag sigma^2):
 /// sum (A - mu)^2 + sum sigma^2 (closed form; N(0, I) is mu = 0, sigma = 1).
 pub fn expected_transport(actions: &[f32], mu: &[f32], sigma2: &[f32], valid: &[bool]) -> f64 {
-    actions
-        .iter()
-        .zip(mu)
-        .zip(sigma2)
-        .zip(valid)
-        .filter(|(_, v)| **v)
-        .map(|(((a, m), s), _)| ((a - m) as f64).powi(2) + *s as f64)
-        .sum()
+    actions.iter().zip(mu).zip(sigma2).zip(valid).filter(|(_, v)| **v).map(|(((a, m), s), _)| ((a - m) as f64).powi(2) + *s as f64).sum()
 }

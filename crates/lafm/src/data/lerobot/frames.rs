@@ -126,7 +126,9 @@ impl LeRobotDataset {
         if let Some(img) = self.cache.get(key, g) {
             return Ok(img);
         }
-        let f = self.feature(key).with_context(|| format!("{}: no camera '{key}' (cameras: {})", self.root.display(), self.camera_keys().join(", ")))?;
+        let f = self
+            .feature(key)
+            .with_context(|| format!("{}: no camera '{key}' (cameras: {})", self.root.display(), self.camera_keys().join(", ")))?;
         let ep = self.episode_of(g).with_context(|| format!("{}: frame {g} out of range 0..{}", self.root.display(), self.num_frames()))?;
         match f.dtype.as_str() {
             "video" => {
@@ -148,7 +150,9 @@ impl LeRobotDataset {
                         self.cache.put(key, gi, img);
                     }
                 }
-                hit.with_context(|| format!("{}: no frame within {} s of {ts:.4} s (frame {g}, episode {})", v.file.display(), super::TOLERANCE_S, ep.index))
+                hit.with_context(|| {
+                    format!("{}: no frame within {} s of {ts:.4} s (frame {g}, episode {})", v.file.display(), super::TOLERANCE_S, ep.index)
+                })
             }
             "image" => {
                 let first = self.file_first_frame(&ep.data_file);

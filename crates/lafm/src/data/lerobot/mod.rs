@@ -112,7 +112,8 @@ impl Stats {
     /// Statistics of rows of width `d`.
     pub fn compute(values: &[f32], d: usize) -> Stats {
         let n = values.len() / d.max(1);
-        let mut s = Stats { mean: vec![0.0; d], std: vec![0.0; d], min: vec![f64::INFINITY; d], max: vec![f64::NEG_INFINITY; d], count: n as u64 };
+        let mut s =
+            Stats { mean: vec![0.0; d], std: vec![0.0; d], min: vec![f64::INFINITY; d], max: vec![f64::NEG_INFINITY; d], count: n as u64 };
         for row in values.chunks(d) {
             for (j, &v) in row.iter().enumerate() {
                 let v = v as f64;
@@ -247,12 +248,23 @@ impl LeRobotDataset {
             Some(v) => bail!("{}: codebase_version '{v}' is not supported (readable: v3.0, v2.1)", info_path.display()),
             None => bail!("{}: no codebase_version", info_path.display()),
         };
-        let fps = info.get("fps").and_then(Value::as_f64).filter(|f| *f > 0.0).with_context(|| format!("{}: fps missing or not positive", info_path.display()))?;
+        let fps = info
+            .get("fps")
+            .and_then(Value::as_f64)
+            .filter(|f| *f > 0.0)
+            .with_context(|| format!("{}: fps missing or not positive", info_path.display()))?;
         let feats = info.get("features").and_then(Value::as_object).with_context(|| format!("{}: no features", info_path.display()))?;
         let mut features = Vec::new();
         for (name, f) in feats {
-            let dtype = f.get("dtype").and_then(Value::as_str).with_context(|| format!("{}: feature '{name}' has no dtype", info_path.display()))?;
-            let shape = f.get("shape").and_then(Value::as_array).map(|s| s.iter().filter_map(Value::as_u64).map(|x| x as usize).collect()).unwrap_or_default();
+            let dtype = f
+                .get("dtype")
+                .and_then(Value::as_str)
+                .with_context(|| format!("{}: feature '{name}' has no dtype", info_path.display()))?;
+            let shape = f
+                .get("shape")
+                .and_then(Value::as_array)
+                .map(|s| s.iter().filter_map(Value::as_u64).map(|x| x as usize).collect())
+                .unwrap_or_default();
             let codec = f.pointer("/info/video.codec").and_then(Value::as_str).map(String::from);
             features.push(Feature { name: name.clone(), dtype: dtype.into(), shape, codec });
         }
@@ -271,11 +283,20 @@ impl LeRobotDataset {
             Version::V21 => Self::meta_v21(root, &data_path, video_path.as_deref(), &video_keys, chunks_size)?,
         };
         if let Some(total) = info.get("total_episodes").and_then(Value::as_u64) {
-            anyhow::ensure!(total as usize == episodes.len(), "{}: total_episodes is {total} but the episode metadata lists {}", info_path.display(), episodes.len());
+            anyhow::ensure!(
+                total as usize == episodes.len(),
+                "{}: total_episodes is {total} but the episode metadata lists {}",
+                info_path.display(),
+                episodes.len()
+            );
         }
         let total_frames = episodes.last().map_or(0, |e| e.to);
         if let Some(total) = info.get("total_frames").and_then(Value::as_u64) {
-            anyhow::ensure!(total as usize == total_frames, "{}: total_frames is {total} but the episodes hold {total_frames}", info_path.display());
+            anyhow::ensure!(
+                total as usize == total_frames,
+                "{}: total_frames is {total} but the episodes hold {total_frames}",
+                info_path.display()
+            );
         }
         let columns = Self::read_columns(root, &features, &episodes, fps, tasks.len())?;
         for (name, (v, w)) in &columns.numeric {
@@ -283,7 +304,19 @@ impl LeRobotDataset {
                 stats.insert(name.clone(), Stats::compute(v, *w));
             }
         }
-        Ok(Self { root: root.to_path_buf(), version, fps, features, episodes, tasks, stats, columns, cache: frames::FrameCache::new(0), videos: video::Pool::default(), png_files: Default::default() })
+        Ok(Self {
+            root: root.to_path_buf(),
+            version,
+            fps,
+            features,
+            episodes,
+            tasks,
+            stats,
+            columns,
+            cache: frames::FrameCache::new(0),
+            videos: video::Pool::default(),
+            png_files: Default::default(),
+        })
     }
 
     fn meta_v30(root: &Path, data_path: &str, video_path: Option<&str>, video_keys: &[String]) -> anyhow::Result<Meta> {
@@ -319,13 +352,23 @@ impl LeRobotDataset {
                 vids.push((k, c, f, ts));
             }
             for i in 0..idx.len() {
-                anyhow::ensure!(from[i] >= 0 && to[i] >= from[i], "{}: episode {} has dataset_from_index {} > dataset_to_index {}", path.display(), idx[i], from[i], to[i]);
+                anyhow::ensure!(
+                    from[i] >= 0 && to[i] >= from[i],
+                    "{}: episode {} has dataset_from_index {} > dataset_to_index {}",
+                    path.display(),
+                    idx[i],
+                    from[i],
+                    to[i]
+                );
                 let rel = fill_template(data_path, &[("chunk_index", dchunk[i] as usize), ("file_index", dfile[i] as usize)], None)?;
                 let mut videos = BTreeMap::new();
                 for (k, c, f, ts) in &vids {
                     let tpl = video_path.expect("checked: video features have a video_path");
                     let rel = fill_template(tpl, &[("chunk_index", c[i] as usize), ("file_index", f[i] as usize)], Some(k))?;
-                    videos.insert(k.to_string(), VideoRef { file: root.join(rel), index: (c[i] as usize, f[i] as usize), from_timestamp: ts[i] });
+                    videos.insert(
+                        k.to_string(),
+                        VideoRef { file: root.join(rel), index: (c[i] as usize, f[i] as usize), from_timestamp: ts[i] },
+                    );
                 }
                 episodes.push(Episode {
                     index: idx[i] as usize,
@@ -344,7 +387,9 @@ impl LeRobotDataset {
         let b = table::read(&tpath, None)?;
         let tidx = table::i64_column(&b, "task_index", &tpath)?;
         let names = table::column_names(&tpath)?;
-        let col = ["task", "__index_level_0__"].into_iter().find(|c| names.iter().any(|n| n == c))
+        let col = ["task", "__index_level_0__"]
+            .into_iter()
+            .find(|c| names.iter().any(|n| n == c))
             .with_context(|| format!("{}: no task string column ('task' or the pandas index '__index_level_0__')", tpath.display()))?;
         let tstr = table::string_column(&b, col, &tpath)?;
         let tasks = order_tasks(tidx, tstr, &tpath)?;
@@ -368,18 +413,36 @@ impl LeRobotDataset {
         let mut episodes = Vec::new();
         let mut from = 0usize;
         for (line, r) in rows.iter().enumerate() {
-            let index = r.get("episode_index").and_then(Value::as_u64).with_context(|| format!("{}: entry {} has no episode_index", epath.display(), line + 1))? as usize;
-            let length = r.get("length").and_then(Value::as_u64).with_context(|| format!("{}: episode {index} has no length", epath.display()))? as usize;
-            let tasks = r.get("tasks").and_then(Value::as_array).map(|t| t.iter().filter_map(Value::as_str).map(String::from).collect()).unwrap_or_default();
+            let index = r
+                .get("episode_index")
+                .and_then(Value::as_u64)
+                .with_context(|| format!("{}: entry {} has no episode_index", epath.display(), line + 1))? as usize;
+            let length =
+                r.get("length").and_then(Value::as_u64).with_context(|| format!("{}: episode {index} has no length", epath.display()))?
+                    as usize;
+            let tasks = r
+                .get("tasks")
+                .and_then(Value::as_array)
+                .map(|t| t.iter().filter_map(Value::as_str).map(String::from).collect())
+                .unwrap_or_default();
             let chunk = index / chunks_size.max(1);
             let vars = [("episode_chunk", chunk), ("episode_index", index)];
             let data_file = root.join(fill_template(data_path, &vars, None)?);
             let mut videos = BTreeMap::new();
             for k in video_keys {
                 let rel = fill_template(video_path.expect("checked: video features have a video_path"), &vars, Some(k))?;
-                videos.insert(k.clone(), VideoRef { file: root.join(rel), index: (chunk, index % chunks_size.max(1)), from_timestamp: 0.0 });
+                videos
+                    .insert(k.clone(), VideoRef { file: root.join(rel), index: (chunk, index % chunks_size.max(1)), from_timestamp: 0.0 });
             }
-            episodes.push(Episode { index, tasks, from, to: from + length, data_file, data_index: (chunk, index % chunks_size.max(1)), videos });
+            episodes.push(Episode {
+                index,
+                tasks,
+                from,
+                to: from + length,
+                data_file,
+                data_index: (chunk, index % chunks_size.max(1)),
+                videos,
+            });
             from += length;
         }
         check_episodes(&episodes, &epath)?;
@@ -387,8 +450,17 @@ impl LeRobotDataset {
         let mut tidx = Vec::new();
         let mut tstr = Vec::new();
         for (i, r) in read_jsonl(&tpath)?.iter().enumerate() {
-            tidx.push(r.get("task_index").and_then(Value::as_i64).with_context(|| format!("{}: line {} has no task_index", tpath.display(), i + 1))?);
-            tstr.push(r.get("task").and_then(Value::as_str).with_context(|| format!("{}: line {} has no task", tpath.display(), i + 1))?.to_string());
+            tidx.push(
+                r.get("task_index")
+                    .and_then(Value::as_i64)
+                    .with_context(|| format!("{}: line {} has no task_index", tpath.display(), i + 1))?,
+            );
+            tstr.push(
+                r.get("task")
+                    .and_then(Value::as_str)
+                    .with_context(|| format!("{}: line {} has no task", tpath.display(), i + 1))?
+                    .to_string(),
+            );
         }
         let tasks = order_tasks(tidx, tstr, &tpath)?;
         let mut stats = BTreeMap::new();
@@ -402,9 +474,15 @@ impl LeRobotDataset {
         } else if ep_stats.exists() {
             let mut parts: BTreeMap<String, Vec<Stats>> = BTreeMap::new();
             for (i, r) in read_jsonl(&ep_stats)?.iter().enumerate() {
-                let s = r.get("stats").and_then(Value::as_object).with_context(|| format!("{}: line {} has no stats", ep_stats.display(), i + 1))?;
+                let s = r
+                    .get("stats")
+                    .and_then(Value::as_object)
+                    .with_context(|| format!("{}: line {} has no stats", ep_stats.display(), i + 1))?;
                 for (k, v) in s {
-                    parts.entry(k.clone()).or_default().push(Stats::from_json(v, &format!("{}: line {} feature '{k}'", ep_stats.display(), i + 1))?);
+                    parts
+                        .entry(k.clone())
+                        .or_default()
+                        .push(Stats::from_json(v, &format!("{}: line {} feature '{k}'", ep_stats.display(), i + 1))?);
                 }
             }
             for (k, p) in parts {
@@ -418,23 +496,41 @@ impl LeRobotDataset {
 
     fn read_columns(root: &Path, features: &[Feature], episodes: &[Episode], fps: f64, num_tasks: usize) -> anyhow::Result<Columns> {
         let _ = root;
-        let mut c = Columns { timestamp: Vec::new(), frame_index: Vec::new(), episode_index: Vec::new(), task_index: Vec::new(), numeric: BTreeMap::new(), integer: BTreeMap::new() };
+        let mut c = Columns {
+            timestamp: Vec::new(),
+            frame_index: Vec::new(),
+            episode_index: Vec::new(),
+            task_index: Vec::new(),
+            numeric: BTreeMap::new(),
+            integer: BTreeMap::new(),
+        };
         let mut files: Vec<&Path> = episodes.iter().map(|e| e.data_file.as_path()).collect();
         files.dedup();
-        let numeric: Vec<&Feature> = features.iter().filter(|f| !f.is_camera() && f.dtype != "string" && !INDEX_COLUMNS.contains(&f.name.as_str())).collect();
+        let numeric: Vec<&Feature> =
+            features.iter().filter(|f| !f.is_camera() && f.dtype != "string" && !INDEX_COLUMNS.contains(&f.name.as_str())).collect();
         let mut cols: Vec<&str> = INDEX_COLUMNS.to_vec();
         cols.extend(numeric.iter().map(|f| f.name.as_str()));
         for path in files {
             anyhow::ensure!(path.exists(), "{}: data file missing", path.display());
             let names = table::column_names(path)?;
             for f in features.iter().filter(|f| f.dtype != "video") {
-                anyhow::ensure!(names.contains(&f.name), "{}: no column for feature '{}' (listed in meta/info.json)", path.display(), f.name);
+                anyhow::ensure!(
+                    names.contains(&f.name),
+                    "{}: no column for feature '{}' (listed in meta/info.json)",
+                    path.display(),
+                    f.name
+                );
             }
             let b = table::read(path, Some(&cols))?;
             let index = table::i64_column(&b, "index", path)?;
             let expected = c.timestamp.len() as i64;
             if let Some(pos) = index.iter().enumerate().position(|(i, &v)| v != expected + i as i64) {
-                bail!("{}: row {pos} has index {} but {} was expected (frames must be stored in global index order)", path.display(), index[pos], expected + pos as i64);
+                bail!(
+                    "{}: row {pos} has index {} but {} was expected (frames must be stored in global index order)",
+                    path.display(),
+                    index[pos],
+                    expected + pos as i64
+                );
             }
             c.timestamp.extend(table::f32_column(&b, "timestamp", path)?.0);
             c.frame_index.extend(table::i64_column(&b, "frame_index", path)?);
@@ -446,25 +542,48 @@ impl LeRobotDataset {
                 } else {
                     let (v, w) = table::f32_column(&b, &f.name, path)?;
                     let slot = c.numeric.entry(f.name.clone()).or_insert((Vec::new(), w));
-                    anyhow::ensure!(slot.1 == w || v.is_empty(), "{}: column '{}' has width {w}, other files {}", path.display(), f.name, slot.1);
+                    anyhow::ensure!(
+                        slot.1 == w || v.is_empty(),
+                        "{}: column '{}' has width {w}, other files {}",
+                        path.display(),
+                        f.name,
+                        slot.1
+                    );
                     slot.0.extend(v);
                 }
             }
         }
         let total = episodes.last().map_or(0, |e| e.to);
-        anyhow::ensure!(c.timestamp.len() == total, "{}: data files hold {} frames but the episodes cover {total}", root.display(), c.timestamp.len());
+        anyhow::ensure!(
+            c.timestamp.len() == total,
+            "{}: data files hold {} frames but the episodes cover {total}",
+            root.display(),
+            c.timestamp.len()
+        );
         for e in episodes {
             for g in e.from..e.to {
                 let (fi, ei) = (c.frame_index[g], c.episode_index[g]);
-                anyhow::ensure!(ei as usize == e.index && fi as usize == g - e.from,
-                    "{}: frame {g} has episode_index {ei}, frame_index {fi}; expected episode {}, frame {}", e.data_file.display(), e.index, g - e.from);
+                anyhow::ensure!(
+                    ei as usize == e.index && fi as usize == g - e.from,
+                    "{}: frame {g} has episode_index {ei}, frame_index {fi}; expected episode {}, frame {}",
+                    e.data_file.display(),
+                    e.index,
+                    g - e.from
+                );
                 let ts = c.timestamp[g] as f64;
                 let want = fi as f64 / fps;
-                anyhow::ensure!((ts - want).abs() <= TOLERANCE_S + want * 1e-6,
+                anyhow::ensure!(
+                    (ts - want).abs() <= TOLERANCE_S + want * 1e-6,
                     "{}: frame {g} (episode {}, frame_index {fi}) has timestamp {ts:.6} s but frame_index / fps = {want:.6} s (tolerance {TOLERANCE_S} s)",
-                    e.data_file.display(), e.index);
+                    e.data_file.display(),
+                    e.index
+                );
                 let t = c.task_index[g];
-                anyhow::ensure!(t >= 0 && (t as usize) < num_tasks, "{}: frame {g} has task_index {t}, but there are {num_tasks} tasks", e.data_file.display());
+                anyhow::ensure!(
+                    t >= 0 && (t as usize) < num_tasks,
+                    "{}: frame {g} has task_index {t}, but there are {num_tasks} tasks",
+                    e.data_file.display()
+                );
             }
         }
         Ok(c)
@@ -518,8 +637,19 @@ fn from_timestamps(b: &[arrow_array::RecordBatch], name: &str, path: &Path) -> a
 fn check_episodes(episodes: &[Episode], path: &Path) -> anyhow::Result<()> {
     let mut next = 0;
     for (i, e) in episodes.iter().enumerate() {
-        anyhow::ensure!(e.index == i, "{}: episode indices must be 0..{}, found {} at position {i}", path.display(), episodes.len(), e.index);
-        anyhow::ensure!(e.from == next, "{}: episode {i} starts at frame {} but the previous episode ends at {next}", path.display(), e.from);
+        anyhow::ensure!(
+            e.index == i,
+            "{}: episode indices must be 0..{}, found {} at position {i}",
+            path.display(),
+            episodes.len(),
+            e.index
+        );
+        anyhow::ensure!(
+            e.from == next,
+            "{}: episode {i} starts at frame {} but the previous episode ends at {next}",
+            path.display(),
+            e.from
+        );
         next = e.to;
     }
     Ok(())
@@ -529,7 +659,10 @@ fn order_tasks(idx: Vec<i64>, names: Vec<String>, path: &Path) -> anyhow::Result
     let n = idx.len();
     let mut tasks = vec![None; n];
     for (i, name) in idx.into_iter().zip(names) {
-        let slot = usize::try_from(i).ok().and_then(|i| tasks.get_mut(i)).with_context(|| format!("{}: task_index {i} out of range 0..{n}", path.display()))?;
+        let slot = usize::try_from(i)
+            .ok()
+            .and_then(|i| tasks.get_mut(i))
+            .with_context(|| format!("{}: task_index {i} out of range 0..{n}", path.display()))?;
         anyhow::ensure!(slot.is_none(), "{}: task_index {i} appears twice", path.display());
         *slot = Some(name);
     }

@@ -60,14 +60,24 @@ impl LeRobotSamples {
         }
         let numeric: Vec<&str> = ds.columns.numeric.keys().map(String::as_str).collect();
         let width = |key: &str, field: &str| -> anyhow::Result<usize> {
-            ds.columns.numeric.get(key).map(|(_, w)| *w).with_context(|| format!("{field}: {root} has no numeric feature '{key}' (numeric features: {})", numeric.join(", ")))
+            ds.columns
+                .numeric
+                .get(key)
+                .map(|(_, w)| *w)
+                .with_context(|| format!("{field}: {root} has no numeric feature '{key}' (numeric features: {})", numeric.join(", ")))
         };
         let state_dim = width(&cfg.state_key, "data.state_key")?;
         let action_dim = width(&cfg.action_key, "data.action_key")?;
         let stat = |key: &str| ds.stats.get(key).with_context(|| format!("{root}: no statistics for '{key}'"));
         let (s, a) = (stat(&cfg.state_key)?, stat(&cfg.action_key)?);
-        anyhow::ensure!(s.mean.len() == state_dim && a.mean.len() == action_dim,
-            "{root}: statistics of '{}' / '{}' have {} / {} dimensions, the data {state_dim} / {action_dim}", cfg.state_key, cfg.action_key, s.mean.len(), a.mean.len());
+        anyhow::ensure!(
+            s.mean.len() == state_dim && a.mean.len() == action_dim,
+            "{root}: statistics of '{}' / '{}' have {} / {} dimensions, the data {state_dim} / {action_dim}",
+            cfg.state_key,
+            cfg.action_key,
+            s.mean.len(),
+            a.mean.len()
+        );
         let norm = Normalization { mode: cfg.norm, state: s.to_feature_stats(), action: a.to_feature_stats() };
         let labels = ds.columns.integer.get(&cfg.label_column).cloned();
         let num_labels = match &labels {
@@ -88,8 +98,12 @@ impl LeRobotSamples {
             .into_iter()
             .flat_map(|e| ds.episodes[e].from..ds.episodes[e].to.saturating_sub(tail).max(ds.episodes[e].from))
             .collect();
-        anyhow::ensure!(!frames.is_empty() || tail == 0, "{root}: data.drop_clamped_pairs leaves no training frame (every episode is at most T = {tail} frames long)");
-        let spec = DatasetSpec { cameras, image_size, state_dim, action_dim, horizon, tasks: ds.tasks.clone(), num_labels, norm: Some(norm) };
+        anyhow::ensure!(
+            !frames.is_empty() || tail == 0,
+            "{root}: data.drop_clamped_pairs leaves no training frame (every episode is at most T = {tail} frames long)"
+        );
+        let spec =
+            DatasetSpec { cameras, image_size, state_dim, action_dim, horizon, tasks: ds.tasks.clone(), num_labels, norm: Some(norm) };
         let crop = (split == Split::Train && cfg.crop_scale < 1.0).then_some(cfg.crop_scale as f32);
         Ok(Self { ds, spec, frames, state_key: cfg.state_key.clone(), action_key: cfg.action_key.clone(), labels, crop })
     }

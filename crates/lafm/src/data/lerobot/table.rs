@@ -15,8 +15,8 @@ use parquet::arrow::arrow_reader::ParquetRecordBatchReaderBuilder;
 /// Reads `columns` (all when None) of a parquet file into record batches.
 pub fn read(path: &Path, columns: Option<&[&str]>) -> anyhow::Result<Vec<RecordBatch>> {
     let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    let mut b = ParquetRecordBatchReaderBuilder::try_new(file)
-        .with_context(|| format!("{}: not a readable parquet file", path.display()))?;
+    let mut b =
+        ParquetRecordBatchReaderBuilder::try_new(file).with_context(|| format!("{}: not a readable parquet file", path.display()))?;
     if let Some(cols) = columns {
         let schema = b.schema().clone();
         let mut idx = Vec::new();
@@ -33,8 +33,7 @@ pub fn read(path: &Path, columns: Option<&[&str]>) -> anyhow::Result<Vec<RecordB
 /// Column names of a parquet file.
 pub fn column_names(path: &Path) -> anyhow::Result<Vec<String>> {
     let file = File::open(path).with_context(|| format!("{}: cannot open", path.display()))?;
-    let b = ParquetRecordBatchReaderBuilder::try_new(file)
-        .with_context(|| format!("{}: not a readable parquet file", path.display()))?;
+    let b = ParquetRecordBatchReaderBuilder::try_new(file).with_context(|| format!("{}: not a readable parquet file", path.display()))?;
     Ok(b.schema().fields().iter().map(|f| f.name().clone()).collect())
 }
 
@@ -135,7 +134,11 @@ pub fn image_bytes(batches: &[RecordBatch], name: &str, path: &Path) -> anyhow::
         let bytes = arrow_cast::cast(bytes, &DataType::Binary)?;
         let bin = bytes.as_binary::<i32>();
         for i in 0..bin.len() {
-            anyhow::ensure!(!bin.is_null(i), "{}: image column '{name}' row {i} has no bytes (external image files are not supported)", path.display());
+            anyhow::ensure!(
+                !bin.is_null(i),
+                "{}: image column '{name}' row {i} has no bytes (external image files are not supported)",
+                path.display()
+            );
             out.push(bin.value(i).to_vec());
         }
     }

@@ -18,7 +18,8 @@ pub fn validate(root: &Path) -> Vec<String> {
         if !f.is_camera() && !super::INDEX_COLUMNS.contains(&f.name.as_str()) && ds.columns.numeric.contains_key(&f.name) {
             let has = ds.root.join("meta/stats.json").exists() || ds.root.join("meta/episodes_stats.jsonl").exists();
             if !has {
-                problems.push(format!("{}: no meta/stats.json (nor episodes_stats.jsonl): statistics are computed at load", ds.root.display()));
+                problems
+                    .push(format!("{}: no meta/stats.json (nor episodes_stats.jsonl): statistics are computed at load", ds.root.display()));
                 break;
             }
         }

@@ -39,8 +39,10 @@ impl Reader {
         let st = input.streams().best(ff::media::Type::Video).with_context(|| format!("{}: no video stream", path.display()))?;
         let stream = st.index();
         let tb = st.time_base();
-        let ctx = ff::codec::context::Context::from_parameters(st.parameters()).with_context(|| format!("{}: bad codec parameters", path.display()))?;
-        let decoder = ctx.decoder().video().with_context(|| format!("{}: no decoder for this codec in the ffmpeg libraries", path.display()))?;
+        let ctx = ff::codec::context::Context::from_parameters(st.parameters())
+            .with_context(|| format!("{}: bad codec parameters", path.display()))?;
+        let decoder =
+            ctx.decoder().video().with_context(|| format!("{}: no decoder for this codec in the ffmpeg libraries", path.display()))?;
         Ok(Self { input, decoder, stream, time_base: tb.numerator() as f64 / tb.denominator() as f64, last: None })
     }
 
@@ -98,7 +100,8 @@ impl Reader {
 
 fn to_rgb(frame: &ff::frame::Video) -> anyhow::Result<Rgb> {
     let (w, h) = (frame.width(), frame.height());
-    let mut sws = ff::software::scaling::Context::get(frame.format(), w, h, ff::format::Pixel::RGB24, w, h, ff::software::scaling::Flags::BILINEAR)?;
+    let mut sws =
+        ff::software::scaling::Context::get(frame.format(), w, h, ff::format::Pixel::RGB24, w, h, ff::software::scaling::Flags::BILINEAR)?;
     let mut rgb = ff::frame::Video::empty();
     sws.run(frame, &mut rgb)?;
     let (w, h) = (w as usize, h as usize);

@@ -51,10 +51,21 @@ fn write_parquet(path: &Path, batches: &[RecordBatch], schema: Arc<Schema>) -> a
 pub fn write_with_column(src: &Path, dst: &Path, name: &str, values: &[i64]) -> anyhow::Result<()> {
     anyhow::ensure!(!dst.exists(), "{}: already exists; refusing to overwrite (choose a new output folder)", dst.display());
     let ds = LeRobotDataset::open(src)?;
-    anyhow::ensure!(values.len() == ds.num_frames(), "{name}: {} values for a dataset of {} frames ({})", values.len(), ds.num_frames(), src.display());
+    anyhow::ensure!(
+        values.len() == ds.num_frames(),
+        "{name}: {} values for a dataset of {} frames ({})",
+        values.len(),
+        ds.num_frames(),
+        src.display()
+    );
     anyhow::ensure!(!INDEX_COLUMNS.contains(&name), "column '{name}' is one of LeRobot's index columns");
     if let Some(f) = ds.feature(name) {
-        anyhow::ensure!(f.dtype == "int64", "{}: feature '{name}' exists with dtype {}; only an int64 column can be replaced", src.display(), f.dtype);
+        anyhow::ensure!(
+            f.dtype == "int64",
+            "{}: feature '{name}' exists with dtype {}; only an int64 column can be replaced",
+            src.display(),
+            f.dtype
+        );
     }
     let parent = dst.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     fs::create_dir_all(parent).with_context(|| format!("{}: cannot create", parent.display()))?;
@@ -133,7 +144,9 @@ fn write_into(ds: &LeRobotDataset, out: &Path, name: &str, values: &[i64]) -> an
     obj.insert("total_episodes".into(), json!(ds.episodes.len()));
     obj.insert("total_frames".into(), json!(ds.num_frames()));
     obj.insert("total_tasks".into(), json!(ds.tasks.len()));
-    obj.get_mut("features").and_then(Value::as_object_mut).context("info.json features")?
+    obj.get_mut("features")
+        .and_then(Value::as_object_mut)
+        .context("info.json features")?
         .insert(name.into(), json!({"dtype": "int64", "shape": [1], "names": null}));
     fs::write(out.join("meta/info.json"), serde_json::to_string_pretty(&info)?)?;
 
@@ -178,7 +191,10 @@ fn write_episodes(e: &[super::Episode], fps: f64, keys: &[String], path: &Path) 
         cols.push((format!("videos/{k}/chunk_index"), int(&|i| v(i).index.0 as i64)));
         cols.push((format!("videos/{k}/file_index"), int(&|i| v(i).index.1 as i64)));
         cols.push((format!("videos/{k}/from_timestamp"), Arc::new((0..n).map(|i| v(i).from_timestamp).collect::<Float64Array>())));
-        cols.push((format!("videos/{k}/to_timestamp"), Arc::new((0..n).map(|i| v(i).from_timestamp + (e[i].to - e[i].from) as f64 / fps).collect::<Float64Array>())));
+        cols.push((
+            format!("videos/{k}/to_timestamp"),
+            Arc::new((0..n).map(|i| v(i).from_timestamp + (e[i].to - e[i].from) as f64 / fps).collect::<Float64Array>()),
+        ));
     }
     cols.push(("meta/episodes/chunk_index".into(), int(&|_| 0)));
     cols.push(("meta/episodes/file_index".into(), int(&|_| 0)));
@@ -198,15 +214,19 @@ fn write_tasks(tasks: &[String], path: &Path) -> anyhow::Result<()> {
         ],
         "attributes": {}, "creator": {"library": "lafm", "version": env!("CARGO_PKG_VERSION")}, "pandas_version": "2.3.3"
     });
-    let meta: std::collections::HashMap<String, String> = BTreeMap::from([("pandas".to_string(), pandas.to_string())]).into_iter().collect();
+    let meta: std::collections::HashMap<String, String> =
+        BTreeMap::from([("pandas".to_string(), pandas.to_string())]).into_iter().collect();
     let schema = Arc::new(Schema::new_with_metadata(
         vec![Field::new("task_index", DataType::Int64, true), Field::new("__index_level_0__", DataType::Utf8, true)],
         meta,
     ));
-    let batch = RecordBatch::try_new(schema.clone(), vec![
-        Arc::new((0..tasks.len() as i64).collect::<Int64Array>()),
-        Arc::new(tasks.iter().map(|s| Some(s.as_str())).collect::<StringArray>()),
-    ])?;
+    let batch = RecordBatch::try_new(
+        schema.clone(),
+        vec![
+            Arc::new((0..tasks.len() as i64).collect::<Int64Array>()),
+            Arc::new(tasks.iter().map(|s| Some(s.as_str())).collect::<StringArray>()),
+        ],
+    )?;
     write_parquet(path, &[batch], schema)
 }
 
@@ -257,7 +277,10 @@ pub fn write_dataset(dst: &Path, fps: f64, episodes: &[NewEpisode]) -> anyhow::R
         };
         let from = gi.len();
         for f in 0..n {
-            anyhow::ensure!(ep.state[f].len() == sd && ep.action[f].len() == ad, "episode {e} frame {f}: state/action widths differ from episode 0's");
+            anyhow::ensure!(
+                ep.state[f].len() == sd && ep.action[f].len() == ad,
+                "episode {e} frame {f}: state/action widths differ from episode 0's"
+            );
             state.extend_from_slice(&ep.state[f]);
             action.extend_from_slice(&ep.action[f]);
             ts.push((f as f64 / fps) as f32);
@@ -270,14 +293,32 @@ pub fn write_dataset(dst: &Path, fps: f64, episodes: &[NewEpisode]) -> anyhow::R
             anyhow::ensure!(frames.len() == n, "episode {e}: camera '{cam}' has {} frames for {n} states", frames.len());
             for img in frames {
                 let shape = *shapes.entry(cam.as_str()).or_insert((img.height, img.width));
-                anyhow::ensure!(shape == (img.height, img.width) && img.data.len() == img.width * img.height * 3, "episode {e}: camera '{cam}' frames must all be {}x{} RGB", shape.1, shape.0);
+                anyhow::ensure!(
+                    shape == (img.height, img.width) && img.data.len() == img.width * img.height * 3,
+                    "episode {e}: camera '{cam}' frames must all be {}x{} RGB",
+                    shape.1,
+                    shape.0
+                );
                 pngs.entry(cam.as_str()).or_default().push(encode_png(img)?);
             }
         }
-        eps.push(super::Episode { index: e, tasks: vec![ep.task.clone()], from, to: gi.len(), data_file: PathBuf::new(), data_index: (0, 0), videos: BTreeMap::new() });
+        eps.push(super::Episode {
+            index: e,
+            tasks: vec![ep.task.clone()],
+            from,
+            to: gi.len(),
+            data_file: PathBuf::new(),
+            data_index: (0, 0),
+            videos: BTreeMap::new(),
+        });
     }
     let list = |v: &[f32], d: usize| -> anyhow::Result<ArrayRef> {
-        Ok(Arc::new(FixedSizeListArray::try_new(Arc::new(Field::new("item", DataType::Float32, true)), d as i32, Arc::new(Float32Array::from(v.to_vec())), None)?))
+        Ok(Arc::new(FixedSizeListArray::try_new(
+            Arc::new(Field::new("item", DataType::Float32, true)),
+            d as i32,
+            Arc::new(Float32Array::from(v.to_vec())),
+            None,
+        )?))
     };
     let mut cols: Vec<(String, ArrayRef)> = vec![("observation.state".into(), list(&state, sd)?), ("action".into(), list(&action, ad)?)];
     for (cam, b) in &pngs {
