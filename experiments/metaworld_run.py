@@ -265,7 +265,8 @@ def run_plan(jobs, out, parallel, dry_run):
         for j in jobs:
             print(f"{'done ' if j.name in done else 'todo '} {j.name}: {shlex.join(command(j))}")
         return 0
-    os.makedirs(f"{out}/logs", exist_ok=True)
+    for d in ("logs", "runs", "evals", "offline", "priors"):
+        os.makedirs(f"{out}/{d}", exist_ok=True)
     failed, running = set(), {}
     stop = {"now": False}
 

@@ -11,7 +11,7 @@ use candle_core::{DType, Device, Tensor};
 use lafm::config::{Method, ModelConfig};
 use lafm::data::{Batch, DatasetSpec, Observation};
 use lafm::nn::{Ctx, VarStore, read_safetensors};
-use lafm::policy::{Noise, Policy};
+use lafm::policy::{Noise, Policy, SampleNoise};
 use rand::SeedableRng;
 use serde::Deserialize;
 
@@ -80,7 +80,7 @@ fn run_case(name: &str, cfg: &RefConfig) {
     }
     assert_eq!(checked, t.keys().filter(|k| k.starts_with("grad.")).count(), "{name}: gradient count");
 
-    let sampled = policy.sample(&obs, &noise.zeta, 10, false).unwrap();
+    let sampled = policy.sample(&obs, &SampleNoise { zeta: noise.zeta.clone(), code_u: None }, 10, false).unwrap();
     assert_close(&format!("{name} sample"), &sampled.actions, &t["out.sample"]);
 }
 
