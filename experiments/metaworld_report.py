@@ -50,13 +50,15 @@ def paired_bootstrap(a, b, iterations=B, seed=0):
     assert A.shape[1:] == Bm.shape[1:], (A.shape, Bm.shape)
     _, t, v = A.shape
     rng = np.random.default_rng(seed)
-    diffs = np.empty(iterations)
-    rows = np.arange(t)[:, None]
-    for i in range(iterations):
-        cols = rng.integers(0, v, (t, v))
-        sa = rng.integers(0, len(A), len(A))
-        sb = rng.integers(0, len(Bm), len(Bm))
-        diffs[i] = A[sa][:, rows, cols].mean() - Bm[sb][:, rows, cols].mean()
+    tasks = np.arange(t)[None, None, :, None]
+    diffs = []
+    for start in range(0, iterations, 250):  # vectorised in blocks of draws
+        n = min(250, iterations - start)
+        cols = rng.integers(0, v, (n, 1, t, v))  # start states per task, shared by a and b
+        sa = rng.integers(0, len(A), (n, len(A), 1, 1))
+        sb = rng.integers(0, len(Bm), (n, len(Bm), 1, 1))
+        diffs.append(A[sa, tasks, cols].mean(axis=(1, 2, 3)) - Bm[sb, tasks, cols].mean(axis=(1, 2, 3)))
+    diffs = np.concatenate(diffs)
     d = float(A.mean() - Bm.mean())
     lo, hi = np.quantile(diffs, [ALPHA / 2, 1 - ALPHA / 2])
     p = min(1.0, 2 * min((diffs <= 0).mean(), (diffs >= 0).mean()))

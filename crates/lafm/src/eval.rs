@@ -7,11 +7,11 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::data::{Batch, Dataset};
-use crate::train::checkpoint::Loaded;
+use crate::policy::Loaded;
 
 #[derive(Debug, Serialize)]
 pub struct OfflineReport {
-    pub method: crate::config::Method,
+    pub method: crate::policy::Method,
     pub samples: usize,
     pub denoising_steps: usize,
     /// Mean |A_hat - A| over valid (unpadded) entries.
@@ -24,6 +24,48 @@ pub struct OfflineReport {
     /// Action L1 over the items whose predicted code is (`hit`) or is not (`miss`) the LAM label.
     pub action_l1_code_hit: Option<f64>,
     pub action_l1_code_miss: Option<f64>,
+}
+
+/// [`offline`] on the validation split of `dataset` (default: the one the checkpoint was trained
+/// on), with the checkpoint's code choice at inference unless `code_infer` says otherwise.
+pub fn offline_checkpoint(
+    ckpt: &std::path::Path,
+    dataset: Option<&str>,
+    steps: usize,
+    batch_size: usize,
+    seed: u64,
+    code_infer: Option<crate::policy::CodeInfer>,
+) -> anyhow::Result<OfflineReport> {
+    anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
+    let mut loaded = crate::policy::Policy::load(ckpt, &candle_core::Device::Cpu)?;
+    if let Some(c) = code_infer {
+        loaded.policy.cfg.code_infer = c;
+    }
+    let cfg = &loaded.meta.config;
+    let data = crate::data::open(
+        dataset.unwrap_or(&cfg.dataset),
+        crate::data::Split::Val,
+        cfg.model.backbone.image_size,
+        cfg.model.horizon,
+        &cfg.data,
+    )?;
+    offline(&loaded, data.as_ref(), steps, batch_size, seed)
+}
+
+impl std::fmt::Display for OfflineReport {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        writeln!(f, "method            {:?}", self.method)?;
+        writeln!(f, "samples           {}", self.samples)?;
+        writeln!(f, "action_l1         {:.4}", self.action_l1)?;
+        write!(f, "transport_cost    {:.4} (N(0, I): {:.4})", self.transport_cost, self.transport_cost_gaussian)?;
+        if let Some(a) = self.ce_accuracy {
+            write!(f, "\nce_accuracy       {a:.4}")?;
+        }
+        if let (Some(h), Some(m)) = (self.action_l1_code_hit, self.action_l1_code_miss) {
+            write!(f, "\naction_l1 when the code is right {h:.4}, wrong {m:.4}")?;
+        }
+        Ok(())
+    }
 }
 
 /// Runs the sampler over the whole of `data` in batches of `batch_size`.

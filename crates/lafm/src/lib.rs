@@ -10,6 +10,7 @@ pub mod eval;
 pub mod lam;
 pub mod nn;
 pub mod policy;
+pub mod quickstart;
 pub mod serve;
 pub mod text;
 pub mod train;

@@ -5,6 +5,7 @@
 
 pub mod bert;
 pub mod modernbert;
+mod weights;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -27,14 +28,21 @@ pub enum Pooling {
 }
 
 /// Which frozen text encoder turns task strings into vectors.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TextKind {
+    /// A parameter-free bag-of-words embedding: each lower-cased word maps to a fixed Gaussian
+    /// vector seeded by its FNV-1a hash; the sum is L2-normalised.
+    Hash,
+    /// The model folder at `path` (e.g. all-MiniLM-L6-v2, or a ModernBERT folder such as
+    /// answerdotai/ModernBERT-base: its `config.json` `model_type` picks the network).
+    Bert,
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TextConfig {
-    /// `hash`: a parameter-free bag-of-words embedding (each lower-cased word maps to a fixed
-    /// Gaussian vector seeded by its FNV-1a hash; the sum is L2-normalised). `bert`: the model
-    /// folder at `path` (e.g. all-MiniLM-L6-v2, or a ModernBERT folder such as
-    /// answerdotai/ModernBERT-base: its `config.json` `model_type` picks the network).
-    pub kind: String,
+    pub kind: TextKind,
     /// Embedding width; for `bert` it must equal the model's `hidden_size`.
     pub dim: usize,
     /// bert: Hugging Face folder (config.json, tokenizer.json, model.safetensors | pytorch_model.bin).
@@ -98,9 +106,9 @@ impl TextEncoder for HashText {
 
 pub fn build(cfg: &TextConfig) -> anyhow::Result<Box<dyn TextEncoder>> {
     anyhow::ensure!(cfg.dim > 0, "model.text.dim must be > 0");
-    match cfg.kind.as_str() {
-        "hash" => Ok(Box::new(HashText { dim: cfg.dim })),
-        "bert" => {
+    match cfg.kind {
+        TextKind::Hash => Ok(Box::new(HashText { dim: cfg.dim })),
+        TextKind::Bert => {
             let path = cfg.path.as_ref().context("model.text.kind = \"bert\" needs model.text.path (a Hugging Face model folder)")?;
             let enc = bert::BertText::load(path, cfg.pooling, cfg.normalize)?;
             anyhow::ensure!(
@@ -112,7 +120,6 @@ pub fn build(cfg: &TextConfig) -> anyhow::Result<Box<dyn TextEncoder>> {
             );
             Ok(Box::new(enc))
         }
-        other => anyhow::bail!("model.text.kind '{other}' is not available (known: hash, bert)"),
     }
 }
 

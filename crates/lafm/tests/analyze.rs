@@ -3,8 +3,9 @@
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-use lafm::config::Config;
-use lafm::train::{self, RunOptions};
+use lafm::policy::Config;
+use lafm::policy::train;
+use lafm::train::RunOptions;
 use lafm::viz::{self, stats};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -135,9 +136,15 @@ fn every_analysis_runs_on_synthetic_checkpoints() {
     png_ok(&out.join("curves.png"));
     assert!(std::fs::read_to_string(out.join("curves.csv")).unwrap().lines().count() == 1 + 2 * 6);
 
-    // FM transports from N(0, I): its "learned" cost is the standard one.
+    // FM transports from N(0, I): the source it actually samples costs what N(0, I) costs.
     let t_fm = viz::transport(&fm, None, &out, 0).unwrap();
-    assert!(t_fm.iter().all(|r| r.learned_prior == r.standard_normal));
+    let all_fm = t_fm.iter().find(|r| r.code.is_none()).unwrap();
+    assert!(
+        (all_fm.learned_prior_sampled - all_fm.standard_normal).abs() / all_fm.standard_normal < 0.05,
+        "FM's sampled source costs {} vs N(0, I)'s {}",
+        all_fm.learned_prior_sampled,
+        all_fm.standard_normal
+    );
     let t = viz::transport(&lafm, None, &out, 0).unwrap();
     png_ok(&out.join("transport.png"));
     let all = t.iter().find(|r| r.code.is_none()).unwrap();

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
 
-use lafm::config::DataConfig;
+use lafm::data::DataConfig;
 use lafm::data::lerobot::{LeRobotDataset, LeRobotSamples, Version, validate::validate, write_with_column};
 use lafm::data::{Dataset, FrameSource, NormMode, Split};
 
@@ -386,8 +386,8 @@ fn threaded_loader_matches_the_inline_order() {
         LeRobotSamples::new(Arc::new(LeRobotDataset::open(&fx("v30_video")).unwrap()), Split::Train, 32, 4, &all_episodes()).unwrap(),
     );
     let run = |workers: usize| {
-        let sampler = lafm::train::Sampler::new(7, ds.len(), Default::default());
-        let mut l = lafm::data::loader::Loader::new(ds.clone(), sampler, 8, workers, 2);
+        let sampler = lafm::data::sampler::Sampler::new(7, ds.len(), Default::default());
+        let mut l = lafm::data::loader::Loader::new(lafm::data::loader::samples(ds.clone()), sampler, 8, workers, 2);
         (0..7)
             .map(|_| {
                 let (b, st) = l.next_batch().unwrap();

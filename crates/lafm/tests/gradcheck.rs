@@ -1,8 +1,8 @@
 //! Finite-difference gradient checks, in f64, for every op of our `nn` layer and the policy parts.
 
 use candle_core::{DType, Device, Result, Tensor, Var};
-use lafm::config::PriorShape;
 use lafm::nn::*;
+use lafm::policy::PriorShape;
 use lafm::policy::{flow, priors::PriorLibrary};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;

@@ -1,8 +1,12 @@
 //! The latent action model: NSVQ gradients and dead-code replacement, gradients of every
 //! parameter, deterministic labelling, resume, bad input, and (ignored) a real learning run.
 
+mod common;
+
 use std::path::Path;
 use std::process::Command;
+
+use common::{lafm_bin, run_opts};
 use std::sync::atomic::AtomicBool;
 
 use candle_core::{DType, Device, Tensor, Var};
@@ -15,10 +19,6 @@ use lafm::nn::{Builder, Ctx, VarStore, read_safetensors};
 use lafm::train::{Outcome, RunOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-
-fn lafm_bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_lafm"))
-}
 
 /// A LAM small enough to train a few steps in a second or two.
 fn small(extra: &[&str]) -> LamConfig {
@@ -48,10 +48,6 @@ fn small(extra: &[&str]) -> LamConfig {
 
 fn sources() -> Vec<Source> {
     vec![Source { dataset: "synthetic:moving".into(), camera: moving::CAMERA.into() }]
-}
-
-fn opts<'a>(out: &Path, resume: bool, flag: &'a AtomicBool) -> RunOptions<'a> {
-    RunOptions { out: out.to_path_buf(), resume, show_progress: false, interrupt: flag }
 }
 
 /// x̂ (training mode, fixed noise) as a function of x and the codebook, in f64.
@@ -244,11 +240,11 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     let cfg = small(&[]);
     let never = AtomicBool::new(false);
     let full = tmp.path().join("full");
-    assert_eq!(lam::train::run(&cfg, &sources(), &opts(&full, false, &never)).unwrap(), Outcome::Finished { step: 12 });
+    assert_eq!(lam::train::run(&cfg, &sources(), &run_opts(&full, false, &never)).unwrap(), Outcome::Finished { step: 12 });
     let split = tmp.path().join("split");
     let now = AtomicBool::new(true);
-    assert_eq!(lam::train::run(&cfg, &sources(), &opts(&split, false, &now)).unwrap(), Outcome::Interrupted { step: 1 });
-    assert_eq!(lam::train::run(&cfg, &sources(), &opts(&split, true, &never)).unwrap(), Outcome::Finished { step: 12 });
+    assert_eq!(lam::train::run(&cfg, &sources(), &run_opts(&split, false, &now)).unwrap(), Outcome::Interrupted { step: 1 });
+    assert_eq!(lam::train::run(&cfg, &sources(), &run_opts(&split, true, &never)).unwrap(), Outcome::Finished { step: 12 });
     let (a, b) = (weights(&full), weights(&split));
     assert!(a.iter().any(|(k, _)| k == "vq.usage"), "usage counters are saved");
     for ((ka, va), (kb, vb)) in a.iter().zip(&b) {
@@ -257,7 +253,7 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     }
     let lines = |d: &Path| std::fs::read_to_string(d.join("metrics.jsonl")).unwrap().lines().count();
     assert_eq!(lines(&full), lines(&split));
-    let err = lam::train::run(&cfg, &sources(), &opts(&full, false, &never)).unwrap_err();
+    let err = lam::train::run(&cfg, &sources(), &run_opts(&full, false, &never)).unwrap_err();
     assert!(format!("{err:#}").contains("already holds a training run"), "{err:#}");
 }
 
@@ -266,7 +262,7 @@ fn divergence_stops_with_a_clear_error() {
     let tmp = tempfile::tempdir().unwrap();
     let cfg = small(&["train.lr=1e12", "train.grad_clip=0", "train.warmup_steps=0", "train.steps=100", "train.checkpoint_every=1"]);
     let never = AtomicBool::new(false);
-    let err = lam::train::run(&cfg, &sources(), &opts(tmp.path(), false, &never)).unwrap_err();
+    let err = lam::train::run(&cfg, &sources(), &run_opts(tmp.path(), false, &never)).unwrap_err();
     assert!(format!("{err:#}").contains("LAM training diverged at step"), "{err:#}");
     assert!(lam::load(tmp.path(), &Device::Cpu).is_ok(), "the last good checkpoint stays loadable");
 }
@@ -276,7 +272,7 @@ fn labelling_is_deterministic_and_complete() {
     let tmp = tempfile::tempdir().unwrap();
     let run = tmp.path().join("run");
     let never = AtomicBool::new(false);
-    lam::train::run(&small(&["train.steps=4"]), &sources(), &opts(&run, false, &never)).unwrap();
+    lam::train::run(&small(&["train.steps=4"]), &sources(), &run_opts(&run, false, &never)).unwrap();
     let label = |out: &str, batch: &str| {
         let o = lafm_bin()
             .args([
@@ -348,7 +344,7 @@ fn trains_on_mixed_lerobot_folders_and_labels_a_copy() {
     let (_, all) = lam::train::open_sources(&small(&[]), &mixed).unwrap();
     assert_eq!(all.len(), 72);
     assert_eq!((all[0].from, all[0].to, all[40].source), (0, 10, 1));
-    assert_eq!(lam::train::run(&small(&["train.steps=2"]), &mixed, &opts(&run, false, &never)).unwrap(), Outcome::Finished { step: 2 });
+    assert_eq!(lam::train::run(&small(&["train.steps=2"]), &mixed, &run_opts(&run, false, &never)).unwrap(), Outcome::Finished { step: 2 });
 
     let out = tmp.path().join("labelled");
     let o = lafm_bin()
@@ -417,7 +413,7 @@ fn bad_input_gives_one_clear_error() {
     // A policy checkpoint is not a LAM, and a LAM is not a policy.
     let never = AtomicBool::new(false);
     let policy_run = tmp.path().join("policy");
-    let pcfg = lafm::config::Config::resolve(
+    let pcfg = lafm::policy::Config::resolve(
         "tiny",
         None,
         &[
@@ -429,7 +425,7 @@ fn bad_input_gives_one_clear_error() {
         ],
     )
     .unwrap();
-    lafm::train::run(&pcfg, &opts(&policy_run, false, &never)).unwrap();
+    lafm::policy::train::run(&pcfg, &run_opts(&policy_run, false, &never)).unwrap();
     let e = cli_err(&[
         "lam",
         "label",
@@ -444,7 +440,7 @@ fn bad_input_gives_one_clear_error() {
     ]);
     assert!(e.contains("kind 'lafm-policy' is not a latent action model"), "{e}");
     let lam_run = tmp.path().join("lam");
-    lam::train::run(&small(&["train.steps=1"]), &sources(), &opts(&lam_run, false, &never)).unwrap();
+    lam::train::run(&small(&["train.steps=1"]), &sources(), &run_opts(&lam_run, false, &never)).unwrap();
     let e = cli_err(&["eval-offline", "--checkpoint", lam_run.to_str().unwrap()]);
     assert!(e.contains("kind 'lafm-lam' is not a policy"), "{e}");
     let e = cli_err(&[
@@ -533,7 +529,7 @@ fn quickstart_demonstrations_round_trip_as_a_lerobot_dataset() {
     write_dataset(&root, m.fps, &demos).unwrap();
     let ds = std::sync::Arc::new(LeRobotDataset::open(&root).unwrap());
     assert_eq!((ds.num_frames(), ds.fps()), (12 * 16, 8.0));
-    let cfg = lafm::config::DataConfig { val_fraction: 0.0, workers: 0, ..Default::default() };
+    let cfg = lafm::data::DataConfig { val_fraction: 0.0, workers: 0, ..Default::default() };
     let samples = LeRobotSamples::new(ds.clone(), Split::Train, 16, 4, &cfg).unwrap();
     let norm = samples.spec().norm.clone().unwrap();
     for i in [0, 17, 100, 191] {

@@ -8,9 +8,9 @@ use std::collections::HashMap;
 use common::{assert_close, fixtures};
 
 use candle_core::{DType, Device, Tensor};
-use lafm::config::{Method, ModelConfig};
 use lafm::data::{Batch, DatasetSpec, Observation};
 use lafm::nn::{Ctx, VarStore, read_safetensors};
+use lafm::policy::{Method, ModelConfig};
 use lafm::policy::{Noise, Policy, SampleNoise};
 use rand::SeedableRng;
 use serde::Deserialize;

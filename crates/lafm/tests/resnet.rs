@@ -10,7 +10,7 @@ use common::{assert_close, fixtures};
 
 use candle_core::{DType, Device, Tensor};
 use lafm::nn::{Builder, Ctx, VarStore, read_safetensors, read_state_dict};
-use lafm::policy::encoder::ImageBackbone;
+use lafm::policy::backbone::ImageBackbone;
 use lafm::policy::resnet::{ResNet18, load_torchvision};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -3,23 +3,22 @@
 //! observation mapping (rotation, resize, normalisation) against the model called directly; and
 //! (ignored, slow) one MetaWorld evaluation episode through sim/.
 
+mod common;
+
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::sync::{Arc, OnceLock};
 
 use candle_core::Device;
-use lafm::config::Config;
+use common::lafm_bin;
 use lafm::data::{DatasetSpec, FeatureStats, NormMode, Normalization};
 use lafm::nn::VarStore;
+use lafm::policy::Config;
 use lafm::policy::Policy;
 use lafm::serve::{Mapping, Model, RawImage, ServeConfig, ServerOptions, client, protocol};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-fn lafm_bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_lafm"))
-}
 
 /// A tiny policy trained 3 steps on synthetic:modes (shared by the tests of this file).
 fn checkpoint() -> &'static Path {
@@ -65,13 +64,9 @@ fn serve(ckpt: &Path, extra: &[&str]) -> Served {
 }
 
 #[test]
+#[cfg_attr(not(feature = "test-assets"), ignore = "needs a python with openpi-client in LAFM_SIM_PYTHON: --features test-assets")]
 fn openpi_client_drives_the_server() {
-    let Ok(python) = std::env::var("LAFM_SIM_PYTHON") else {
-        eprintln!(
-            "SKIPPED openpi_client_drives_the_server: set LAFM_SIM_PYTHON to a python with openpi-client (bash .ci/run does: .ci/setup-sim.sh)"
-        );
-        return;
-    };
+    let python = common::asset("LAFM_SIM_PYTHON", ".ci/setup-sim.sh");
     let ckpt = checkpoint();
     let open = serve(ckpt, &[]);
     let keyed = serve(ckpt, &["--api-key", "s3cret"]);
@@ -134,7 +129,7 @@ fn rust_client_in_process_server_and_healthz() {
 
 /// The test checkpoint's policy (trained, so every input matters) with `serve` settings and `norm`.
 fn twin(serve: impl FnOnce(&DatasetSpec) -> ServeConfig, norm: Option<Normalization>) -> Model {
-    let mut l = lafm::train::checkpoint::load_policy(checkpoint(), &Device::Cpu).unwrap();
+    let mut l = Policy::load(checkpoint(), &Device::Cpu).unwrap();
     l.policy.spec.norm = norm;
     let cfg = serve(&l.policy.spec);
     Model::new(l.policy, &l.text_table, &l.meta.config.model.text, cfg, 3).unwrap()
@@ -250,9 +245,9 @@ fn metaworld_eval_episode_end_to_end() {
             "--tasks",
             "reach-v3",
             "--episodes",
-            "1",
-            "--seed",
-            "0",
+            "2",
+            "--benchmark-seed",
+            "1000",
             "--execute",
             "5",
             "--max-steps",
@@ -264,15 +259,24 @@ fn metaworld_eval_episode_end_to_end() {
         .unwrap();
     assert!(st.success(), "metaworld eval failed");
     let r: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
-    let ep = &r["tasks"]["reach-v3"]["episodes"][0];
-    assert!(ep["length"].as_u64().unwrap() >= 1 && ep["length"].as_u64().unwrap() <= 40, "{ep}");
-    assert_eq!(r["execute"], 5);
-    assert!(r["mean_success_rate"].as_f64().unwrap() >= 0.0);
+    let task = &r["tasks"]["reach-v3"];
+    let eps = task["episodes"].as_array().unwrap();
+    assert_eq!(eps.len(), 2);
+    for (i, ep) in eps.iter().enumerate() {
+        let len = ep["length"].as_u64().unwrap();
+        // An untrained policy never succeeds within 40 steps, so each episode runs to the step cap.
+        assert_eq!((ep["success"].as_bool(), len), (Some(false), 40), "{ep}");
+        assert_eq!(ep["variation"], i, "{ep}");
+        assert_eq!(ep["rand_vec"].as_array().map(Vec::len), Some(6), "{ep}");
+    }
+    assert_ne!(eps[0]["rand_vec"], eps[1]["rand_vec"], "two episodes, two start states");
+    assert_eq!((r["execute"].as_u64(), r["benchmark_seed"].as_u64(), task["success_rate"].as_f64()), (Some(5), Some(1000), Some(0.0)));
 }
 
 /// Writes an untrained checkpoint over MetaWorld's features (what `lafm train` writes).
 fn metaworld_checkpoint(run: &Path) {
-    use lafm::train::checkpoint::{self, Meta, SamplerState, State};
+    use lafm::policy::checkpoint::{KIND, Meta};
+    use lafm::train::checkpoint::{self, SamplerState, State};
     let cfg = Config::resolve("tiny", None, &[]).unwrap();
     let spec = DatasetSpec {
         cameras: vec!["observation.images.corner2".into(), "observation.images.gripperPOV".into()],
@@ -286,8 +290,8 @@ fn metaworld_checkpoint(run: &Path) {
     };
     let mut vs = VarStore::default();
     Policy::new(&mut vs, cfg.method, &cfg.model, &spec, 0, &Device::Cpu).unwrap();
-    let opt = lafm::train::optim::AdamW::new(&cfg.train);
+    let opt = lafm::train::optim::AdamW::new(&cfg.train, Vec::new());
     let state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(0), sampler: SamplerState::default() };
     std::fs::create_dir_all(run).unwrap();
-    checkpoint::save(run, &Meta { kind: checkpoint::KIND.into(), config: cfg, spec }, &vs, &opt, &state).unwrap();
+    checkpoint::save(run, &Meta { kind: KIND.into(), config: cfg, spec }, &vs, &opt, &state).unwrap();
 }

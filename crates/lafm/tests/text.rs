@@ -2,13 +2,15 @@
 //! (installed by tools/test-assets.sh; `.ci/run` sets LAFM_MINILM_DIR), a tiny random BERT folder
 //! for padding, pooling, errors and the CLI, and proof that no text weight is trainable.
 
+mod common;
+
 use std::collections::{BTreeSet, HashMap};
 use std::path::{Path, PathBuf};
 
 use candle_core::{DType, Device, Tensor};
-use lafm::config::Config;
 use lafm::data::{self, Split};
 use lafm::nn::VarStore;
+use lafm::policy::Config;
 use lafm::policy::Policy;
 use lafm::text::bert::BertText;
 use lafm::text::{self, Pooling, TextConfig, TextEncoder};
@@ -22,17 +24,13 @@ fn cosine(a: &[f32], b: &[f32]) -> f64 {
 }
 
 fn bert_cfg(path: &Path, dim: usize) -> TextConfig {
-    TextConfig { kind: "bert".into(), dim, path: Some(path.to_path_buf()), pooling: None, normalize: None, cache: None }
+    TextConfig { kind: lafm::text::TextKind::Bert, dim, path: Some(path.to_path_buf()), pooling: None, normalize: None, cache: None }
 }
 
 #[test]
+#[cfg_attr(not(feature = "test-assets"), ignore = "needs the all-MiniLM-L6-v2 folder in LAFM_MINILM_DIR: --features test-assets")]
 fn minilm_matches_sentence_transformers() {
-    let Ok(dir) = std::env::var("LAFM_MINILM_DIR") else {
-        eprintln!(
-            "SKIPPED minilm_matches_sentence_transformers: set LAFM_MINILM_DIR to the all-MiniLM-L6-v2 folder (bash .ci/run does: tools/test-assets.sh)"
-        );
-        return;
-    };
+    let dir = common::asset("LAFM_MINILM_DIR", "tools/test-assets.sh");
     let fixture = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/minilm_reference.json");
     let want: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture).unwrap()).unwrap();
     let texts: Vec<String> = serde_json::from_value(want["texts"].clone()).unwrap();

@@ -1,17 +1,22 @@
 //! Training engine: gradients reach every parameter, resume is bit-exact, bad input is refused.
 
+mod common;
+
 use std::collections::HashMap;
 use std::path::Path;
 use std::process::Command;
+
+use common::{lafm_bin, run_opts};
 use std::sync::atomic::AtomicBool;
 
 use candle_core::{Device, Tensor};
-use lafm::config::Config;
 use lafm::data::{self, Batch, Split};
 use lafm::nn::{Ctx, VarStore, read_safetensors};
+use lafm::policy::Config;
+use lafm::policy::train;
 use lafm::policy::{Noise, Policy};
 use lafm::text;
-use lafm::train::{self, Outcome, RunOptions, optim};
+use lafm::train::{Outcome, RunOptions, optim};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -38,16 +43,19 @@ fn small(extra: &[&str]) -> Config {
     Config::resolve("tiny", None, &o).unwrap()
 }
 
-fn lafm_bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_lafm"))
-}
-
 #[test]
 fn every_parameter_receives_a_gradient() {
     let resnet = ["method=\"lafm\"", "model.backbone.kind=\"resnet18\"", "model.backbone.image_size=32"];
-    for extra in
-        [&["method=\"lafm\""][..], &["method=\"lafm\"", "model.prior_shape=\"chunk\""], &["method=\"fm\""], &["method=\"fm_lac\""], &resnet]
-    {
+    let sigma1 = ["method=\"lafm\"", "model.learn_sigma=false", "model.code_train=\"label\""];
+    for extra in [
+        &["method=\"lafm\""][..],
+        &["method=\"lafm\"", "model.prior_shape=\"chunk\""],
+        &sigma1,
+        &["method=\"fm\""],
+        &["method=\"fm_lac\"", "model.code_train=\"label\""],
+        &["method=\"fm_lac\""],
+        &resnet,
+    ] {
         let cfg = small(extra);
         let dev = Device::Cpu;
         let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data).unwrap();
@@ -57,7 +65,7 @@ fn every_parameter_receives_a_gradient() {
         let batch = Batch::collate(&samples, &spec, &table, &dev).unwrap();
         let mut vs = VarStore::default();
         let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, 0, &dev).unwrap();
-        let mut opt = optim::AdamW::new(&cfg.train);
+        let mut opt = optim::AdamW::new(&cfg.train, policy.lr_groups(&cfg.train));
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         // adaLN-Zero and the zero final layer block gradients to earlier layers until they move:
         // after two updates every parameter must take part.
@@ -100,14 +108,13 @@ fn interrupted_then_resumed_equals_uninterrupted() {
     let cfg = small(&[]);
     let never = AtomicBool::new(false);
     let full = tmp.path().join("full");
-    let opts = |out: &Path, resume: bool, flag| RunOptions { out: out.to_path_buf(), resume, show_progress: false, interrupt: flag };
-    assert_eq!(train::run(&cfg, &opts(&full, false, &never)).unwrap(), Outcome::Finished { step: 24 });
+    assert_eq!(train::run(&cfg, &run_opts(&full, false, &never)).unwrap(), Outcome::Finished { step: 24 });
 
     // An interrupt raised before the first step stops after step 1 with a checkpoint.
     let split = tmp.path().join("split");
     let now = AtomicBool::new(true);
-    assert_eq!(train::run(&cfg, &opts(&split, false, &now)).unwrap(), Outcome::Interrupted { step: 1 });
-    assert_eq!(train::run(&cfg, &opts(&split, true, &never)).unwrap(), Outcome::Finished { step: 24 });
+    assert_eq!(train::run(&cfg, &run_opts(&split, false, &now)).unwrap(), Outcome::Interrupted { step: 1 });
+    assert_eq!(train::run(&cfg, &run_opts(&split, true, &never)).unwrap(), Outcome::Finished { step: 24 });
     assert_same_weights(&full, &split);
     let lines = std::fs::read_to_string(split.join("metrics.jsonl")).unwrap();
     let full_lines = std::fs::read_to_string(full.join("metrics.jsonl")).unwrap();
@@ -182,7 +189,7 @@ fn divergence_stops_with_a_clear_error_and_keeps_the_last_good_checkpoint() {
     let state: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(tmp.path().join("checkpoint/state.json")).unwrap()).unwrap();
     assert!(state["step"].as_u64().unwrap() >= 1);
-    assert!(lafm::train::checkpoint::load_policy(tmp.path(), &Device::Cpu).is_ok(), "last checkpoint stays loadable");
+    assert!(Policy::load(tmp.path(), &Device::Cpu).is_ok(), "last checkpoint stays loadable");
 }
 
 fn cli_err(args: &[&str]) -> String {
@@ -197,7 +204,7 @@ fn cli_err(args: &[&str]) -> String {
 fn bad_input_gives_one_clear_error() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path().display().to_string();
-    assert!(cli_err(&["train", "--preset", "huge", "--out", &d]).contains("unknown preset 'huge'"));
+    assert!(cli_err(&["train", "--preset", "huge", "--out", &d]).contains("unknown policy preset 'huge' (known: tiny, paper)"));
     assert!(cli_err(&["train", "--set", "model.heads=7", "--out", &d]).contains("model.heads"));
     assert!(cli_err(&["train", "--dataset", "synthetic:nope", "--out", &d]).contains("unknown synthetic dataset"));
     assert!(cli_err(&["eval-offline", "--checkpoint", &format!("{d}/missing")]).contains("no such file"));
@@ -232,4 +239,25 @@ fn bad_input_gives_one_clear_error() {
     std::fs::write(ck.join("config.json"), "{").unwrap();
     assert!(cli_err(&["eval-offline", "--checkpoint", &run.display().to_string()]).contains("config.json"));
     assert_eq!(std::fs::read(ck.join("model.safetensors")).unwrap(), model, "nothing was overwritten");
+}
+
+/// Both methods learn `synthetic:modes` (docs/results/synthetic_modes.md: held-out L1 0.085-0.087
+/// after 1500 steps, LAFM's transport cost ~0.6x FM's); an untrained policy's L1 is ~0.8.
+#[test]
+#[ignore = "slow: trains tiny LAFM and FM for 1500 steps each (cargo test --release --test train -- --ignored)"]
+fn lafm_and_fm_learn_synthetic_modes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let never = AtomicBool::new(false);
+    let mut reports = Vec::new();
+    for method in ["lafm", "fm"] {
+        let cfg = Config::resolve("tiny", None, &[format!("method=\"{method}\"")]).unwrap();
+        let run = tmp.path().join(method);
+        train::run(&cfg, &run_opts(&run, false, &never)).unwrap();
+        let r = lafm::eval::offline_checkpoint(&run, None, 10, 256, 0, None).unwrap();
+        eprintln!("{method}: action L1 {:.4}, transport cost {:.2}", r.action_l1, r.transport_cost);
+        assert!(r.action_l1 < 0.1, "{method} did not learn: held-out action L1 {}", r.action_l1);
+        reports.push(r);
+    }
+    let (l, f) = (&reports[0], &reports[1]);
+    assert!(l.transport_cost < 0.9 * f.transport_cost, "LAFM transport {} not below FM's {}", l.transport_cost, f.transport_cost);
 }

@@ -1,5 +1,6 @@
-//! The threaded loader that keeps the trainer fed: worker threads build whole batches in the
-//! seeded [`Sampler`] order, through a bounded prefetch queue, handed out in order.
+//! The threaded loader that keeps a trainer fed: worker threads build whole batches in the seeded
+//! [`Sampler`] order, through a bounded prefetch queue, handed out in order. What a batch is (policy
+//! samples, LAM frame pairs) is the caller's `load` function.
 
 use std::collections::BTreeMap;
 use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
@@ -7,44 +8,41 @@ use std::sync::{Arc, Mutex};
 
 use anyhow::Context;
 
-use super::{Dataset, Sample};
-use crate::train::Sampler;
-use crate::train::checkpoint::SamplerState;
+use super::sampler::{Sampler, SamplerState};
+
+/// Builds one batch from example indices; called on the loader's threads.
+pub type LoadFn<T> = Arc<dyn Fn(&[usize]) -> anyhow::Result<T> + Send + Sync>;
 
 type Job = (u64, Vec<usize>, SamplerState);
-type Done = (u64, anyhow::Result<Vec<Sample>>, SamplerState);
+type Done<T> = (u64, anyhow::Result<T>, SamplerState);
 
-pub struct Loader {
-    inner: Inner,
+pub struct Loader<T> {
+    inner: Inner<T>,
 }
 
-enum Inner {
+enum Inner<T> {
     /// `workers = 0`: batches are built on the calling thread.
     Inline {
-        dataset: Arc<dyn Dataset>,
+        load: LoadFn<T>,
         sampler: Sampler,
         batch_size: usize,
     },
     Threads {
-        results: Receiver<Done>,
-        pending: BTreeMap<u64, (anyhow::Result<Vec<Sample>>, SamplerState)>,
+        results: Receiver<Done<T>>,
+        pending: BTreeMap<u64, (anyhow::Result<T>, SamplerState)>,
         next: u64,
     },
 }
 
-fn load(dataset: &dyn Dataset, idx: &[usize]) -> anyhow::Result<Vec<Sample>> {
-    idx.iter().map(|&i| dataset.get(i).with_context(|| format!("loading sample {i}"))).collect()
-}
-
-impl Loader {
+impl<T: Send + 'static> Loader<T> {
     /// Batches of `batch_size` in `sampler`'s order; `prefetch` batches are queued ahead of the
     /// trainer, built by `workers` threads.
-    pub fn new(dataset: Arc<dyn Dataset>, mut sampler: Sampler, batch_size: usize, workers: usize, prefetch: usize) -> Self {
+    pub fn new(load: LoadFn<T>, mut sampler: Sampler, batch_size: usize, workers: usize, prefetch: usize) -> Self {
         if workers == 0 {
-            return Self { inner: Inner::Inline { dataset, sampler, batch_size } };
+            return Self { inner: Inner::Inline { load, sampler, batch_size } };
         }
         let (jobs_tx, jobs_rx): (SyncSender<Job>, Receiver<Job>) = sync_channel(prefetch.max(1));
-        let (done_tx, done_rx) = sync_channel::<Done>(prefetch.max(1) + workers);
+        let (done_tx, done_rx) = sync_channel::<Done<T>>(prefetch.max(1) + workers);
         std::thread::spawn(move || {
             for seq in 0u64.. {
                 let idx = sampler.next_batch(batch_size);
@@ -55,12 +53,12 @@ impl Loader {
         });
         let jobs_rx = Arc::new(Mutex::new(jobs_rx));
         for _ in 0..workers {
-            let (jobs, done, ds) = (jobs_rx.clone(), done_tx.clone(), dataset.clone());
+            let (jobs, done, load) = (jobs_rx.clone(), done_tx.clone(), load.clone());
             std::thread::spawn(move || {
                 loop {
                     let job = jobs.lock().expect("job queue lock").recv();
                     let Ok((seq, idx, state)) = job else { return };
-                    if done.send((seq, load(ds.as_ref(), &idx), state)).is_err() {
+                    if done.send((seq, load(&idx), state)).is_err() {
                         return;
                     }
                 }
@@ -70,11 +68,11 @@ impl Loader {
     }
 
     /// The next batch and the sampler state after it (for checkpoints).
-    pub fn next_batch(&mut self) -> anyhow::Result<(Vec<Sample>, SamplerState)> {
+    pub fn next_batch(&mut self) -> anyhow::Result<(T, SamplerState)> {
         match &mut self.inner {
-            Inner::Inline { dataset, sampler, batch_size } => {
+            Inner::Inline { load, sampler, batch_size } => {
                 let idx = sampler.next_batch(*batch_size);
-                Ok((load(dataset.as_ref(), &idx)?, sampler.state))
+                Ok((load(&idx)?, sampler.state))
             }
             Inner::Threads { results, pending, next } => {
                 while !pending.contains_key(next) {
@@ -87,4 +85,9 @@ impl Loader {
             }
         }
     }
+}
+
+/// The samples `idx` of `dataset`, as the policy trainer loads them.
+pub fn samples(dataset: Arc<dyn super::Dataset>) -> LoadFn<Vec<super::Sample>> {
+    Arc::new(move |idx: &[usize]| idx.iter().map(|&i| dataset.get(i).with_context(|| format!("loading sample {i}"))).collect())
 }

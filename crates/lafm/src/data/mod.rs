@@ -3,12 +3,15 @@
 //! A [`Sample`] is one observation o_t with its action chunk A_t = a_t..a_{t+H-1} (paper §2.1),
 //! the `action_is_pad` mask for steps clamped at the episode end, and the latent-action label.
 
+pub mod config;
 pub mod lerobot;
 pub mod loader;
 pub mod moving;
 pub mod normalize;
+pub mod sampler;
 pub mod synthetic;
 
+pub use config::DataConfig;
 pub use normalize::{FeatureStats, NormMode, Normalization};
 
 use anyhow::{Context, bail};
@@ -88,13 +91,7 @@ pub enum Split {
 
 /// Opens a dataset by name (`synthetic:modes`) or LeRobot folder path, at the model's image size
 /// and chunk length; `data` says how a LeRobot folder becomes samples.
-pub fn open(
-    name: &str,
-    split: Split,
-    image_size: usize,
-    horizon: usize,
-    data: &crate::config::DataConfig,
-) -> anyhow::Result<Box<dyn Dataset>> {
+pub fn open(name: &str, split: Split, image_size: usize, horizon: usize, data: &DataConfig) -> anyhow::Result<Box<dyn Dataset>> {
     let path = std::path::Path::new(name);
     if !name.starts_with("synthetic:") && path.is_dir() {
         let mut ds = lerobot::LeRobotDataset::open(path)?;

@@ -1,15 +1,11 @@
 //! `lafm lam train`: MSE of the predicted o_{t+T}, on frame pairs T = round(fps · 1 s) apart
-//! (clamped at episode ends) mixed from one or more datasets, with the policy trainer's engine
-//! (AdamW, warm-up + cosine, clipping, seeded order, checkpoints, resume, Ctrl-C, NaN stop).
+//! (clamped at episode ends) mixed from one or more datasets, trained by the engine in
+//! [`crate::train::engine`] (AdamW, warm-up + cosine, clipping, seeded order, checkpoints, resume).
 
-use std::fs;
-use std::io::Write;
-use std::sync::atomic::Ordering;
-use std::time::Instant;
+use std::path::Path;
+use std::sync::Arc;
 
-use anyhow::{Context, bail};
 use candle_core::{Device, Tensor};
-use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -18,10 +14,10 @@ use super::model::patchify;
 use super::nsvq::usage_stats;
 use super::{KIND, Lam, LamConfig, Meta, Source, open_frames};
 use crate::data::FrameSource;
+use crate::data::loader::LoadFn;
 use crate::nn::{Ctx, VarStore};
-use crate::train::checkpoint::{self, SamplerState, State};
-use crate::train::optim::{self, AdamW};
-use crate::train::{Outcome, RunOptions, Sampler, trim_metrics};
+use crate::train::TrainConfig;
+use crate::train::engine::{self, Objective, Outcome, RunOptions};
 
 /// One training pair: frames `from` and `to` of source `source`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,105 +99,119 @@ pub fn open_sources(cfg: &LamConfig, sources: &[Source]) -> anyhow::Result<Opene
     Ok((frames, all))
 }
 
+/// What a LAM training step is: MSE of the decoded o_{t+T}, then NSVQ's usage record and
+/// dead-code replacement (SPEC §3) after the update.
+pub struct LamTrainer {
+    cfg: LamConfig,
+    meta: Meta,
+    vs: VarStore,
+    lam: Lam,
+    frames: Arc<Vec<Box<dyn FrameSource>>>,
+    pairs: Arc<Vec<Pair>>,
+    device: Device,
+    window: Window,
+    /// The last step's MSE, copy-last-frame MSE and codes, until `after_step` records them.
+    last: Option<(f32, f32, Vec<u32>)>,
+}
+
+impl LamTrainer {
+    pub fn new(cfg: &LamConfig, sources: &[Source]) -> anyhow::Result<Self> {
+        let device = crate::train::device(&cfg.train.device)?;
+        let (frames, pairs) = open_sources(cfg, sources)?;
+        let mut vs = VarStore::default();
+        let lam = Lam::new(&mut vs, &cfg.model, cfg.train.seed, &device)?;
+        let meta = Meta { kind: KIND.into(), config: cfg.clone(), sources: sources.to_vec() };
+        let window = Window::new(cfg.model.num_codes);
+        Ok(Self { cfg: cfg.clone(), meta, vs, lam, frames: Arc::new(frames), pairs: Arc::new(pairs), device, window, last: None })
+    }
+}
+
 /// Trains `cfg` on `sources` into `opts.out` (or continues the run there when `opts.resume`).
 pub fn run(cfg: &LamConfig, sources: &[Source], opts: &RunOptions) -> anyhow::Result<Outcome> {
-    let device = crate::config::device(&cfg.train.device)?;
-    let out = &opts.out;
-    let ckpt_dir = if opts.resume { Some(checkpoint::locate(out)?) } else { None };
-    if ckpt_dir.is_none() && checkpoint::locate(out).is_ok() {
-        bail!("{} already holds a training run; pass --resume {} to continue it, or choose another --out", out.display(), out.display());
-    }
-    let (frames, all_pairs) = open_sources(cfg, sources)?;
-    fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    engine::check_out(&opts.out, opts.resume)?;
+    engine::fit(&mut LamTrainer::new(cfg, sources)?, opts)
+}
 
-    let mut vs = VarStore::default();
-    let lam = Lam::new(&mut vs, &cfg.model, cfg.train.seed, &device)?;
-    let mut opt = AdamW::new(&cfg.train);
-    let meta = Meta { kind: KIND.into(), config: cfg.clone(), sources: sources.to_vec() };
-    let mut state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(cfg.train.seed.wrapping_add(1)), sampler: SamplerState::default() };
-    let metrics_path = out.join("metrics.jsonl");
-    if let Some(dir) = &ckpt_dir {
-        let saved = super::read_meta(dir)?;
+impl Objective for LamTrainer {
+    /// Patches of o_t and o_{t+T} [B, P, p·p·3] and the batch's copy-last-frame MSE.
+    type Batch = (Tensor, Tensor, f32);
+    type Meta = Meta;
+
+    fn what(&self) -> &'static str {
+        "LAM training"
+    }
+
+    fn train_config(&self) -> &TrainConfig {
+        &self.cfg.train
+    }
+
+    fn meta(&self) -> &Meta {
+        &self.meta
+    }
+
+    fn vars(&self) -> &VarStore {
+        &self.vs
+    }
+
+    fn check_resume(&self, dir: &Path) -> anyhow::Result<()> {
+        let (saved, cfg) = (super::read_meta(dir)?, &self.cfg);
         anyhow::ensure!(
-            saved.config.model == cfg.model && saved.config.vq == cfg.vq && saved.config.pairs == cfg.pairs && saved.sources == sources,
+            saved.config.model == cfg.model
+                && saved.config.vq == cfg.vq
+                && saved.config.pairs == cfg.pairs
+                && saved.sources == self.meta.sources,
             "{}: the checkpoint's model, codebook schedule, pairs or datasets differ from this run's",
             dir.display()
         );
-        vs.load(&dir.join("model.safetensors"))?;
-        state = checkpoint::read_state(dir)?;
-        let opt_path = dir.join("optimizer.safetensors");
-        opt.load_state(state.step, crate::nn::read_safetensors(&opt_path)?, &vs).with_context(|| format!("{}", opt_path.display()))?;
-        trim_metrics(&metrics_path, state.step)?;
-        eprintln!("resuming {} from step {}", out.display(), state.step);
+        Ok(())
     }
-    fs::write(out.join("config.json"), serde_json::to_string_pretty(&meta)?)?;
-    let mut metrics = fs::OpenOptions::new().create(true).append(true).open(&metrics_path)?;
 
-    let (steps, bs) = (cfg.train.steps, cfg.train.batch_size);
-    let (size, patch) = (cfg.model.image_size, cfg.model.patch_size);
-    let replace_until = (cfg.vq.replace_until * steps as f64) as usize;
-    let bar = if opts.show_progress { indicatif::ProgressBar::new(steps as u64) } else { indicatif::ProgressBar::hidden() };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps ({per_sec}, eta {eta}) {msg}")
-            .expect("valid template"),
-    );
-    bar.set_position(state.step as u64);
-    let mut sampler = Sampler::new(cfg.train.seed, all_pairs.len(), state.sampler);
-    let refs: Vec<&dyn FrameSource> = frames.iter().map(|f| f.as_ref()).collect();
-    let mut window = Window::new(cfg.model.num_codes);
-    while state.step < steps {
-        let batch: Vec<Pair> = sampler.next_batch(bs).into_iter().map(|i| all_pairs[i]).collect();
-        let (x0, x1, copy) = load_batch(&refs, &batch, size, patch, &device)?;
-        let mut ctx = Ctx { train: true, rng: &mut state.rng };
-        let o = lam.forward(&x0, &x1, &mut ctx)?;
-        let loss = (&o.pred - &x1)?.sqr()?.mean_all()?;
-        let mse = loss.to_scalar::<f32>()?;
-        let grads = loss.backward()?;
-        let (grad_norm, scale) = optim::clip_factor(&vs, &grads, cfg.train.grad_clip)?;
-        if !mse.is_finite() || !grad_norm.is_finite() {
-            bar.abandon();
-            bail!(
-                "LAM training diverged at step {}: MSE {mse}, gradient norm {grad_norm}; stopped without saving. \
-                 The last good checkpoint (if any) is in {}. Lower train.lr or raise train.warmup_steps.",
-                state.step + 1,
-                out.join("checkpoint").display()
-            );
-        }
-        let lr = optim::lr_at(&cfg.train, state.step);
-        opt.step(&vs, &grads, lr, scale)?;
-        lam.vq.record(&o.codes)?;
-        state.step += 1;
-        if state.step % cfg.vq.replace_every == 0 && state.step <= replace_until {
-            window.replaced += lam
-                .vq
-                .replace_dead(&lam.codebook_var, cfg.vq.replace_every, cfg.vq.dead_threshold, cfg.vq.replace_noise, &mut state.rng)?
-                .len();
-        }
-        state.sampler = sampler.state;
-        window.add(mse, copy, grad_norm, &o.codes);
-        bar.inc(1);
-        if state.step % cfg.train.log_every == 0 || state.step == steps {
-            let m = window.metrics(state.step, lr, bs);
-            writeln!(metrics, "{}", serde_json::to_string(&m)?)?;
-            bar.set_message(format!("mse {:.5} (copy {:.5}) ppl {:.1}", m.mse, m.copy_mse, m.perplexity));
-            window = Window::new(cfg.model.num_codes);
-        }
-        let interrupted = opts.interrupt.load(Ordering::SeqCst);
-        if state.step % cfg.train.checkpoint_every == 0 || state.step == steps || interrupted {
-            checkpoint::save(out, &meta, &vs, &opt, &state)?;
-        }
-        if interrupted && state.step < steps {
-            bar.abandon_with_message("interrupted");
-            return Ok(Outcome::Interrupted { step: state.step });
-        }
+    fn examples(&self) -> usize {
+        self.pairs.len()
     }
-    bar.finish_with_message("done");
-    Ok(Outcome::Finished { step: state.step })
+
+    fn loader(&self) -> LoadFn<Self::Batch> {
+        let (frames, pairs, device) = (self.frames.clone(), self.pairs.clone(), self.device.clone());
+        let (size, patch) = (self.cfg.model.image_size, self.cfg.model.patch_size);
+        Arc::new(move |idx: &[usize]| {
+            let refs: Vec<&dyn FrameSource> = frames.iter().map(|f| f.as_ref()).collect();
+            let batch: Vec<Pair> = idx.iter().map(|&i| pairs[i]).collect();
+            load_batch(&refs, &batch, size, patch, &device)
+        })
+    }
+
+    fn workers(&self) -> (usize, usize) {
+        (1, 2)
+    }
+
+    fn loss(&mut self, (x0, x1, copy): Self::Batch, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
+        let o = self.lam.forward(&x0, &x1, &mut Ctx { train: true, rng })?;
+        let loss = (&o.pred - &x1)?.sqr()?.mean_all()?;
+        self.last = Some((loss.to_scalar::<f32>()?, copy, o.codes));
+        Ok(loss)
+    }
+
+    fn after_step(&mut self, step: usize, grad_norm: f64, rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
+        let (mse, copy, codes) = self.last.take().expect("after_step follows loss");
+        let vq = &self.cfg.vq;
+        self.lam.vq.record(&codes)?;
+        if step % vq.replace_every == 0 && step <= (vq.replace_until * self.cfg.train.steps as f64) as usize {
+            self.window.replaced +=
+                self.lam.vq.replace_dead(&self.lam.codebook_var, vq.replace_every, vq.dead_threshold, vq.replace_noise, rng)?.len();
+        }
+        self.window.add(mse, copy, grad_norm, &codes);
+        Ok(())
+    }
+
+    fn metrics(&mut self, step: usize, lr: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
+        let m = self.window.metrics(step, lr, samples_per_s);
+        self.window = Window::new(self.cfg.model.num_codes);
+        Ok((serde_json::to_string(&m)?, format!("mse {:.5} (copy {:.5}) ppl {:.1}", m.mse, m.copy_mse, m.perplexity)))
+    }
 }
 
 /// Running sums between two metrics lines.
 struct Window {
-    start: Instant,
     steps: usize,
     mse: f64,
     copy: f64,
@@ -212,7 +222,7 @@ struct Window {
 
 impl Window {
     fn new(codes: usize) -> Self {
-        Self { start: Instant::now(), steps: 0, mse: 0.0, copy: 0.0, grad_norm: 0.0, counts: vec![0; codes], replaced: 0 }
+        Self { steps: 0, mse: 0.0, copy: 0.0, grad_norm: 0.0, counts: vec![0; codes], replaced: 0 }
     }
 
     fn add(&mut self, mse: f32, copy: f32, grad_norm: f64, codes: &[u32]) {
@@ -225,7 +235,7 @@ impl Window {
         }
     }
 
-    fn metrics(&self, step: usize, lr: f64, bs: usize) -> Metrics {
+    fn metrics(&self, step: usize, lr: f64, samples_per_s: f64) -> Metrics {
         let n = self.steps.max(1) as f64;
         let (codebook_usage, perplexity) = usage_stats(&self.counts);
         Metrics {
@@ -237,7 +247,7 @@ impl Window {
             replaced: self.replaced,
             grad_norm: self.grad_norm / n,
             lr,
-            samples_per_s: (self.steps * bs) as f64 / self.start.elapsed().as_secs_f64(),
+            samples_per_s,
         }
     }
 }

@@ -4,8 +4,8 @@
 
 use candle_core::{D, Result, Tensor};
 
-use crate::config::ModelConfig;
 use crate::nn::{Builder, Ctx, Init, LayerNorm, Linear, Mlp, MultiheadAttention, modulate, timestep_embedding};
+use crate::policy::ModelConfig;
 
 /// tau in [0, 1] is scaled to DiT's timestep range before the sinusoidal features.
 const TAU_SCALE: f64 = 1000.0;

@@ -1,18 +1,23 @@
 //! The policy: encoder → latent-action classifier → prior → flow → DiT decoder → loss (paper §2–3).
 
+pub mod backbone;
+pub mod checkpoint;
+pub mod config;
 pub mod dit;
 pub mod encoder;
 pub mod flow;
 pub mod priors;
 pub mod resnet;
+pub mod train;
 
 use candle_core::{D, DType, Device, Result, Tensor};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use crate::config::{CodeInfer, CodeTrain, Method, ModelConfig};
 use crate::data::{Batch, DatasetSpec, Observation};
 use crate::nn::{Builder, Ctx, Embedding, Init, Linear, VarStore, cross_entropy, randn, softmax};
+pub use checkpoint::{Loaded, Meta};
+pub use config::*;
 use dit::Dit;
 use encoder::{Encoded, Encoder};
 use priors::PriorLibrary;
@@ -62,6 +67,14 @@ pub struct Losses {
     pub accuracy: Option<f32>,
 }
 
+impl Losses {
+    /// The same values without their autograd graph (kept for the metrics line).
+    pub fn detach(&self) -> Self {
+        let d = |t: &Option<Tensor>| t.as_ref().map(Tensor::detach);
+        Self { total: self.total.detach(), fm: self.fm.detach(), ce: d(&self.ce), kl: d(&self.kl), accuracy: self.accuracy }
+    }
+}
+
 /// One sampled chunk per item.
 pub struct Sampled {
     pub actions: Tensor,
@@ -96,6 +109,15 @@ impl Policy {
         };
         let decoder = Dit::new(&mut b.pp("decoder"), cfg, spec.action_dim)?;
         Ok(Self { method, cfg: cfg.clone(), spec: spec.clone(), encoder, classifier, priors, latent_embed, decoder })
+    }
+
+    /// Parameter groups with their own learning-rate multiplier: the prior tables (`priors.*`)
+    /// take `train.prior_lr_scale` times the learning rate.
+    pub fn lr_groups(&self, train: &crate::train::TrainConfig) -> Vec<(String, f64)> {
+        match &self.priors {
+            Some(_) => vec![("priors.".into(), train.prior_lr_scale)],
+            None => Vec::new(),
+        }
     }
 
     fn logits(&self, enc: &Encoded) -> Result<Option<Tensor>> {

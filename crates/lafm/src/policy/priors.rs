@@ -4,9 +4,9 @@
 
 use candle_core::{Result, Tensor};
 
-use crate::config::PriorShape;
 use crate::data::Dataset;
 use crate::nn::{Builder, Embedding};
+use crate::policy::PriorShape;
 
 pub struct PriorLibrary {
     pub mu: Embedding,

@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::Context;
 use candle_core::{Result, Tensor};
 
-use super::encoder::ImageBackbone;
+use super::backbone::ImageBackbone;
 use crate::nn::{BatchNorm2d, Builder, Conv2d, Ctx, VarStore, max_pool2d, read_state_dict};
 
 /// ImageNet statistics applied to the [0, 1] input (torchvision's `ResNet18_Weights` transform).

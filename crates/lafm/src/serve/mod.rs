@@ -22,7 +22,6 @@ pub use server::{ServerOptions, serve, spawn};
 use crate::data::{DatasetSpec, Observation};
 use crate::policy::Policy;
 use crate::text::{self, TextConfig};
-use crate::train::checkpoint;
 
 /// Which request keys carry which inputs, and the image transforms applied before the model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -164,7 +163,7 @@ impl Model {
 
     /// A checkpoint with `config` (a file), else `<checkpoint>/serve.toml` when present, else `mapping`.
     pub fn load(path: &Path, config: Option<&Path>, mapping: Mapping, steps: usize) -> anyhow::Result<Self> {
-        let loaded = checkpoint::load_policy(path, &Device::Cpu)?;
+        let loaded = Policy::load(path, &Device::Cpu)?;
         let beside = loaded.dir.join("serve.toml");
         let serve = match config {
             Some(file) => ServeConfig::read(file)?,

@@ -4,14 +4,14 @@
 //! `config.json`'s `model_type` picks the network: `bert` (here) or `modernbert` ([`super::modernbert`]).
 //! The weights are plain tensors, never `Var`s: nothing here is trainable.
 
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use candle_core::{D, DType, Device, Tensor};
+use candle_core::{D, Device, Tensor};
 use serde::Deserialize;
 
 use super::modernbert::{ModernBert, ModernBertConfig};
+use super::weights::Weights;
 use super::{Pooling, TextEncoder, fnv1a};
 use crate::nn::{Embedding, LayerNorm, Linear, read_state_dict, softmax};
 
@@ -62,37 +62,10 @@ pub struct Bert {
     pub max_len: usize,
 }
 
-/// Looks tensors up by name (with or without `prefix`: `bert.`, `model.`), collecting every problem.
-pub(super) struct Weights {
-    map: HashMap<String, Tensor>,
-    prefix: &'static str,
-    problems: Vec<String>,
-}
-
-impl Weights {
-    pub(super) fn get(&mut self, name: &str, shape: &[usize]) -> Tensor {
-        let found = self.map.get(name).or_else(|| self.map.get(&format!("{}{name}", self.prefix)));
-        match found {
-            Some(t) if t.dims() == shape => return t.to_dtype(DType::F32).unwrap_or_else(|_| t.clone()),
-            Some(t) => self.problems.push(format!("{name}: shape {:?} in file, config expects {shape:?}", t.dims())),
-            None => self.problems.push(format!("missing key {name}")),
-        }
-        Tensor::zeros(shape, DType::F32, &Device::Cpu).expect("zeros")
-    }
-
-    fn linear(&mut self, name: &str, inp: usize, out: usize) -> Linear {
-        Linear { weight: self.get(&format!("{name}.weight"), &[out, inp]), bias: Some(self.get(&format!("{name}.bias"), &[out])) }
-    }
-
-    fn norm(&mut self, name: &str, dim: usize, eps: f64) -> LayerNorm {
-        LayerNorm { weight: Some(self.get(&format!("{name}.weight"), &[dim])), bias: Some(self.get(&format!("{name}.bias"), &[dim])), eps }
-    }
-}
-
 impl Bert {
     fn load(dir: &Path, cfg: &BertConfig, weights: &Path) -> anyhow::Result<Self> {
         let map = read_state_dict(weights)?;
-        let mut w = Weights { map, prefix: "bert.", problems: Vec::new() };
+        let mut w = Weights::new(map, "bert.");
         let (h, ff, eps) = (cfg.hidden_size, cfg.intermediate_size, cfg.layer_norm_eps);
         let word = Embedding { weight: w.get("embeddings.word_embeddings.weight", &[cfg.vocab_size, h]) };
         let position = Embedding { weight: w.get("embeddings.position_embeddings.weight", &[cfg.max_position_embeddings, h]) };
@@ -113,9 +86,7 @@ impl Bert {
                 }
             })
             .collect();
-        if !w.problems.is_empty() {
-            bail!("{}: does not match {}: {}", weights.display(), dir.join("config.json").display(), w.problems.join("; "));
-        }
+        w.finish(weights, &dir.join("config.json"))?;
         Ok(Self { word, position, token_type, emb_norm, layers, heads: cfg.num_attention_heads, max_len: cfg.max_position_embeddings })
     }
 
@@ -252,11 +223,9 @@ impl BertText {
                 let cfg: ModernBertConfig = serde_json::from_value(raw).with_context(|| from_json("modernbert"))?;
                 cfg.resolve(&cfg_path)?;
                 let weights = weights()?;
-                let mut w = Weights { map: read_state_dict(&weights)?, prefix: "model.", problems: Vec::new() };
+                let mut w = Weights::new(read_state_dict(&weights)?, "model.");
                 let m = ModernBert::load(&cfg, &mut w, &cfg_path)?;
-                if !w.problems.is_empty() {
-                    bail!("{}: does not match {}: {}", weights.display(), cfg_path.display(), w.problems.join("; "));
-                }
+                w.finish(&weights, &cfg_path)?;
                 (Encoder::ModernBert(m), weights, cfg.max_position_embeddings)
             }
             t => bail!("{}: model_type '{t}' is not supported (known: bert, modernbert)", cfg_path.display()),

@@ -10,7 +10,7 @@ use anyhow::bail;
 use candle_core::{DType, Device, Tensor};
 use serde::Deserialize;
 
-use super::bert::Weights;
+use super::weights::Weights;
 use crate::nn::{Embedding, LayerNorm, Linear, softmax};
 
 /// `config.json` of a ModernBERT folder: both the hub's keys (`global_attn_every_n_layers`,

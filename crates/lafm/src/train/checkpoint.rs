@@ -5,32 +5,11 @@ use std::fs;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
-use candle_core::{Device, Tensor};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use crate::config::Config;
-use crate::data::DatasetSpec;
+pub use crate::data::sampler::SamplerState;
 use crate::nn::VarStore;
-use crate::policy::Policy;
-use crate::text;
-
-pub const KIND: &str = "lafm-policy";
-
-/// `config.json`: what is needed to rebuild the model without its dataset.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct Meta {
-    pub kind: String,
-    pub config: Config,
-    pub spec: DatasetSpec,
-}
-
-/// Position in the shuffled data order.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct SamplerState {
-    pub epoch: u64,
-    pub cursor: usize,
-}
 
 /// `state.json`: everything that makes a resumed run continue bit-identically.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -96,17 +75,17 @@ pub fn locate(path: &Path) -> anyhow::Result<PathBuf> {
     bail!("{}: no checkpoint here (expected model.safetensors in it or in {CURRENT}/)", path.display())
 }
 
-pub fn read_meta(dir: &Path) -> anyhow::Result<Meta> {
+/// The `config.json` of checkpoint folder `dir` as text, after checking its `kind` is `want`
+/// (what: "a policy").
+pub fn read_config(dir: &Path, want: &str, what: &str) -> anyhow::Result<(PathBuf, String)> {
     let path = dir.join("config.json");
     let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    check_kind(&path, &text, KIND, "a policy")?;
-    let meta: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a lafm policy config", path.display()))?;
-    meta.config.validate().with_context(|| format!("{}", path.display()))?;
-    Ok(meta)
+    check_kind(&path, &text, want, what)?;
+    Ok((path, text))
 }
 
 /// Fails unless the `kind` field of the `config.json` text at `path` is `want` (what: "a policy").
-pub fn check_kind(path: &Path, text: &str, want: &str, what: &str) -> anyhow::Result<()> {
+fn check_kind(path: &Path, text: &str, want: &str, what: &str) -> anyhow::Result<()> {
     let value: serde_json::Value = serde_json::from_str(text).with_context(|| format!("{}: not JSON", path.display()))?;
     match value.get("kind").and_then(|k| k.as_str()) {
         Some(k) if k == want => Ok(()),
@@ -119,28 +98,4 @@ pub fn read_state(dir: &Path) -> anyhow::Result<State> {
     let path = dir.join("state.json");
     let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text).with_context(|| format!("{}: unreadable training state", path.display()))
-}
-
-/// A policy rebuilt from a checkpoint, with its task-embedding table.
-pub struct Loaded {
-    pub dir: PathBuf,
-    pub meta: Meta,
-    pub vs: VarStore,
-    pub policy: Policy,
-    pub text_table: Tensor,
-}
-
-pub fn load_policy(path: &Path, device: &Device) -> anyhow::Result<Loaded> {
-    let dir = locate(path)?;
-    let meta = read_meta(&dir)?;
-    let mut vs = VarStore::default();
-    let cfg = &meta.config;
-    let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &meta.spec, cfg.train.seed, device)?;
-    vs.load(&dir.join("model.safetensors"))?;
-    let enc = text::build(&cfg.model.text)?;
-    // The run's cache (beside checkpoint/) unless the config names one.
-    let run_cache = dir.parent().map(|run| run.join("text_cache.json")).filter(|p| p.is_file());
-    let cache = cfg.model.text.cache.clone().or(run_cache);
-    let text_table = text::embed_tasks(enc.as_ref(), &meta.spec.tasks, cache.as_deref(), device)?;
-    Ok(Loaded { dir, meta, vs, policy, text_table })
 }

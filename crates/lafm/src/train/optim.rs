@@ -7,8 +7,8 @@ use candle_core::backprop::GradStore;
 use candle_core::{CpuStorage, DType, InplaceOp2, Layout, Result, Storage, Tensor, bail};
 use rayon::prelude::*;
 
-use crate::config::TrainConfig;
 use crate::nn::VarStore;
+use crate::train::TrainConfig;
 
 /// Elements per rayon task of the fused CPU passes.
 const CHUNK: usize = 1 << 14;
@@ -21,19 +21,13 @@ pub struct AdamW {
     betas: [f64; 2],
     eps: f64,
     weight_decay: f64,
-    prior_lr_scale: f64,
+    /// (parameter-name prefix, learning-rate multiplier) of the groups the model declares.
+    groups: Vec<(String, f64)>,
 }
 
 impl AdamW {
-    pub fn new(cfg: &TrainConfig) -> Self {
-        Self {
-            moments: BTreeMap::new(),
-            t: 0,
-            betas: cfg.betas,
-            eps: cfg.eps,
-            weight_decay: cfg.weight_decay,
-            prior_lr_scale: cfg.prior_lr_scale,
-        }
+    pub fn new(cfg: &TrainConfig, groups: Vec<(String, f64)>) -> Self {
+        Self { moments: BTreeMap::new(), t: 0, betas: cfg.betas, eps: cfg.eps, weight_decay: cfg.weight_decay, groups }
     }
 
     /// One update with learning rate `lr`; each gradient is multiplied by `grad_scale` (clipping).
@@ -45,7 +39,7 @@ impl AdamW {
         let (c1, c2) = (1.0 - b1.powi(self.t as i32), 1.0 - b2.powi(self.t as i32));
         for (name, var) in vs.iter() {
             let Some(g) = grads.get(var.as_tensor()) else { continue };
-            let lr = if name.starts_with("priors.") { lr * self.prior_lr_scale } else { lr };
+            let lr = lr * self.groups.iter().find(|(prefix, _)| name.starts_with(prefix.as_str())).map_or(1.0, |g| g.1);
             let p = var.as_tensor();
             let mv = match self.moments.get(name) {
                 Some(mv) => mv.clone(),
@@ -209,7 +203,7 @@ pub fn clip_factor(vs: &VarStore, grads: &GradStore, max_norm: f64) -> Result<(f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::config::Config;
+    use crate::policy::Config;
 
     #[test]
     fn schedule_warms_up_then_decays_to_zero() {
@@ -232,20 +226,20 @@ mod tests {
         vs.insert("w".into(), var.clone());
         let loss = (var.as_tensor() * 2.0).unwrap().sum_all().unwrap();
         let grads = loss.backward().unwrap();
-        let mut opt = AdamW::new(&c);
+        let mut opt = AdamW::new(&c, Vec::new());
         opt.step(&vs, &grads, 0.01, 1.0).unwrap();
         let got = var.as_tensor().to_vec1::<f32>().unwrap();
         let want = [1.0 * (1.0 - 0.001) - 0.01, -3.0 * (1.0 - 0.001) - 0.01];
         for (g, w) in got.iter().zip(want) {
             assert!((g - w as f32).abs() < 1e-6, "{got:?} vs {want:?}");
         }
-        // The prior tables take prior_lr_scale times the learning rate.
-        c.prior_lr_scale = 10.0;
+        // A declared parameter group takes its multiple of the learning rate.
+        let groups = vec![("priors.".to_string(), 10.0)];
         let mut vs = VarStore::default();
         let prior = candle_core::Var::new(&[1.0f32], &candle_core::Device::Cpu).unwrap();
         vs.insert("priors.mu.weight".into(), prior.clone());
         let grads = (prior.as_tensor() * 2.0).unwrap().sum_all().unwrap().backward().unwrap();
-        AdamW::new(&c).step(&vs, &grads, 0.01, 1.0).unwrap();
+        AdamW::new(&c, groups.clone()).step(&vs, &grads, 0.01, 1.0).unwrap();
         let got = prior.as_tensor().to_vec1::<f32>().unwrap()[0];
         assert!((got - (1.0 * (1.0 - 0.01) - 0.1)).abs() < 1e-6, "{got}");
 
@@ -253,7 +247,7 @@ mod tests {
         // the stored moments must not keep it (that leaked every step's graph).
         let grads = prior.as_tensor().sqr().unwrap().sum_all().unwrap().backward().unwrap();
         assert!(grads.get(prior.as_tensor()).unwrap().track_op(), "the test needs a tracked gradient");
-        let mut opt = AdamW::new(&c);
+        let mut opt = AdamW::new(&c, groups);
         opt.step(&vs, &grads, 0.01, 1.0).unwrap();
         assert!(opt.moments.values().all(|t| !t.track_op()));
     }
@@ -267,7 +261,7 @@ mod tests {
         let var = candle_core::Var::new(init.as_slice(), &candle_core::Device::Cpu).unwrap();
         let mut vs = VarStore::default();
         vs.insert("w".into(), var.clone());
-        let mut opt = AdamW::new(&c);
+        let mut opt = AdamW::new(&c, Vec::new());
         let (mut p, mut m, mut v): (Vec<f64>, Vec<f64>, Vec<f64>) = (init.iter().map(|&x| x as f64).collect(), vec![0.0; n], vec![0.0; n]);
         let [b1, b2] = c.betas;
         for t in 1..=3 {

@@ -14,11 +14,11 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::config::{Method, PriorShape};
 use crate::data::{self, Batch, Dataset, Sample, Split};
 use crate::nn::randn;
 use crate::policy::SampleNoise;
-use crate::train::checkpoint::{self, Loaded};
+use crate::policy::{Loaded, Policy};
+use crate::policy::{Method, PriorShape};
 use stats::{Pca, expected_transport, tsne};
 
 fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
@@ -71,7 +71,7 @@ pub struct PriorRow {
 
 /// t-SNE of the learned prior means, coloured and sized by trace(Sigma_k), usage annotated.
 pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyhow::Result<Vec<PriorRow>> {
-    let m = checkpoint::load_policy(ckpt, &Device::Cpu)?;
+    let m = Policy::load(ckpt, &Device::Cpu)?;
     let Some(p) = &m.policy.priors else {
         bail!("{}: method {:?} has no learned priors (only lafm does)", m.dir.display(), m.meta.config.method)
     };
@@ -180,7 +180,7 @@ pub fn flow(
 ) -> anyhow::Result<FlowReport> {
     anyhow::ensure!(!ckpts.is_empty(), "give at least one --checkpoint");
     anyhow::ensure!(steps > 0 && items >= 2, "--steps must be >= 1 and --items >= 2");
-    let models = ckpts.iter().map(|c| checkpoint::load_policy(c, &Device::Cpu)).collect::<anyhow::Result<Vec<_>>>()?;
+    let models = ckpts.iter().map(|c| Policy::load(c, &Device::Cpu)).collect::<anyhow::Result<Vec<_>>>()?;
     let data = open_data(&models[0], dataset, Split::Val)?;
     let spec = data.spec().clone();
     for m in &models[1..] {
@@ -344,7 +344,7 @@ pub struct TransportRow {
 
 /// Proposition 1 measured: transport cost under the learned priors vs N(0, I), per latent code.
 pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyhow::Result<Vec<TransportRow>> {
-    let m = checkpoint::load_policy(ckpt, &Device::Cpu)?;
+    let m = Policy::load(ckpt, &Device::Cpu)?;
     let data = open_data(&m, dataset, Split::Val)?;
     let spec = data.spec().clone();
     let priors = prior_rows(&m)?;

@@ -9,7 +9,7 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::LeRobotDataset;
-use crate::config::DataConfig;
+use crate::data::DataConfig;
 use crate::data::{Dataset, DatasetSpec, Normalization, Sample, Split, Target};
 
 /// Episodes are assigned to train/val with this fixed seed, so every run splits alike.

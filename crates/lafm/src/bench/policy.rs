@@ -1,0 +1,197 @@
+//! `lafm bench train|infer`: training steps/s (with the forward / backward / optimizer split) and
+//! per-chunk inference latency (encoder once + 10 Euler steps, batch 1) on a preset's shapes.
+
+use std::fmt;
+use std::time::Instant;
+
+use candle_core::{Device, Tensor};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::{Stats, device_name, repeat, threads};
+use crate::data::{self, Batch, DatasetSpec, Sample, Split};
+use crate::nn::{Ctx, VarStore};
+use crate::policy::{Config, Method, ModelConfig, Noise, Policy};
+use crate::text;
+use crate::train::TrainConfig;
+use crate::train::optim::{AdamW, clip_factor};
+
+/// What both reports say about the benchmarked network; `model`, `train` and `shapes` are what a
+/// counterpart implementation (bench/torch_policy.py) needs to build the same one.
+#[derive(Serialize)]
+pub struct Setup {
+    pub preset: String,
+    pub method: Method,
+    pub parameters: usize,
+    pub batch_size: usize,
+    pub iterations: usize,
+    pub threads: usize,
+    pub device: String,
+    pub model: ModelConfig,
+    pub train: TrainConfig,
+    pub shapes: Shapes,
+}
+
+/// Input shapes of the benchmarked batch.
+#[derive(Serialize)]
+pub struct Shapes {
+    pub cameras: usize,
+    pub image_size: usize,
+    pub state_dim: usize,
+    pub action_dim: usize,
+    pub num_labels: usize,
+}
+
+#[derive(Serialize)]
+pub struct TrainReport {
+    #[serde(flatten)]
+    pub setup: Setup,
+    pub median_s: f64,
+    pub min_s: f64,
+    pub steps_per_s: f64,
+    pub samples_per_s: f64,
+    /// Median seconds of forward, backward, clipping + AdamW.
+    pub phases_s: [f64; 3],
+}
+
+#[derive(Serialize)]
+pub struct InferReport {
+    #[serde(flatten)]
+    pub setup: Setup,
+    pub median_s: f64,
+    pub min_s: f64,
+    pub ms_per_chunk: f64,
+}
+
+/// The first `n` samples (cycled) of the configured dataset, its spec and task embeddings.
+pub(super) fn samples(cfg: &Config, n: usize, device: &Device) -> anyhow::Result<(DatasetSpec, Tensor, Vec<Sample>)> {
+    let ds = data::open(&cfg.dataset, Split::Train, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?;
+    let spec = ds.spec().clone();
+    let table = text::embed_tasks(text::build(&cfg.model.text)?.as_ref(), &spec.tasks, cfg.model.text.cache.as_deref(), device)?;
+    let samples = (0..n).map(|i| ds.get(i % ds.len())).collect::<anyhow::Result<Vec<_>>>()?;
+    Ok((spec, table, samples))
+}
+
+/// A freshly initialised policy (pretrained backbone weights loaded if configured) and one batch.
+pub(super) fn setup(cfg: &Config, batch: usize, device: &Device) -> anyhow::Result<(VarStore, Policy, Batch)> {
+    let (spec, table, samples) = self::samples(cfg, batch, device)?;
+    let b = Batch::collate(&samples, &spec, &table, device)?;
+    let mut vs = VarStore::default();
+    let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, device)?;
+    crate::policy::backbone::load_pretrained(&vs, &cfg.model.backbone, spec.cameras.len())?;
+    Ok((vs, policy, b))
+}
+
+fn describe(cfg: &Config, policy: &Policy, vs: &VarStore, batch_size: usize, iterations: usize) -> Setup {
+    Setup {
+        preset: cfg.preset.clone(),
+        method: cfg.method,
+        parameters: vs.num_elements(),
+        batch_size,
+        iterations,
+        threads: threads(),
+        device: device_name(&vs.iter().next().map(|(_, v)| v.device().clone()).unwrap_or(Device::Cpu)),
+        model: cfg.model.clone(),
+        train: cfg.train.clone(),
+        shapes: Shapes {
+            cameras: policy.spec.cameras.len(),
+            image_size: policy.spec.image_size,
+            state_dim: policy.spec.state_dim,
+            action_dim: policy.spec.action_dim,
+            num_labels: policy.spec.num_labels.unwrap_or(cfg.model.num_codes),
+        },
+    }
+}
+
+/// Full training steps (forward, backward, clipping, AdamW) after one warm-up step.
+pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result<TrainReport> {
+    let bs = cfg.train.batch_size;
+    let (vs, policy, batch) = setup(cfg, bs, device)?;
+    let mut opt = AdamW::new(&cfg.train, policy.lr_groups(&cfg.train));
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let runs = repeat(iterations, || {
+        let t0 = Instant::now();
+        let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, device)?;
+        let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
+        losses.total.to_scalar::<f32>()?;
+        let t1 = Instant::now();
+        let grads = losses.total.backward()?;
+        let t2 = Instant::now();
+        let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
+        opt.step(&vs, &grads, cfg.train.lr, scale)?;
+        device.synchronize()?;
+        Ok([t0.elapsed(), t1 - t0, t2 - t1, t2.elapsed()].map(|d| d.as_secs_f64()))
+    })?;
+    let total = Stats::new(runs.iter().map(|r| r[0]).collect());
+    let phase = |i: usize| Stats::new(runs.iter().map(|r| r[i]).collect()).median();
+    Ok(TrainReport {
+        setup: describe(cfg, &policy, &vs, bs, iterations),
+        median_s: total.median(),
+        min_s: total.min(),
+        steps_per_s: 1.0 / total.median(),
+        samples_per_s: bs as f64 / total.median(),
+        phases_s: [phase(1), phase(2), phase(3)],
+    })
+}
+
+/// One chunk at batch 1: the encoder once, then 10 Euler steps of the decoder.
+pub fn infer(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result<InferReport> {
+    let (vs, policy, batch) = setup(cfg, 1, device)?;
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let times = repeat(iterations, || {
+        let noise = policy.draw_noise(&mut rng, 1, device)?;
+        device.synchronize()?;
+        let t0 = Instant::now();
+        policy.sample(&batch.obs, &noise, 10, false)?.actions.to_vec3::<f32>()?;
+        Ok(t0.elapsed().as_secs_f64())
+    })?;
+    let t = Stats::new(times);
+    Ok(InferReport {
+        setup: describe(cfg, &policy, &vs, 1, iterations),
+        median_s: t.median(),
+        min_s: t.min(),
+        ms_per_chunk: t.median() * 1e3,
+    })
+}
+
+impl fmt::Display for Setup {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        write!(f, "preset={} method={:?} params={}", self.preset, self.method, self.parameters)
+    }
+}
+
+impl fmt::Display for TrainReport {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        let s = &self.setup;
+        write!(
+            f,
+            "bench train {s} batch={} device={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
+            s.batch_size,
+            s.device,
+            s.threads,
+            self.steps_per_s,
+            self.samples_per_s,
+            s.iterations,
+            self.min_s,
+            self.phases_s[0],
+            self.phases_s[1],
+            self.phases_s[2]
+        )
+    }
+}
+
+impl fmt::Display for InferReport {
+    fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        let s = &self.setup;
+        write!(
+            f,
+            "bench infer {s} device={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
+            s.device,
+            s.threads,
+            self.ms_per_chunk,
+            s.iterations,
+            self.min_s * 1e3
+        )
+    }
+}

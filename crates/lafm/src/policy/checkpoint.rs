@@ -1,0 +1,59 @@
+//! Policy checkpoints: `config.json` (kind `lafm-policy`, the run configuration and the dataset
+//! spec), and the policy rebuilt from a checkpoint folder with its task-embedding table.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::Context;
+use candle_core::{Device, Tensor};
+use serde::{Deserialize, Serialize};
+
+use super::{Config, Policy};
+use crate::config::Preset;
+use crate::data::DatasetSpec;
+use crate::nn::VarStore;
+use crate::text;
+use crate::train::checkpoint;
+
+pub const KIND: &str = "lafm-policy";
+
+/// `config.json`: what is needed to rebuild the model without its dataset.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct Meta {
+    pub kind: String,
+    pub config: Config,
+    pub spec: DatasetSpec,
+}
+
+pub fn read_meta(dir: &Path) -> anyhow::Result<Meta> {
+    let (path, text) = checkpoint::read_config(dir, KIND, "a policy")?;
+    let meta: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a lafm policy config", path.display()))?;
+    meta.config.validate().with_context(|| format!("{}", path.display()))?;
+    Ok(meta)
+}
+
+/// A policy rebuilt from a checkpoint, with its task-embedding table.
+pub struct Loaded {
+    pub dir: PathBuf,
+    pub meta: Meta,
+    pub vs: VarStore,
+    pub policy: Policy,
+    pub text_table: Tensor,
+}
+
+impl Policy {
+    /// The policy in checkpoint folder `path` (a checkpoint, or a run folder holding one).
+    pub fn load(path: &Path, device: &Device) -> anyhow::Result<Loaded> {
+        let dir = checkpoint::locate(path)?;
+        let meta = read_meta(&dir)?;
+        let mut vs = VarStore::default();
+        let cfg = &meta.config;
+        let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &meta.spec, cfg.train.seed, device)?;
+        vs.load(&dir.join("model.safetensors"))?;
+        let enc = text::build(&cfg.model.text)?;
+        // The run's cache (beside checkpoint/) unless the config names one.
+        let run_cache = dir.parent().map(|run| run.join("text_cache.json")).filter(|p| p.is_file());
+        let cache = cfg.model.text.cache.clone().or(run_cache);
+        let text_table = text::embed_tasks(enc.as_ref(), &meta.spec.tasks, cache.as_deref(), device)?;
+        Ok(Loaded { dir, meta, vs, policy, text_table })
+    }
+}

@@ -1,0 +1,184 @@
+//! The training engine (paper App. C's recipe, for any model): seeded data order with threaded
+//! prefetch, AdamW + warm-up/cosine + global-norm clipping, JSONL metrics, a progress bar, atomic
+//! checkpoints, resume, Ctrl-C and NaN handling. A model only says what a step is, by implementing
+//! [`Objective`] (the policy in `policy::train`, the LAM in `lam::train`).
+
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use candle_core::Tensor;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use super::checkpoint::{self, State};
+use super::config::TrainConfig;
+use super::optim::{self, AdamW};
+use crate::data::loader::{LoadFn, Loader};
+use crate::data::sampler::{Sampler, SamplerState};
+use crate::nn::VarStore;
+
+/// What a model tells the engine about its training.
+pub trait Objective {
+    /// What the loader threads build from a list of example indices.
+    type Batch: Send + 'static;
+    /// The checkpoint's `config.json`: what rebuilds the model without its data.
+    type Meta: Serialize;
+
+    /// "training", "LAM training": how messages name the run.
+    fn what(&self) -> &'static str;
+    fn train_config(&self) -> &TrainConfig;
+    fn meta(&self) -> &Self::Meta;
+    fn vars(&self) -> &VarStore;
+    /// Fails unless the checkpoint in `dir` holds this run's model and data.
+    fn check_resume(&self, dir: &Path) -> anyhow::Result<()>;
+    /// Examples the sampler shuffles, and the function the loader threads build batches with.
+    fn examples(&self) -> usize;
+    fn loader(&self) -> LoadFn<Self::Batch>;
+    /// Loader threads and batches queued ahead (0 threads: load on the training thread).
+    fn workers(&self) -> (usize, usize) {
+        (0, 1)
+    }
+    /// Parameter groups with their own learning-rate multiplier: (parameter-name prefix, scale).
+    fn lr_groups(&self) -> Vec<(String, f64)> {
+        Vec::new()
+    }
+    /// What a fresh run (not a resumed one) loads over the initialisation: pretrained weights, ...
+    fn init_fresh(&self) -> anyhow::Result<()> {
+        Ok(())
+    }
+    /// The scalar loss of one step; `rng` is the run's RNG (noise, dropout).
+    fn loss(&mut self, batch: Self::Batch, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor>;
+    /// After the optimizer update of step `step` (1-based).
+    fn after_step(&mut self, _step: usize, _grad_norm: f64, _rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
+        Ok(())
+    }
+    /// One JSON line of `metrics.jsonl` for `step` (covering the steps since the previous line) and
+    /// the progress bar's message.
+    fn metrics(&mut self, step: usize, lr: f64, samples_per_s: f64) -> anyhow::Result<(String, String)>;
+}
+
+/// How a run ended.
+#[derive(Debug, PartialEq)]
+pub enum Outcome {
+    Finished { step: usize },
+    Interrupted { step: usize },
+}
+
+/// Where to write and whether to continue an existing run.
+pub struct RunOptions<'a> {
+    pub out: PathBuf,
+    pub resume: bool,
+    pub show_progress: bool,
+    /// Set (by Ctrl-C) to stop after the current step with a checkpoint.
+    pub interrupt: &'a AtomicBool,
+}
+
+/// Drops the lines of `metrics.jsonl` after step `upto` (a resumed run rewrites them).
+pub fn trim_metrics(path: &Path, upto: usize) -> anyhow::Result<()> {
+    if !path.exists() {
+        return Ok(());
+    }
+    let text = fs::read_to_string(path)?;
+    let kept: String = text
+        .lines()
+        .filter(|l| serde_json::from_str::<serde_json::Value>(l).ok().and_then(|v| v["step"].as_u64()).is_some_and(|s| s as usize <= upto))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    fs::write(path, kept)?;
+    Ok(())
+}
+
+/// Fails when `out` already holds a run and `resume` is not set (runs are never overwritten), or
+/// when `resume` is set and `out` holds no checkpoint.
+pub fn check_out(out: &Path, resume: bool) -> anyhow::Result<()> {
+    match resume {
+        true => checkpoint::locate(out).map(|_| ()),
+        false if checkpoint::locate(out).is_ok() => {
+            bail!("{} already holds a training run; pass --resume {} to continue it, or choose another --out", out.display(), out.display())
+        }
+        false => Ok(()),
+    }
+}
+
+/// Trains `obj` into `opts.out`, or continues the run there when `opts.resume`.
+pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outcome> {
+    let out = &opts.out;
+    check_out(out, opts.resume)?;
+    let ckpt_dir = if opts.resume { Some(checkpoint::locate(out)?) } else { None };
+    fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let cfg = obj.train_config().clone();
+    let mut opt = AdamW::new(&cfg, obj.lr_groups());
+    let mut state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_add(1)), sampler: SamplerState::default() };
+    let metrics_path = out.join("metrics.jsonl");
+    match &ckpt_dir {
+        Some(dir) => {
+            obj.check_resume(dir)?;
+            obj.vars().load(&dir.join("model.safetensors"))?;
+            state = checkpoint::read_state(dir)?;
+            let opt_path = dir.join("optimizer.safetensors");
+            opt.load_state(state.step, crate::nn::read_safetensors(&opt_path)?, obj.vars())
+                .with_context(|| format!("{}", opt_path.display()))?;
+            trim_metrics(&metrics_path, state.step)?;
+            eprintln!("resuming {} from step {}", out.display(), state.step);
+        }
+        None => obj.init_fresh()?,
+    }
+    fs::write(out.join("config.json"), serde_json::to_string_pretty(obj.meta())?)?;
+    let mut metrics = fs::OpenOptions::new().create(true).append(true).open(&metrics_path)?;
+
+    let (steps, bs) = (cfg.steps, cfg.batch_size);
+    let bar = if opts.show_progress { indicatif::ProgressBar::new(steps as u64) } else { indicatif::ProgressBar::hidden() };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps ({per_sec}, eta {eta}) {msg}")
+            .expect("valid template"),
+    );
+    bar.set_position(state.step as u64);
+    let (workers, prefetch) = obj.workers();
+    let mut loader = Loader::new(obj.loader(), Sampler::new(cfg.seed, obj.examples(), state.sampler), bs, workers, prefetch);
+    let mut window = (Instant::now(), 0usize);
+    while state.step < steps {
+        let (batch, sampler_state) = loader.next_batch()?;
+        let loss = obj.loss(batch, &mut state.rng)?;
+        let value = loss.to_dtype(candle_core::DType::F32)?.to_scalar::<f32>()?;
+        let grads = loss.backward()?;
+        let (grad_norm, scale) = optim::clip_factor(obj.vars(), &grads, cfg.grad_clip)?;
+        if !value.is_finite() || !grad_norm.is_finite() {
+            bar.abandon();
+            bail!(
+                "{} diverged at step {}: loss {value}, gradient norm {grad_norm}; stopped without saving. \
+                 The last good checkpoint (if any) is in {}. Lower train.lr or raise train.warmup_steps.",
+                obj.what(),
+                state.step + 1,
+                out.join("checkpoint").display()
+            );
+        }
+        let lr = optim::lr_at(&cfg, state.step);
+        opt.step(obj.vars(), &grads, lr, scale)?;
+        state.step += 1;
+        obj.after_step(state.step, grad_norm, &mut state.rng)?;
+        state.sampler = sampler_state;
+        window.1 += bs;
+        bar.inc(1);
+        if state.step % cfg.log_every == 0 || state.step == steps {
+            let (line, msg) = obj.metrics(state.step, lr, window.1 as f64 / window.0.elapsed().as_secs_f64())?;
+            writeln!(metrics, "{line}")?;
+            bar.set_message(msg);
+            window = (Instant::now(), 0);
+        }
+        let interrupted = opts.interrupt.load(Ordering::SeqCst);
+        if state.step % cfg.checkpoint_every == 0 || state.step == steps || interrupted {
+            checkpoint::save(out, obj.meta(), obj.vars(), &opt, &state)?;
+        }
+        if interrupted && state.step < steps {
+            bar.abandon_with_message("interrupted");
+            return Ok(Outcome::Interrupted { step: state.step });
+        }
+    }
+    bar.finish_with_message("done");
+    Ok(Outcome::Finished { step: state.step })
+}

@@ -1,0 +1,86 @@
+"""experiments/metaworld_report.py on hand-made results: the verdict follows the numbers, missing
+runs and missing values are reported as missing (never a crash), unpaired start states are refused.
+Run: python3 -m unittest discover -s experiments/tests (numpy only)."""
+
+import os
+import sys
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import metaworld_report as report  # noqa: E402
+
+TASKS = ["reach-v3", "push-v3"]
+
+
+def evaluation(successes, benchmark_seed=1000):
+    """An eval JSON with `successes[task] = [0/1 per start state]`."""
+    tasks = {}
+    for t, s in zip(TASKS, successes):
+        eps = [{"success": bool(x), "length": 10, "variation": i, "rand_vec": [i, 0.5, 0.0, 0.1, 0.8, 0.0]} for i, x in enumerate(s)]
+        tasks[t] = {"success_rate": sum(s) / len(s), "mean_length": 10.0, "episodes": eps}
+    return {"tasks": tasks, "mean_success_rate": sum(sum(s) / len(s) for s in successes) / len(successes), "benchmark_seed": benchmark_seed}
+
+
+def offline(l1, hit=None, miss=None, acc=None):
+    return {"action_l1": l1, "transport_cost": 40.0, "transport_cost_gaussian": 70.0, "ce_accuracy": acc,
+            "action_l1_code_hit": hit, "action_l1_code_miss": miss}
+
+
+def raw(lafm, fm, **extra):
+    r = {"plan": "mt10", "evals": {"lafm": {str(i): evaluation(s) for i, s in enumerate(lafm)},
+                                   "fm": {str(i): evaluation(s) for i, s in enumerate(fm)}},
+         "offline": {"lafm": {"0": offline(0.1, 0.09, None, 0.6)}, "fm": {"0": offline(0.11)}}, "priors": {}, "lam": {}, "arms": []}
+    r.update(extra)
+    return r
+
+
+class Report(unittest.TestCase):
+    def test_identical_results_are_within_noise(self):
+        s = [[[1, 0, 1, 0] * 5, [1, 1, 0, 0] * 5]] * 3
+        t = report.paired_bootstrap([report.successes(e, TASKS)[k] for e in [raw(s, s)["evals"]["lafm"]] for k in e],
+                                    [report.successes(e, TASKS)[k] for e in [raw(s, s)["evals"]["fm"]] for k in e], iterations=500)
+        self.assertEqual(t["diff"], 0.0)
+        self.assertLessEqual(t["lo"], 0.0)
+        self.assertGreaterEqual(t["hi"], 0.0)
+        self.assertIn("within noise", report.verdict(t))
+
+    def test_interval_covers_a_seed_effect(self):
+        # Seeds that disagree widen the interval beyond what the start states alone give.
+        seeds = [[[1] * 20, [1] * 20], [[0] * 20, [0] * 20], [[1] * 20, [0] * 20]]
+        lafm = [report.successes({"0": evaluation(s)}, TASKS)["0"] for s in seeds]
+        fm = [report.successes({"0": evaluation([[1, 0] * 10, [0, 1] * 10])}, TASKS)["0"]] * 3
+        t = report.paired_bootstrap(lafm, fm, iterations=2000)
+        self.assertAlmostEqual(t["diff"], 0.0)
+        self.assertGreater(t["hi"] - t["lo"], 0.3)
+
+    def test_verdict_follows_the_numbers(self):
+        good, bad = [[[1] * 20, [1] * 20]] * 3, [[[0] * 20, [1, 0] * 10]] * 3
+        md = report.render(raw(good, bad))
+        self.assertIn("**LAFM beats FM.**", md)
+        md = report.render(raw(bad, good))
+        self.assertIn("**LAFM loses to FM.**", md)
+
+    def test_missing_values_and_runs_say_missing(self):
+        s = [[[1, 0] * 10, [0, 1] * 10]] * 2
+        r = raw(s, s)
+        r["arms"] = [{"name": "chunk", "methods": ["lafm"], "note": "chunk priors"}]
+        r["evals"]["lafm_chunk"] = {"0": evaluation([[1] * 20, [0] * 20])}
+        r["offline"]["lafm_chunk"] = {"0": offline(None)}
+        md = report.render(r)  # action_l1_code_miss is None everywhere, fm_lac and the confirmation are absent
+        self.assertIn("missing", md)
+        self.assertIn("| chunk | lafm | chunk priors |", md)
+        self.assertNotIn("fm_lac", md.split("## Offline")[0])
+        del r["evals"]["fm"]
+        md = report.render(r)
+        self.assertIn("- lafm vs fm: missing.", md)
+
+    def test_unpaired_start_states_are_refused(self):
+        s = [[[1, 0] * 10, [0, 1] * 10]]
+        r = raw(s, s)
+        r["evals"]["fm"]["0"]["tasks"]["push-v3"]["episodes"][3]["rand_vec"] = [9, 9, 9, 9, 9, 9]
+        with self.assertRaises(SystemExit):
+            report.render(r)
+
+
+if __name__ == "__main__":
+    unittest.main()
