@@ -88,17 +88,17 @@ fn layer_norm_affine_and_plain() {
     let (ln, mut vars) = builder_run(2, |b| LayerNorm::new(b, 6, 1e-5));
     vars.push(x.clone());
     check("layer_norm", &vars, || ln.forward(x.as_tensor()));
-    check("layer_norm(plain)", &[x.clone()], || LayerNorm::plain(1e-6).forward(x.as_tensor()));
+    check("layer_norm(plain)", std::slice::from_ref(&x), || LayerNorm::plain(1e-6).forward(x.as_tensor()));
 }
 
 #[test]
 fn softmax_log_softmax_cross_entropy() {
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let x = rand_var(&mut rng, &[4, 7]);
-    check("softmax", &[x.clone()], || softmax(&(x.as_tensor() * 3.0)?));
-    check("log_softmax", &[x.clone()], || log_softmax(&(x.as_tensor() * 3.0)?));
+    check("softmax", std::slice::from_ref(&x), || softmax(&(x.as_tensor() * 3.0)?));
+    check("log_softmax", std::slice::from_ref(&x), || log_softmax(&(x.as_tensor() * 3.0)?));
     let labels = Tensor::new(&[0u32, 6, 3, 3], &Device::Cpu).unwrap();
-    check("cross_entropy", &[x.clone()], || cross_entropy(&(x.as_tensor() * 3.0)?, &labels));
+    check("cross_entropy", std::slice::from_ref(&x), || cross_entropy(&(x.as_tensor() * 3.0)?, &labels));
 }
 
 #[test]
@@ -130,7 +130,7 @@ fn dropout_is_differentiable_and_scaled() {
     let mut rng = ChaCha8Rng::seed_from_u64(6);
     let x = rand_var(&mut rng, &[4, 50]);
     // The same mask each call: reseed the dropout RNG inside the closure.
-    check("dropout", &[x.clone()], || {
+    check("dropout", std::slice::from_ref(&x), || {
         let mut r = ChaCha8Rng::seed_from_u64(9);
         dropout(x.as_tensor(), 0.3, &mut Ctx { train: true, rng: &mut r })
     });
@@ -147,7 +147,7 @@ fn dropout_is_differentiable_and_scaled() {
 fn timestep_embedding_and_modulate() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let t = rand_var(&mut rng, &[3]);
-    check("timestep_embedding", &[t.clone()], || timestep_embedding(&(t.as_tensor() * 3.0)?, 8, 100.0));
+    check("timestep_embedding", std::slice::from_ref(&t), || timestep_embedding(&(t.as_tensor() * 3.0)?, 8, 100.0));
     let x = rand_var(&mut rng, &[3, 4, 6]);
     let shift = rand_var(&mut rng, &[3, 6]);
     let scale = rand_var(&mut rng, &[3, 6]);
@@ -163,7 +163,7 @@ fn conv2d_and_embedding() {
     check("conv2d", &vars, || conv.forward(x.as_tensor()));
     let w = rand_var(&mut rng, &[5, 3]);
     let ids = Tensor::new(&[4u32, 0, 4], &Device::Cpu).unwrap();
-    check("embedding", &[w.clone()], || Embedding { weight: w.as_tensor().clone() }.forward(&ids));
+    check("embedding", std::slice::from_ref(&w), || Embedding { weight: w.as_tensor().clone() }.forward(&ids));
 }
 
 #[test]
@@ -246,7 +246,7 @@ fn batch_norm_train_eval_and_frozen() {
     check("batch_norm(eval)", &vars, || run(false));
     let (frozen, _) = builder_run(14, |b| BatchNorm2d::new(b, 4, true));
     frozen.running_var.set(&(frozen.running_var.as_tensor().abs().unwrap() + 0.5).unwrap()).unwrap();
-    check("batch_norm(frozen)", &[x.clone()], || {
+    check("batch_norm(frozen)", std::slice::from_ref(&x), || {
         let mut r = ChaCha8Rng::seed_from_u64(0);
         frozen.forward(x.as_tensor(), &Ctx { train: true, rng: &mut r })
     });
@@ -278,7 +278,7 @@ fn max_pool2d_gradients_and_torch_tie_break() {
     let mut rng = ChaCha8Rng::seed_from_u64(15);
     let x = rand_var(&mut rng, &[2, 3, 7, 6]);
     for (k, s, p) in [(3, 2, 1), (2, 2, 0), (3, 1, 1), (3, 3, 0)] {
-        check(&format!("max_pool2d(k{k} s{s} p{p})"), &[x.clone()], || max_pool2d(x.as_tensor(), k, s, p));
+        check(&format!("max_pool2d(k{k} s{s} p{p})"), std::slice::from_ref(&x), || max_pool2d(x.as_tensor(), k, s, p));
     }
     // Forward against a direct loop for the ResNet stem's pool.
     let y = max_pool2d(x.as_tensor(), 3, 2, 1).unwrap();
@@ -327,14 +327,14 @@ fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
         let s = rand_var(&mut rng, &small);
         let want = s.as_tensor().broadcast_as(&big[..]).unwrap();
         assert_eq!(max_diff(&kernels::expand(s.as_tensor(), &big).unwrap(), &want), 0.0, "expand {small:?}");
-        check(&format!("expand {small:?}"), &[s.clone()], || kernels::expand(s.as_tensor(), &big));
+        check(&format!("expand {small:?}"), std::slice::from_ref(&s), || kernels::expand(s.as_tensor(), &big));
     }
     let x = rand_var(&mut rng, &big);
     for small in [vec![5], vec![1, 4, 1], vec![3, 1, 5], vec![1, 1, 1]] {
         let dims: Vec<usize> = (0..3).filter(|&i| small.len() < 3 - i || small[i + small.len() - 3] == 1).collect();
         let want = x.as_tensor().sum_keepdim(dims).unwrap().reshape(&small[..]).unwrap();
         assert!(max_diff(&kernels::sum_to(x.as_tensor(), &small).unwrap(), &want) < 1e-12, "sum_to {small:?}");
-        check(&format!("sum_to {small:?}"), &[x.clone()], || kernels::sum_to(x.as_tensor(), &small));
+        check(&format!("sum_to {small:?}"), std::slice::from_ref(&x), || kernels::sum_to(x.as_tensor(), &small));
     }
     // Both layouts of x @ w^T (small and large row counts).
     let w = rand_var(&mut rng, &[4, 5]);
@@ -372,14 +372,14 @@ fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
     let e = xs.broadcast_sub(&xs.max_keepdim(2).unwrap()).unwrap().exp().unwrap();
     let want = e.broadcast_div(&e.sum_keepdim(2).unwrap()).unwrap();
     assert!(max_diff(&kernels::softmax_last_dim(&xs).unwrap(), &want) < 1e-14);
-    check("fused softmax", &[x.clone()], || kernels::softmax_last_dim(&(x.as_tensor() * 3.0)?));
+    check("fused softmax", std::slice::from_ref(&x), || kernels::softmax_last_dim(&(x.as_tensor() * 3.0)?));
     let xc = x.as_tensor().broadcast_sub(&x.as_tensor().mean_keepdim(2).unwrap()).unwrap();
     let want = xc.broadcast_div(&(xc.sqr().unwrap().mean_keepdim(2).unwrap() + 1e-5).unwrap().sqrt().unwrap()).unwrap();
     assert!(max_diff(&kernels::normalize_last_dim(x.as_tensor(), 1e-5).unwrap(), &want) < 1e-12);
-    check("fused layer norm", &[x.clone()], || kernels::normalize_last_dim(x.as_tensor(), 1e-5));
+    check("fused layer norm", std::slice::from_ref(&x), || kernels::normalize_last_dim(x.as_tensor(), 1e-5));
     let want = xs.gelu_erf().unwrap();
     assert!(max_diff(&kernels::gelu(&xs).unwrap(), &want) < 1e-12);
-    check("fused gelu", &[x.clone()], || kernels::gelu(&(x.as_tensor() * 3.0)?));
+    check("fused gelu", std::slice::from_ref(&x), || kernels::gelu(&(x.as_tensor() * 3.0)?));
     // f32 runs the same kernels.
     let x32 = xs.to_dtype(DType::F32).unwrap();
     let d = (kernels::gelu(&x32).unwrap().to_dtype(DType::F64).unwrap() - xs.gelu_erf().unwrap()).unwrap();

@@ -4,7 +4,6 @@ mod common;
 
 use std::collections::HashMap;
 use std::path::Path;
-use std::process::Command;
 
 use common::{lafm_bin, run_opts};
 use std::sync::atomic::AtomicBool;

@@ -22,7 +22,7 @@ pub struct ResnetReport {
 }
 
 pub fn resnet(size: usize, iterations: usize) -> anyhow::Result<ResnetReport> {
-    anyhow::ensure!(size >= 32 && size % 32 == 0, "--size {size} must be a multiple of 32");
+    anyhow::ensure!(size >= 32 && size.is_multiple_of(32), "--size {size} must be a multiple of 32");
     let mut vs = VarStore::default();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let net = ResNet18::new(&mut Builder::new(&mut vs, &mut rng, Device::Cpu, DType::F32), size, false)?;

@@ -95,9 +95,9 @@ impl Dataset for Modes {
         let mut action_is_pad = vec![false; h];
         if h > 1 && rng.random_bool(PAD_PROB) {
             let end = rng.random_range(1..h);
-            for step in end..h {
-                action_is_pad[step] = true;
-                let last = (end - 1) * ACTION_DIM;
+            let last = (end - 1) * ACTION_DIM;
+            for (step, pad) in action_is_pad.iter_mut().enumerate().skip(end) {
+                *pad = true;
                 actions.copy_within(last..last + ACTION_DIM, step * ACTION_DIM);
             }
         }

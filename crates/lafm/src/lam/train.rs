@@ -195,7 +195,7 @@ impl Objective for LamTrainer {
         let (mse, copy, codes) = self.last.take().expect("after_step follows loss");
         let vq = &self.cfg.vq;
         self.lam.vq.record(&codes)?;
-        if step % vq.replace_every == 0 && step <= (vq.replace_until * self.cfg.train.steps as f64) as usize {
+        if step.is_multiple_of(vq.replace_every) && step <= (vq.replace_until * self.cfg.train.steps as f64) as usize {
             self.window.replaced +=
                 self.lam.vq.replace_dead(&self.lam.codebook_var, vq.replace_every, vq.dead_threshold, vq.replace_noise, rng)?.len();
         }

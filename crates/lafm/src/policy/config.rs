@@ -191,7 +191,7 @@ impl Preset for Config {
         let m = &self.model;
         let mut c = Checks::default();
         c.check(
-            m.d_model > 0 && m.heads > 0 && m.d_model % m.heads == 0,
+            m.d_model > 0 && m.heads > 0 && m.d_model.is_multiple_of(m.heads),
             format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads),
         );
         c.check(m.ff_dim > 0, "model.ff_dim must be > 0");
@@ -199,7 +199,7 @@ impl Preset for Config {
         c.check((0.0..1.0).contains(&m.dropout), format!("model.dropout must be in [0, 1), got {}", m.dropout));
         c.check(m.horizon > 0, "model.horizon must be > 0");
         c.check(m.num_codes > 0, "model.num_codes must be > 0");
-        c.check(m.time_embed_dim >= 2 && m.time_embed_dim % 2 == 0, "model.time_embed_dim must be even and >= 2");
+        c.check(m.time_embed_dim >= 2 && m.time_embed_dim.is_multiple_of(2), "model.time_embed_dim must be even and >= 2");
         c.check(m.lambda_ce >= 0.0 && m.lambda_kl >= 0.0, "model.lambda_ce and model.lambda_kl must be >= 0");
         let bb = &m.backbone;
         match bb.kind {
@@ -207,13 +207,13 @@ impl Preset for Config {
                 c.check(!bb.channels.is_empty(), "model.backbone.channels must not be empty for conv_stem");
                 let down = 1usize << bb.channels.len().min(16);
                 c.check(
-                    bb.image_size >= down && bb.image_size % down == 0,
+                    bb.image_size >= down && bb.image_size.is_multiple_of(down),
                     format!("model.backbone.image_size ({}) must be a multiple of 2^len(channels) = {down}", bb.image_size),
                 );
                 c.check(bb.weights.is_none(), "model.backbone.weights applies to resnet18 only");
             }
             BackboneKind::Resnet18 => c.check(
-                bb.image_size >= 32 && bb.image_size % 32 == 0,
+                bb.image_size >= 32 && bb.image_size.is_multiple_of(32),
                 format!("model.backbone.image_size ({}) must be a multiple of 32 for resnet18", bb.image_size),
             ),
         }

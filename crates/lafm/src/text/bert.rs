@@ -212,7 +212,7 @@ impl BertText {
                     cfg.hidden_act
                 );
                 anyhow::ensure!(
-                    cfg.num_attention_heads > 0 && cfg.hidden_size % cfg.num_attention_heads == 0,
+                    cfg.num_attention_heads > 0 && cfg.hidden_size.is_multiple_of(cfg.num_attention_heads),
                     "{}: hidden_size must be a multiple of num_attention_heads",
                     cfg_path.display()
                 );

@@ -164,14 +164,14 @@ pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outco
         state.sampler = sampler_state;
         window.1 += bs;
         bar.inc(1);
-        if state.step % cfg.log_every == 0 || state.step == steps {
+        if state.step.is_multiple_of(cfg.log_every) || state.step == steps {
             let (line, msg) = obj.metrics(state.step, lr, window.1 as f64 / window.0.elapsed().as_secs_f64())?;
             writeln!(metrics, "{line}")?;
             bar.set_message(msg);
             window = (Instant::now(), 0);
         }
         let interrupted = opts.interrupt.load(Ordering::SeqCst);
-        if state.step % cfg.checkpoint_every == 0 || state.step == steps || interrupted {
+        if state.step.is_multiple_of(cfg.checkpoint_every) || state.step == steps || interrupted {
             checkpoint::save(out, obj.meta(), obj.vars(), &opt, &state)?;
         }
         if interrupted && state.step < steps {

@@ -43,11 +43,14 @@ fn range(v: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     lo - pad..hi + pad
 }
 
-/// Per-code prior parameters as rows of length H x A (a prior of shape A repeats over steps).
-fn prior_rows(m: &Loaded) -> anyhow::Result<Option<(Vec<Vec<f32>>, Vec<Vec<f32>>)>> {
+/// Per-code rows of length H x A (a prior of shape A repeats over steps).
+type Rows = Vec<Vec<f32>>;
+
+/// Per-code prior means and variances as [`Rows`].
+fn prior_rows(m: &Loaded) -> anyhow::Result<Option<(Rows, Rows)>> {
     let Some(p) = &m.policy.priors else { return Ok(None) };
     let h = p.horizon;
-    let expand = |t: &candle_core::Tensor| -> anyhow::Result<Vec<Vec<f32>>> {
+    let expand = |t: &candle_core::Tensor| -> anyhow::Result<Rows> {
         let rows = t.to_vec2::<f32>()?;
         Ok(match p.shape {
             PriorShape::Action => rows.into_iter().map(|r| r.repeat(h)).collect(),
