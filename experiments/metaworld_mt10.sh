@@ -8,4 +8,4 @@ py=$(sim/setup.sh)
 python3 experiments/metaworld_run.py mt10 "$@"
 out=runs/mt10; for a in "$@"; do [ "$a" = --smoke ] && out=runs/mt10_smoke; done
 "$py" experiments/metaworld_report.py collect mt10 "$out"
-"$py" experiments/metaworld_report.py render "$out/metaworld_mt10.json"
+"$py" experiments/metaworld_report.py render "$out/metaworld_mt10.json" $([ "$out" = runs/mt10 ] && echo --results docs/results)

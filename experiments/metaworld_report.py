@@ -150,6 +150,9 @@ def collect(plan, out):
     for labels in driver.LAMS:
         if os.path.exists(f"{out}/{labels}/meta/latent_action.json"):
             raw["lam"][labels] = lam_summary(f"{out}/{labels}")
+    from lafm_sim.metaworld_cli import GROUPS, MT10  # the sim venv's package
+
+    raw["groups"] = {"MT10 tasks": MT10, "the other 40": [t for g in GROUPS.values() for t in g if t not in MT10]} | GROUPS
     raw["arms"] = [{"name": a.name, "methods": list(a.methods), "sets": list(a.sets), "labels": a.labels, "steps": a.steps,
                     "code_infer": a.code_infer, "note": a.note} for a in driver.ARMS]
     for d in ("demos", "demos_ood"):
@@ -252,6 +255,24 @@ def render(raw):
         reading.append(f"{verdict(t, name)} ({describe(t)})")
     if "fm" not in main:
         lines.append("- FM: missing.")
+    groups = {k: [t for t in v if t in tasks] for k, v in raw.get("groups", {}).items()} if plan == "mt50" else {}
+    if groups and "fm" in main:
+        lines += ["", "## Task groups", "",
+                  f"Difficulty groups are {GROUPS_NOTE}. A difference is tested only on groups of more than 6 tasks; smaller "
+                  "groups are description only.", "",
+                  "| group | tasks | " + " | ".join(methods) + " | LAFM − FM |", "|---|---|" + "---|" * (len(methods) + 1)]
+        for g, ts in groups.items():
+            if not ts:
+                continue
+            idx = [tasks.index(t) for t in ts]
+            cells = [fmt([statistics.mean(e["tasks"][t]["success_rate"] for t in ts) for e in main[m].values()]) for m in methods]
+            if len(ts) > 6 and "lafm" in main:
+                sub = lambda ev: [x[idx] for x in successes(ev, tasks).values()]
+                t = paired_bootstrap(sub(main["lafm"]), sub(main["fm"]))
+                cmp = f"{describe(t)}: {verdict(t)}"
+            else:
+                cmp = "description only"
+            lines.append(f"| {g} | {len(ts)} | " + " | ".join(cells) + f" | {cmp} |")
     seeds_main = sorted({s for m in methods for s in main[m]})
     lines += ["", "## Offline (held-out episodes, mean ± std over seeds)", "", f"| method | {OFFLINE_HEAD} |", "|---|" + "---|" * 7]
     for m in methods:

@@ -83,7 +83,8 @@ def command(job):
     if job.kind == "eval":
         return [sys.executable, os.path.abspath(__file__), "serve-eval", json.dumps(a)]
     if job.kind == "offline":
-        return ["sh", "-c", f"{shlex.quote(lafm)} eval-offline --checkpoint {shlex.quote(a['run'])} --json > {shlex.quote(a['result'])}.tmp"
+        code = f" --code-infer {a['code_infer']}" if a.get("code_infer") else ""
+        return ["sh", "-c", f"{shlex.quote(lafm)} eval-offline --checkpoint {shlex.quote(a['run'])}{code} --json > {shlex.quote(a['result'])}.tmp"
                 f" && mv {shlex.quote(a['result'])}.tmp {shlex.quote(a['result'])}"]
     if job.kind == "priors":
         return [lafm, "analyze", "priors", "--checkpoint", a["run"], "--out", a["out"]]
@@ -171,8 +172,9 @@ def policy_jobs(out, method, arm, seed, eval_seed, episodes, tasks="mt10"):
     ev = {"run": run, "result": f"{out}/evals/{name}.json", "seed": seed, "benchmark_seed": eval_seed, "episodes": episodes,
           "tasks": tasks, "demos": f"{out}/demos", "code_infer": arm.code_infer}
     jobs.append(Job(f"eval {name}", "eval", ev, [f"train {base}"]))
+    jobs.append(Job(f"offline {name}", "offline", {"run": run, "result": f"{out}/offline/{name}.json", "code_infer": arm.code_infer},
+                    [f"train {base}"]))
     if base == name:
-        jobs.append(Job(f"offline {name}", "offline", {"run": run, "result": f"{out}/offline/{name}.json"}, [f"train {name}"]))
         if method == "lafm":
             jobs.append(Job(f"priors {name}", "priors", {"run": run, "out": f"{out}/priors/{name}"}, [f"train {name}"]))
     return jobs

@@ -74,6 +74,13 @@ class Report(unittest.TestCase):
         md = report.render(r)
         self.assertIn("- lafm vs fm: missing.", md)
 
+    def test_mt50_groups_claim_only_on_large_groups(self):
+        s = [[[1, 0] * 10, [0, 1] * 10]] * 2
+        r = raw(s, s, plan="mt50", groups={"big": TASKS * 4, "small": ["push-v3"]})
+        md = report.render(r)
+        self.assertIn("| small | 1 |", md)
+        self.assertIn("description only", md.split("| small |")[1].split("\n")[0])
+
     def test_unpaired_start_states_are_refused(self):
         s = [[[1, 0] * 10, [0, 1] * 10]]
         r = raw(s, s)

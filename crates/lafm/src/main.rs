@@ -289,24 +289,31 @@ struct TrainArgs {
 
 #[derive(Args)]
 struct BenchArgs {
-    #[arg(long, default_value = "tiny")]
-    preset: String,
+    #[command(flatten)]
+    preset: BenchPreset,
     #[arg(long, value_enum, default_value = "lafm")]
     method: Method,
     /// Timed iterations after one warm-up.
     #[arg(long, default_value_t = 5)]
     iterations: usize,
-    /// Training batch size (default: the preset's).
-    #[arg(long)]
-    batch_size: Option<usize>,
-    /// `key.path=value` overrides of the preset.
-    #[arg(long = "set")]
-    overrides: Vec<String>,
-    #[arg(long)]
-    json: bool,
     /// `cpu`, `cuda` or `cuda:N` (CUDA needs a `--features cuda` build).
     #[arg(long, default_value = "cpu")]
     device: String,
+}
+
+/// The preset a benchmark builds, its overrides, and the report format.
+#[derive(Args)]
+struct BenchPreset {
+    #[arg(long, default_value = "tiny")]
+    preset: String,
+    /// `key.path=value` overrides of the preset.
+    #[arg(long = "set")]
+    overrides: Vec<String>,
+    /// Training batch size (default: the preset's).
+    #[arg(long)]
+    batch_size: Option<usize>,
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Subcommand)]
@@ -317,25 +324,18 @@ enum BenchCmd {
     Infer(BenchArgs),
     /// LAM training steps/s and labelling frames/s on synthetic:moving at the preset's shapes.
     Lam {
-        #[arg(long, default_value = "tiny")]
-        preset: String,
+        #[command(flatten)]
+        preset: BenchPreset,
         #[arg(long, default_value_t = 3)]
         iterations: usize,
-        /// Training batch size (default: the preset's).
-        #[arg(long)]
-        batch_size: Option<usize>,
         /// Pairs per labelling batch.
         #[arg(long, default_value_t = 64)]
         label_batch: usize,
-        #[arg(long = "set")]
-        overrides: Vec<String>,
-        #[arg(long)]
-        json: bool,
     },
     /// Round-trip p50/p99 latency through `lafm serve` over loopback vs the same request in-process.
     Serve {
-        #[arg(long, default_value = "tiny")]
-        preset: String,
+        #[command(flatten)]
+        preset: BenchPreset,
         #[arg(long, value_enum, default_value = "lafm")]
         method: Method,
         #[arg(long, default_value_t = 200)]
@@ -343,10 +343,6 @@ enum BenchCmd {
         /// Side of the square images sent (default: the model's; others are resized by the server).
         #[arg(long)]
         request_size: Option<usize>,
-        #[arg(long = "set")]
-        overrides: Vec<String>,
-        #[arg(long)]
-        json: bool,
     },
     /// Loader samples/s on a LeRobot folder: decoding + preprocessing, batches of 64, threaded.
     Data {
@@ -520,18 +516,20 @@ fn serve(a: ServeArgs) -> anyhow::Result<ExitCode> {
 fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
     use lafm::bench;
     match cmd {
-        BenchCmd::Train(a) => emit(&bench::policy::train(&a.config()?, a.iterations, &lafm::train::device(&a.device)?)?, a.json),
-        BenchCmd::Infer(a) => emit(&bench::policy::infer(&a.config()?, a.iterations, &lafm::train::device(&a.device)?)?, a.json),
-        BenchCmd::Lam { preset, iterations, batch_size, label_batch, mut overrides, json } => {
-            overrides.extend(batch_size.map(|b| format!("train.batch_size={b}")));
-            emit(&bench::lam::lam(&LamConfig::resolve(&preset, None, &overrides)?, iterations, label_batch)?, json)
+        BenchCmd::Train(a) => {
+            emit(&bench::policy::train(&a.preset.policy(a.method)?, a.iterations, &lafm::train::device(&a.device)?)?, a.preset.json)
+        }
+        BenchCmd::Infer(a) => {
+            emit(&bench::policy::infer(&a.preset.policy(a.method)?, a.iterations, &lafm::train::device(&a.device)?)?, a.preset.json)
+        }
+        BenchCmd::Lam { preset, iterations, label_batch } => {
+            emit(&bench::lam::lam(&LamConfig::resolve(&preset.preset, None, &preset.overrides())?, iterations, label_batch)?, preset.json)
         }
         BenchCmd::Data { path, size, workers, batch_size, batches, cache_mb, json } => {
             emit(&bench::data::data(&path, size, workers, batch_size, batches, cache_mb)?, json)
         }
-        BenchCmd::Serve { preset, method, iterations, request_size, mut overrides, json } => {
-            overrides.push(format!("method=\"{}\"", method.name()));
-            emit(&bench::serve::serve(&Config::resolve(&preset, None, &overrides)?, iterations, request_size)?, json)
+        BenchCmd::Serve { preset, method, iterations, request_size } => {
+            emit(&bench::serve::serve(&preset.policy(method)?, iterations, request_size)?, preset.json)
         }
         BenchCmd::Resnet { sizes, iterations } => {
             for size in sizes {
@@ -542,11 +540,13 @@ fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
     }
 }
 
-impl BenchArgs {
-    fn config(&self) -> anyhow::Result<Config> {
-        let mut overrides = self.overrides.clone();
-        overrides.push(format!("method=\"{}\"", self.method.name()));
-        overrides.extend(self.batch_size.map(|b| format!("train.batch_size={b}")));
+impl BenchPreset {
+    fn overrides(&self) -> Vec<String> {
+        self.overrides.iter().cloned().chain(self.batch_size.map(|b| format!("train.batch_size={b}"))).collect()
+    }
+
+    fn policy(&self, method: Method) -> anyhow::Result<Config> {
+        let overrides: Vec<String> = self.overrides().into_iter().chain([format!("method=\"{}\"", method.name())]).collect();
         Config::resolve(&self.preset, None, &overrides)
     }
 }

@@ -132,14 +132,6 @@ pub fn run(opts: &Options, interrupt: &AtomicBool) -> anyhow::Result<Option<Repo
     Ok(Some(report))
 }
 
-impl Report {
-    /// LAFM's transport cost and action L1 over FM's.
-    pub fn ratios(&self) -> (f64, f64) {
-        let (l, f) = (&self.rows[0].1, &self.rows[1].1);
-        (l.transport_cost / f.transport_cost, l.action_l1 / f.action_l1)
-    }
-}
-
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         let raw = self.out.join("data");
@@ -164,7 +156,8 @@ impl fmt::Display for Report {
             let acc = r.ce_accuracy.map(|a| format!("{a:.3}")).unwrap_or_else(|| "-".into());
             writeln!(table, "| {} | {:.4} | {:.3} | {:.3} | {acc} |", m.name(), r.action_l1, r.transport_cost, r.transport_cost_gaussian)?;
         }
-        let (transport, l1) = self.ratios();
+        let (l, fm) = (&self.rows[0].1, &self.rows[1].1);
+        let (transport, l1) = (l.transport_cost / fm.transport_cost, l.action_l1 / fm.action_l1);
         write!(
             f,
             "{table}\nLAFM / FM transport cost: {transport:.3}; action L1 ratio: {l1:.3}.\n\n\

@@ -11,7 +11,7 @@ pub mod train;
 
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, bail};
+use anyhow::bail;
 use candle_core::Device;
 use serde::{Deserialize, Serialize};
 
@@ -65,10 +65,7 @@ pub struct Loaded {
 }
 
 pub fn read_meta(dir: &Path) -> anyhow::Result<Meta> {
-    let (path, text) = checkpoint::read_config(dir, KIND, "a latent action model")?;
-    let meta: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a LAM config", path.display()))?;
-    crate::config::Preset::validate(&meta.config).with_context(|| format!("{}", path.display()))?;
-    Ok(meta)
+    checkpoint::read_meta(dir, KIND, "a latent action model", |m: &Meta| crate::config::Preset::validate(&m.config))
 }
 
 pub fn load(path: &Path, device: &Device) -> anyhow::Result<Loaded> {

@@ -3,7 +3,6 @@
 
 use std::path::{Path, PathBuf};
 
-use anyhow::Context;
 use candle_core::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
@@ -25,10 +24,7 @@ pub struct Meta {
 }
 
 pub fn read_meta(dir: &Path) -> anyhow::Result<Meta> {
-    let (path, text) = checkpoint::read_config(dir, KIND, "a policy")?;
-    let meta: Meta = serde_json::from_str(&text).with_context(|| format!("{}: not a lafm policy config", path.display()))?;
-    meta.config.validate().with_context(|| format!("{}", path.display()))?;
-    Ok(meta)
+    checkpoint::read_meta(dir, KIND, "a policy", |m: &Meta| m.config.validate())
 }
 
 /// A policy rebuilt from a checkpoint, with its task-embedding table.

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, bail};
 use rand_chacha::ChaCha8Rng;
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
 pub use crate::data::sampler::SamplerState;
@@ -75,13 +76,15 @@ pub fn locate(path: &Path) -> anyhow::Result<PathBuf> {
     bail!("{}: no checkpoint here (expected model.safetensors in it or in {CURRENT}/)", path.display())
 }
 
-/// The `config.json` of checkpoint folder `dir` as text, after checking its `kind` is `want`
-/// (what: "a policy").
-pub fn read_config(dir: &Path, want: &str, what: &str) -> anyhow::Result<(PathBuf, String)> {
+/// The `config.json` of checkpoint folder `dir`: its `kind` must be `want` (what: "a policy"), its
+/// content a valid `M` by `check`.
+pub fn read_meta<M: DeserializeOwned>(dir: &Path, want: &str, what: &str, check: impl Fn(&M) -> anyhow::Result<()>) -> anyhow::Result<M> {
     let path = dir.join("config.json");
     let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
     check_kind(&path, &text, want, what)?;
-    Ok((path, text))
+    let meta: M = serde_json::from_str(&text).with_context(|| format!("{}: not the config of {what}", path.display()))?;
+    check(&meta).with_context(|| format!("{}", path.display()))?;
+    Ok(meta)
 }
 
 /// Fails unless the `kind` field of the `config.json` text at `path` is `want` (what: "a policy").
