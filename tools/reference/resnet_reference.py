@@ -25,9 +25,21 @@ STD = torch.tensor([0.229, 0.224, 0.225]).view(1, 3, 1, 1)
 SIZE = 64
 
 
+def fnv1a64(name):
+    """64-bit FNV-1a of the UTF-8 name (`fnv1a64` in crates/lafm/tests/resnet.rs)."""
+    h = 0xCBF29CE484222325
+    for byte in name.encode():
+        h = ((h ^ byte) * 0x100000001B3) % 2**64
+    return h
+
+
 def uniform(name, n):
-    """splitmix64(i + seed(name)) as U(-1, 1); exact in numpy and Rust (wrapping u64 ops)."""
-    seed = np.uint64(sum(name.encode()) * 1_000_003)
+    """splitmix64(i + fnv1a64(name)) as U(-1, 1); exact in numpy and Rust (wrapping u64 ops).
+
+    The seed is a real hash of the name: a byte sum gave anagram-like names (`layer1.0.conv2`,
+    `layer1.1.conv1`) identical weights, so a swap of those layers went unnoticed.
+    """
+    seed = np.uint64(fnv1a64(name))
     with np.errstate(over="ignore"):
         z = np.arange(n, dtype=np.uint64) + seed + np.uint64(0x9E3779B97F4A7C15)
         z = (z ^ (z >> np.uint64(30))) * np.uint64(0xBF58476D1CE4E5B9)

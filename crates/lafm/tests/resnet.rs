@@ -15,9 +15,14 @@ use lafm::policy::resnet::{ResNet18, load_torchvision};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-/// `uniform` of resnet_reference.py: splitmix64(i + seed(name)) as U(-1, 1).
+/// 64-bit FNV-1a of the name (`fnv1a64` of resnet_reference.py).
+fn fnv1a64(name: &str) -> u64 {
+    name.bytes().fold(0xCBF2_9CE4_8422_2325, |h, b| (h ^ b as u64).wrapping_mul(0x0100_0000_01B3))
+}
+
+/// `uniform` of resnet_reference.py: splitmix64(i + fnv1a64(name)) as U(-1, 1).
 fn uniform(name: &str, n: usize) -> impl Iterator<Item = f64> {
-    let seed = name.bytes().map(|b| b as u64).sum::<u64>() * 1_000_003;
+    let seed = fnv1a64(name);
     (0..n as u64).map(move |i| {
         let mut z = i.wrapping_add(seed).wrapping_add(0x9E37_79B9_7F4A_7C15);
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
@@ -106,6 +111,25 @@ fn resnet18_matches_torchvision() {
         let top = want.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap() as f64;
         assert!(diff <= 1e-4 * top.max(scale), "grad {name}[..32]: max diff {diff:e} vs scale {:e}", top.max(scale));
     }
+}
+
+/// The fixture must tell same-shaped layers apart: with `layer1.0.conv2` and `layer1.1.conv1`
+/// (both [64, 64, 3, 3]) swapped, the eval features must no longer match torchvision's.
+#[test]
+fn fixture_detects_swapped_same_shape_layers() {
+    let t = read_safetensors(&fixtures().join("resnet18_reference.safetensors")).unwrap();
+    let (vs, net) = build(false);
+    set_formula(&vs);
+    let (a, b) = ("layer1.0.conv2.weight", "layer1.1.conv1.weight");
+    let (ta, tb) = (vs.get(a).unwrap().as_tensor().copy().unwrap(), vs.get(b).unwrap().as_tensor().copy().unwrap());
+    vs.get(a).unwrap().set(&tb).unwrap();
+    vs.get(b).unwrap().set(&ta).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let eval = net.forward(&t["input.images"], &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let want = &t["out.eval"];
+    let diff = (eval - want).unwrap().abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
+    let scale = want.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
+    assert!(diff > 1e-2 * scale, "swapping {a} and {b} went unnoticed: max diff {diff:e} vs scale {scale:e}");
 }
 
 #[test]
