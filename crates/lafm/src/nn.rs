@@ -17,7 +17,7 @@ pub mod kernels;
 
 /// `x + b` with `b` broadcast to `x`'s shape; on CPU through [`kernels::expand`], whose gradient
 /// reduction is vectorised.
-fn badd(x: &Tensor, b: &Tensor) -> Result<Tensor> {
+pub(crate) fn badd(x: &Tensor, b: &Tensor) -> Result<Tensor> {
     if x.device().is_cpu() { x + kernels::expand(b, x.dims())? } else { x.broadcast_add(b) }
 }
 
@@ -360,7 +360,7 @@ impl MultiheadAttention {
         let q = qkv.narrow(D::Minus1, 0, d)?;
         let k = qkv.narrow(D::Minus1, d, d)?;
         let v = qkv.narrow(D::Minus1, 2 * d, d)?;
-        self.attend(&q, &k, &v, ctx)
+        self.attend(&q, &k, &v, None, ctx)
     }
 
     /// Cross-attention: queries from `x`, keys and values from `memory`.
@@ -370,14 +370,44 @@ impl MultiheadAttention {
         let bias = &self.in_proj_bias;
         let q = linear(x, &w.narrow(0, 0, d)?, Some(&bias.narrow(0, 0, d)?))?;
         let kv = linear(memory, &w.narrow(0, d, 2 * d)?, Some(&bias.narrow(0, d, 2 * d)?))?;
-        self.attend(&q, &kv.narrow(D::Minus1, 0, d)?, &kv.narrow(D::Minus1, d, d)?, ctx)
+        self.attend(&q, &kv.narrow(D::Minus1, 0, d)?, &kv.narrow(D::Minus1, d, d)?, None, ctx)
     }
 
-    fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+    /// torch's general `forward(query, key, value, key_padding_mask)`: separate inputs for the q, k
+    /// and v projections (ACT adds positions to queries and keys, not values). `key_padding_mask`
+    /// [B, Nk] is 1.0 where a key is padding; those keys get zero attention weight.
+    pub fn forward(
+        &self,
+        query: &Tensor,
+        key: &Tensor,
+        value: &Tensor,
+        key_padding_mask: Option<&Tensor>,
+        ctx: &mut Ctx,
+    ) -> Result<Tensor> {
+        let d = query.dim(D::Minus1)?;
+        let (w, bias) = (&self.in_proj_weight, &self.in_proj_bias);
+        let proj = |x: &Tensor, i: usize| linear(x, &w.narrow(0, i * d, d)?, Some(&bias.narrow(0, i * d, d)?));
+        let mask = match key_padding_mask {
+            Some(m) => {
+                let (b, nk) = m.dims2()?;
+                let neg = Tensor::full(f32::NEG_INFINITY, (b, nk), m.device())?.to_dtype(query.dtype())?;
+                let zero = neg.zeros_like()?;
+                Some(m.ne(0.0)?.where_cond(&neg, &zero)?.reshape((b, 1, 1, nk))?)
+            }
+            None => None,
+        };
+        self.attend(&proj(query, 0)?, &proj(key, 1)?, &proj(value, 2)?, mask.as_ref(), ctx)
+    }
+
+    /// Scaled dot-product attention; `mask` is added to the scores [B, heads, Nq, Nk] (broadcast).
+    fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, mask: Option<&Tensor>, ctx: &mut Ctx) -> Result<Tensor> {
         let (b, n, d) = q.dims3()?;
         let scale = 1.0 / ((d / self.heads) as f64).sqrt();
         let (q, k, v) = (self.split_heads(q)?, self.split_heads(k)?, self.split_heads(v)?);
-        let scores = (q.matmul(&k.t()?)? * scale)?;
+        let mut scores = (q.matmul(&k.t()?)? * scale)?;
+        if let Some(m) = mask {
+            scores = badd(&scores, m)?;
+        }
         let p = dropout(&softmax(&scores)?, self.dropout, ctx)?;
         let o = p.matmul(&v)?.transpose(1, 2)?.reshape((b, n, d))?;
         self.out_proj.forward(&o)
@@ -518,6 +548,18 @@ impl BatchNorm2d {
         let running_var = b.buffer_constant("running_var", &[channels], 1.0)?;
         let num_batches_tracked = b.buffer("num_batches_tracked", Tensor::new(0i64, &b.device)?)?;
         Ok(Self { weight, bias, running_mean, running_var, num_batches_tracked, frozen, eps: 1e-5, momentum: 0.1 })
+    }
+
+    /// torchvision's `FrozenBatchNorm2d` exactly: `weight`, `bias`, `running_mean`, `running_var`
+    /// buffers and no `num_batches_tracked` (LeRobot's ACT backbone state dict).
+    pub fn frozen_torchvision(b: &mut Builder, channels: usize) -> Result<Self> {
+        let weight = b.buffer_constant("weight", &[channels], 1.0)?.as_tensor().detach();
+        let bias = b.buffer_constant("bias", &[channels], 0.0)?.as_tensor().detach();
+        let running_mean = b.buffer_constant("running_mean", &[channels], 0.0)?;
+        let running_var = b.buffer_constant("running_var", &[channels], 1.0)?;
+        // Never read or updated when frozen; not part of the state dict.
+        let num_batches_tracked = Var::from_tensor(&Tensor::new(0i64, &b.device)?)?;
+        Ok(Self { weight, bias, running_mean, running_var, num_batches_tracked, frozen: true, eps: 1e-5, momentum: 0.1 })
     }
 
     pub fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {

@@ -1,5 +1,6 @@
 //! The policy: encoder → latent-action classifier → prior → flow → DiT decoder → loss (paper §2–3).
 
+pub mod act;
 pub mod dit;
 pub mod encoder;
 pub mod flow;
