@@ -114,6 +114,28 @@ fn multihead_self_and_cross_attention() {
 }
 
 #[test]
+fn multihead_attention_separate_inputs_and_key_padding_mask() {
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let (q, k, v) = (rand_var(&mut rng, &[2, 3, 8]), rand_var(&mut rng, &[2, 5, 8]), rand_var(&mut rng, &[2, 5, 8]));
+    // Item 0: keys 3 and 4 are padding; item 1: key 1.
+    let mask = Tensor::new(&[[0f64, 0., 0., 1., 1.], [0., 1., 0., 0., 0.]], &Device::Cpu).unwrap();
+    let (attn, mut vars) = builder_run(11, |b| MultiheadAttention::new(b, 8, 2, 0.0));
+    vars.extend([q.clone(), k.clone(), v.clone()]);
+    let run = |k: &Tensor, v: &Tensor| eval_ctx(|c| attn.forward(q.as_tensor(), k, v, Some(&mask), c));
+    check("attention(q, k, v, key_padding_mask)", &vars, || run(k.as_tensor(), v.as_tensor()));
+    // Same inputs everywhere and no mask is self-attention.
+    let x = q.as_tensor();
+    let a = eval_ctx(|c| attn.forward(x, x, x, None, c)).unwrap();
+    assert!(max_diff(&a, &eval_ctx(|c| attn.self_attn(x, c)).unwrap()) < 1e-12);
+    // Padded keys and values do not change the output.
+    let bump = Tensor::new(&[[0f64], [0.], [0.], [3.], [3.]], &Device::Cpu).unwrap().unsqueeze(0).unwrap();
+    let zero = bump.zeros_like().unwrap();
+    let bump = Tensor::cat(&[bump, zero], 0).unwrap().broadcast_as((2, 5, 8)).unwrap();
+    let moved = run(&(k.as_tensor() + &bump).unwrap(), &(v.as_tensor() + &bump).unwrap()).unwrap();
+    assert!(max_diff(&moved, &run(k.as_tensor(), v.as_tensor()).unwrap()) < 1e-12, "a padded key changed the output");
+}
+
+#[test]
 fn gelu_mlp_and_encoder_layer() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let x = rand_var(&mut rng, &[2, 4, 8]);
