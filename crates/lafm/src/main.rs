@@ -386,6 +386,24 @@ enum BenchCmd {
         #[arg(long, default_value_t = 20)]
         iterations: usize,
     },
+    /// ACT (policy/act): training forward + backward at a batch size, and one chunk at batch 1.
+    Act {
+        #[arg(long, default_value = "tiny")]
+        preset: String,
+        #[arg(long, default_value_t = 64)]
+        image_size: usize,
+        #[arg(long, default_value_t = 1)]
+        cameras: usize,
+        /// Training batch size (default: the preset's).
+        #[arg(long)]
+        batch_size: Option<usize>,
+        #[arg(long, default_value_t = 3)]
+        iterations: usize,
+        #[arg(long, default_value = "cpu")]
+        device: String,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 static INTERRUPT: AtomicBool = AtomicBool::new(false);
@@ -461,6 +479,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
                     println!("action_l1 when the code is right {h:.4}, wrong {m:.4}");
                 }
             }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Bench(BenchCmd::Act { preset, image_size, cameras, batch_size, iterations, device, json }) => {
+            let r = lafm::policy::act::bench::run(&preset, image_size, cameras, batch_size, iterations, &lafm::config::device(&device)?)?;
+            println!("{}", if json { serde_json::to_string_pretty(&r)? } else { r.to_string() });
             Ok(ExitCode::SUCCESS)
         }
         Command::Bench(BenchCmd::Resnet { sizes, iterations }) => {

@@ -14,6 +14,7 @@
 //! .self_attn.in_proj_weight`, `model.backbone.layer1.0.conv1.weight`, ...), so LeRobot
 //! checkpoints load ([`load_lerobot`]). Text is ignored, as in LeRobot.
 
+pub mod bench;
 pub mod ensemble;
 pub mod lerobot;
 
@@ -148,11 +149,11 @@ impl ActConfig {
         check(self.chunk_size > 0, "chunk_size must be > 0".into());
         check(self.latent_dim > 0, "latent_dim must be > 0".into());
         check(
-            self.n_heads > 0 && self.dim_model % self.n_heads == 0,
+            self.n_heads > 0 && self.dim_model.is_multiple_of(self.n_heads),
             format!("dim_model ({}) must be a multiple of n_heads ({})", self.dim_model, self.n_heads),
         );
         check(
-            self.dim_model > 0 && self.dim_model % 4 == 0,
+            self.dim_model > 0 && self.dim_model.is_multiple_of(4),
             format!("dim_model ({}) must be a multiple of 4 (2-D sine positions)", self.dim_model),
         );
         check(self.dim_feedforward > 0, "dim_feedforward must be > 0".into());
