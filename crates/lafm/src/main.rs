@@ -370,6 +370,24 @@ enum BenchCmd {
         #[arg(long, default_value_t = 20)]
         iterations: usize,
     },
+    /// ACT (policy/act): training forward + backward at a batch size, and one chunk at batch 1.
+    Act {
+        #[arg(long, default_value = "tiny")]
+        preset: String,
+        #[arg(long, default_value_t = 64)]
+        image_size: usize,
+        #[arg(long, default_value_t = 1)]
+        cameras: usize,
+        /// Training batch size (default: the preset's).
+        #[arg(long)]
+        batch_size: Option<usize>,
+        #[arg(long, default_value_t = 3)]
+        iterations: usize,
+        #[arg(long, default_value = "cpu")]
+        device: String,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 static INTERRUPT: AtomicBool = AtomicBool::new(false);
@@ -530,6 +548,9 @@ fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
         }
         BenchCmd::Serve { preset, method, iterations, request_size } => {
             emit(&bench::serve::serve(&preset.policy(method)?, iterations, request_size)?, preset.json)
+        }
+        BenchCmd::Act { preset, image_size, cameras, batch_size, iterations, device, json } => {
+            emit(&bench::act::run(&preset, image_size, cameras, batch_size, iterations, &lafm::train::device(&device)?)?, json)
         }
         BenchCmd::Resnet { sizes, iterations } => {
             for size in sizes {

@@ -3,10 +3,12 @@
 //! torchvision weight loader (.pth and .safetensors, strict keys).
 
 mod common;
+mod formula;
 
 use std::collections::{BTreeSet, HashMap};
 
 use common::{assert_close, fixtures};
+use formula::formula;
 
 use candle_core::{DType, Device, Tensor};
 use lafm::nn::{Builder, Ctx, VarStore, read_safetensors, read_state_dict};
@@ -14,35 +16,6 @@ use lafm::policy::backbone::ImageBackbone;
 use lafm::policy::resnet::{ResNet18, load_torchvision};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-
-/// `uniform` of resnet_reference.py: splitmix64(i + seed(name)) as U(-1, 1).
-fn uniform(name: &str, n: usize) -> impl Iterator<Item = f64> {
-    let seed = name.bytes().map(|b| b as u64).sum::<u64>() * 1_000_003;
-    (0..n as u64).map(move |i| {
-        let mut z = i.wrapping_add(seed).wrapping_add(0x9E37_79B9_7F4A_7C15);
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 * 2f64.powi(-53) * 2.0 - 1.0
-    })
-}
-
-/// `formula` of resnet_reference.py: the deterministic weights both sides use.
-fn formula(name: &str, shape: &[usize]) -> Tensor {
-    let leaf = name.rsplit('.').next().unwrap();
-    if leaf == "num_batches_tracked" {
-        return Tensor::new(3i64, &Device::Cpu).unwrap();
-    }
-    let n: usize = shape.iter().product();
-    let (scale, offset) = match (shape.len(), leaf) {
-        (4, _) => ((6.0 / (n / shape[0]) as f64).sqrt(), 0.0),
-        (_, "weight") => (0.1, 1.0),
-        (_, "running_var") => (0.25, 0.75),
-        _ => (0.1, 0.0),
-    };
-    let v: Vec<f32> = uniform(name, n).map(|u| (offset + scale * u) as f32).collect();
-    Tensor::from_vec(v, shape, &Device::Cpu).unwrap()
-}
 
 fn build_in(frozen: bool, dtype: DType) -> (VarStore, ResNet18) {
     let mut vs = VarStore::default();
@@ -106,6 +79,25 @@ fn resnet18_matches_torchvision() {
         let top = want.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap() as f64;
         assert!(diff <= 1e-4 * top.max(scale), "grad {name}[..32]: max diff {diff:e} vs scale {:e}", top.max(scale));
     }
+}
+
+/// The fixture must tell same-shaped layers apart: with `layer1.0.conv2` and `layer1.1.conv1`
+/// (both [64, 64, 3, 3]) swapped, the eval features must no longer match torchvision's.
+#[test]
+fn fixture_detects_swapped_same_shape_layers() {
+    let t = read_safetensors(&fixtures().join("resnet18_reference.safetensors")).unwrap();
+    let (vs, net) = build(false);
+    set_formula(&vs);
+    let (a, b) = ("layer1.0.conv2.weight", "layer1.1.conv1.weight");
+    let (ta, tb) = (vs.get(a).unwrap().as_tensor().copy().unwrap(), vs.get(b).unwrap().as_tensor().copy().unwrap());
+    vs.get(a).unwrap().set(&tb).unwrap();
+    vs.get(b).unwrap().set(&ta).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let eval = net.forward(&t["input.images"], &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let want = &t["out.eval"];
+    let diff = (eval - want).unwrap().abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
+    let scale = want.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
+    assert!(diff > 1e-2 * scale, "swapping {a} and {b} went unnoticed: max diff {diff:e} vs scale {scale:e}");
 }
 
 #[test]

@@ -2,6 +2,7 @@
 //! ResNet18 backbone, the LAM, the server), each timed with [`repeat`] and reported by a type that
 //! prints itself (`Display`) or serialises to JSON.
 
+pub mod act;
 pub mod data;
 pub mod lam;
 pub mod policy;
