@@ -169,7 +169,11 @@ def generate(args):
 
     tasks = parse_tasks(args.tasks)
     cameras = [c.strip() for c in args.cameras.split(",") if c.strip()]
-    writer = Writer(args.out, FPS, cameras, args.size, STATE_NAMES, ACTION_NAMES, "sawyer", args.image_format, args.vcodec)
+    keys = {c: f"observation.images.{c}" for c in cameras}
+    kind = "video" if args.image_format == "mp4" else "image"
+    features = {"observation.state": ("float32", (39,), STATE_NAMES), "action": ("float32", (4,), ACTION_NAMES)}
+    features |= {k: (kind, (args.size, args.size, 3)) for k in keys.values()}
+    writer = Writer(args.out, FPS, features, video_codecs={k: args.vcodec for k in keys.values()} if kind == "video" else None, robot_type="sawyer")
     bench_name = benchmark_name(tasks, args.benchmark)
     bench = make_benchmark(bench_name, args.seed)
     attempts = args.max_attempts or 3 * args.episodes
@@ -200,7 +204,8 @@ def generate(args):
                     break
             steps += len(states)
             if success:
-                writer.add_episode(INSTRUCTIONS[name], np.stack(states), np.stack(actions), {c: np.stack(f) for c, f in frames.items()})
+                writer.add_episode(INSTRUCTIONS[name], {"observation.state": np.stack(states), "action": np.stack(actions)}
+                                   | {keys[c]: np.stack(f) for c, f in frames.items()})
                 variations.append({"episode_index": kept, "task": name, "variation": variation, "reset_seed": reset_seed,
                                    "rand_vec": sim.rand_vec(variation).tolist()})
                 kept, ok = kept + 1, ok + 1

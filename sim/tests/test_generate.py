@@ -1,5 +1,5 @@
 """`metaworld generate` writes 2 real MetaWorld expert episodes as LeRobot v3.0, read back here with
-pyarrow and PyAV and, when LAFM_BIN names the lafm binary, by `lafm dataset validate`.
+pyarrow and PyAV and by `lafm dataset validate` ($LAFM_BIN, else target/release/lafm or target/debug/lafm).
 Run: sim/.venv/bin/python -m pytest sim/tests (about a minute)."""
 
 import json
@@ -10,6 +10,19 @@ import sys
 import av
 import numpy as np
 import pyarrow.parquet as pq
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def lafm_bin():
+    """$LAFM_BIN, else the workspace's target/release/lafm or target/debug/lafm; none is a failure, not a skip."""
+    if os.environ.get("LAFM_BIN"):
+        return os.environ["LAFM_BIN"]
+    for build in ("release", "debug"):
+        path = os.path.join(ROOT, "target", build, "lafm")
+        if os.access(path, os.X_OK):
+            return path
+    raise AssertionError("no lafm binary to validate the dataset with: set LAFM_BIN or build it (cargo build --release)")
 
 
 def test_generate_two_episodes(tmp_path):
@@ -42,12 +55,8 @@ def test_generate_two_episodes(tmp_path):
         assert eps[f"videos/{key}/to_timestamp"][-1] == n / 80
     stats = json.loads((out / "meta/stats.json").read_text())
     assert np.allclose(stats["action"]["mean"], actions.mean(0), atol=1e-5)
-    lafm = os.environ.get("LAFM_BIN")
-    if lafm:
-        v = subprocess.run([lafm, "dataset", "validate", str(out)], capture_output=True, text=True)
-        assert v.returncode == 0, v.stdout + v.stderr
-    else:
-        print("lafm dataset validate not run: set LAFM_BIN to the lafm binary")
+    v = subprocess.run([lafm_bin(), "dataset", "validate", str(out)], capture_output=True, text=True)
+    assert v.returncode == 0, v.stdout + v.stderr
 
 
 def test_refuses_to_overwrite(tmp_path):

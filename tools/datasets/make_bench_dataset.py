@@ -4,10 +4,13 @@
 """
 
 import argparse
+import os
+import sys
 
 import numpy as np
 
-from lerobot_writer import Episode, write_dataset
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "sim"))
+from lafm_sim.lerobot import Episode, write_dataset  # noqa: E402
 
 
 def frames(cam: int, episode: int, n: int, size: int) -> np.ndarray:
@@ -46,7 +49,7 @@ def main() -> None:
                   {"observation.state": ("float32", (8,)), "action": ("float32", (7,)),
                    "observation.images.image": (kind, cams), "observation.images.wrist_image": (kind, cams)},
                   video_codecs={} if kind == "image" else {"observation.images.image": a.codec, "observation.images.wrist_image": a.codec},
-                  files_per_episode=5)
+                  episodes_per_file=5)
 
 
 if __name__ == "__main__":

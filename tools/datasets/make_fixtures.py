@@ -1,5 +1,6 @@
 """Writes the small LeRobot fixtures of crates/lafm/tests/fixtures/lerobot/ (v3.0 and v2.1, PNG image
-and AV1 / H.264 video features) with the independent writer `lerobot_writer.py`.
+and AV1 / H.264 video features) with the project's Python writer `sim/lafm_sim/lerobot.py` (pyarrow +
+PyAV, independent of the Rust reader).
 
 Regenerate (pinned versions in requirements.txt):
     python3 -m venv .venv-datasets && .venv-datasets/bin/pip install -r tools/datasets/requirements.txt
@@ -15,12 +16,15 @@ import sys
 
 import numpy as np
 
-from lerobot_writer import Episode, write_dataset
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "sim"))
+from lafm_sim.lerobot import Episode, write_dataset  # noqa: E402
 
 FPS = 10
 LENGTHS = [12, 9, 15]
 TASKS = ["pick up the red cube", "open the top drawer", "pick up the red cube"]
 SIZE = 64
+# Higher quality than the simulators' defaults: the Rust tests compare decoded frames with the sources (PSNR).
+CODEC_OPTIONS = {"h264": {"crf": "18", "preset": "medium"}, "av1": {"preset": "8"}}
 
 
 def frames(cam: int, episode: int, n: int) -> np.ndarray:
@@ -50,6 +54,10 @@ def episodes() -> list:
     return eps
 
 
+# v3.0: episodes 0-1 share data / video file 000, episode 2 is in file 001.
+KW = {"episodes_per_file": 2, "codec_options": CODEC_OPTIONS, "robot_type": "fixture"}
+
+
 def main(out: str) -> None:
     if os.path.exists(out):
         shutil.rmtree(out)
@@ -62,10 +70,10 @@ def main(out: str) -> None:
     for version, tag in (("v3.0", "v30"), ("v2.1", "v21")):
         write_dataset(os.path.join(out, f"{tag}_video"), version, FPS, eps,
                       {**vec, "observation.images.top": ("video", cams), "observation.images.wrist": ("video", cams)},
-                      video_codecs={"observation.images.top": "av1", "observation.images.wrist": "h264"})
+                      video_codecs={"observation.images.top": "av1", "observation.images.wrist": "h264"}, **KW)
         image_eps = [Episode(e.task, {k: v for k, v in e.data.items() if k != "observation.images.wrist"}) for e in eps]
         write_dataset(os.path.join(out, f"{tag}_image"), version, FPS, image_eps,
-                      {**vec, "observation.images.top": ("image", cams)})
+                      {**vec, "observation.images.top": ("image", cams)}, **KW)
 
 
 if __name__ == "__main__":
