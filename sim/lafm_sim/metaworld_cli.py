@@ -318,8 +318,8 @@ def eval_policy(args):
             json.dump({"settings": settings, "tasks": results}, f)
         os.replace(partial + ".tmp", partial)
     report = {"server": args.server, "server_metadata": {k: v for k, v in meta.items() if isinstance(v, (str, int, float, bool, list))},
-              "tasks": {n: results[n] for n in tasks}, "mean_success_rate": float(np.mean([results[n]["success_rate"] for n in tasks])),
-              **settings, "seconds": round(time.time() - t0, 1)}
+              **settings, "tasks": {n: results[n] for n in tasks}, "mean_success_rate": float(np.mean([results[n]["success_rate"] for n in tasks])),
+              "seconds": round(time.time() - t0, 1)}
     with open(args.out + ".tmp", "w") as f:
         json.dump(report, f, indent=2)
     os.replace(args.out + ".tmp", args.out)
