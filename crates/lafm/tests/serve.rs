@@ -1,7 +1,7 @@
 //! `lafm serve`: the real openpi-client (PyPI, installed by .ci/setup-sim.sh; `.ci/run` sets
-//! LAFM_SIM_PYTHON) against the binary; the Rust client against the in-process server; the
+//! LAFM_SIM_PYTHON) against the binary, with current openpi's episode control messages; the Rust client against the in-process server; the
 //! observation mapping (rotation, resize, normalisation) against the model called directly; and
-//! (ignored, slow) one MetaWorld evaluation episode through sim/.
+//! (ignored, slow) one MetaWorld evaluation episode through sim/, with its rollout video.
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
@@ -99,6 +99,7 @@ fn openpi_client_drives_the_server() {
         assert_eq!(code, Some(1011), "{case}: close code");
     }
     assert_eq!(found["concurrent_clients"], 16);
+    assert_eq!(found["control_messages"], true, "openpi's episode_start / episode_end acknowledged");
     assert!(found["no_api_key"].as_str().unwrap().contains("401"), "{}", found["no_api_key"]);
 }
 

@@ -44,6 +44,23 @@ def raw_error(payload, binary=True):
             return text, e.rcvd.code if e.rcvd else None
 
 
+def control_messages():
+    """Current openpi clients (examples/libero/main.py: episode_start / episode_end) send these between
+    observations; openpi's server acknowledges each and the connection carries on."""
+    with websockets.sync.client.connect(url, compression=None, max_size=None) as ws:
+        meta = msgpack_numpy.unpackb(ws.recv())
+        packer = msgpack_numpy.Packer()
+        for msg, ack in [({"__ctrl__": "episode_start", "__experiment__": "libero_spatial", "__task__": "t", "__episode_id__": 0}, "episode_start"),
+                         ({"__ctrl__": "episode_end", "__success__": False}, "episode_end"), ({"__ctrl__": "something_new"}, "ignored")]:
+            ws.send(packer.pack(msg))
+            reply = msgpack_numpy.unpackb(ws.recv())
+            check(reply == {"__ack__": ack}, f"{msg['__ctrl__']} acknowledged with {ack}, got {reply}")
+        ws.send(packer.pack(observation(meta, np.random.default_rng(1))))
+        reply = msgpack_numpy.unpackb(ws.recv())
+        check(reply["actions"].shape == (meta["action_horizon"], meta["action_dim"]), "an observation after the control messages")
+    return True
+
+
 host = url.removeprefix("ws://")
 with urllib.request.urlopen(f"http://{host}/healthz") as r:
     check(r.status == 200, "GET /healthz is 200")
@@ -117,4 +134,5 @@ except Exception as e:  # noqa: BLE001
     found["no_api_key"] = repr(e)
 keyed = WebsocketClientPolicy(host=keyed_url, api_key=api_key)
 check(keyed.infer(observation(meta, rng))["actions"].shape == (H, A), "with the API key")
+found["control_messages"] = control_messages()
 print(json.dumps(found))

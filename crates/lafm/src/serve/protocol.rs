@@ -137,6 +137,22 @@ pub fn str_map(entries: Vec<(&str, Value)>) -> Value {
     Value::Map(entries.into_iter().map(|(k, v)| (Value::from(k), v)).collect())
 }
 
+/// Current openpi clients (`examples/libero/main.py`) bracket each episode with control messages
+/// `{"__ctrl__": "episode_start" | "episode_end", ...}`; openpi's server answers `{"__ack__": <name>}`
+/// (`"ignored"` for other names). The reply to such a message, `None` for an observation.
+pub fn control_ack(bytes: &[u8]) -> Option<Value> {
+    // Control messages are a few short fields; observations with images are far larger.
+    if bytes.len() > 4096 {
+        return None;
+    }
+    let Ok(Value::Map(m)) = unpack(bytes) else { return None };
+    let ack = match lookup(&m, "__ctrl__").map(key_name)? {
+        Some(name @ ("episode_start" | "episode_end")) => name.to_string(),
+        _ => "ignored".into(),
+    };
+    Some(str_map(vec![("__ack__", Value::from(ack))]))
+}
+
 /// Decodes an observation per `cfg`: every mapped camera, the state and the prompt must be there.
 pub fn parse_request(bytes: &[u8], cfg: &ServeConfig, spec: &DatasetSpec) -> anyhow::Result<Request> {
     let v = unpack(bytes)?;
@@ -225,6 +241,21 @@ mod tests {
         let e = as_ndarray(&ndarray(">f4", &[1], vec![0; 4])).err().unwrap();
         assert!(format!("{e:#}").contains("little-endian"), "{e:#}");
         assert!(as_ndarray(&Value::from("x")).unwrap().is_none());
+    }
+
+    #[test]
+    fn control_messages_are_acknowledged_observations_are_not() {
+        let start = str_map(vec![("__ctrl__", Value::from("episode_start")), ("__episode_id__", Value::from(3))]);
+        let ack = |v: &Value| control_ack(&pack(v)).map(|a| pack(&a));
+        assert_eq!(ack(&start), Some(pack(&str_map(vec![("__ack__", Value::from("episode_start"))]))));
+        let end = str_map(vec![("__ctrl__", Value::from("episode_end")), ("__success__", Value::Boolean(true))]);
+        assert_eq!(ack(&end), Some(pack(&str_map(vec![("__ack__", Value::from("episode_end"))]))));
+        assert_eq!(
+            ack(&str_map(vec![("__ctrl__", Value::from("reset"))])),
+            Some(pack(&str_map(vec![("__ack__", Value::from("ignored"))])))
+        );
+        assert_eq!(ack(&str_map(vec![("observation/state", f32_array(&[8], &[0.0; 8])), ("prompt", Value::from("x"))])), None);
+        assert_eq!(control_ack(b"\xc1"), None);
     }
 
     #[test]

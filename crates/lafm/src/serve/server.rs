@@ -155,6 +155,10 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
             Some(Err(WsError::Capacity(e))) => return fail(ws, &format!("request rejected: {e} (serve --max-message-mb)"), true).await,
             Some(Err(e)) => return Err(e).context("reading a request"),
         };
+        if let Some(ack) = protocol::control_ack(&bytes) {
+            ws.send(Message::Binary(protocol::pack(&ack).into())).await?;
+            continue;
+        }
         let t0 = Instant::now();
         let permit = sh.permits.acquire().await?;
         // On this worker thread (its other tasks move to another): no thread hand-off per request.
