@@ -132,7 +132,7 @@ def collect(plan, out):
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import metaworld_run as driver  # noqa: E402
 
-    raw = {"plan": plan, "evals": {}, "offline": {}, "priors": {}, "lam": {}, "arms": [], "jobs": []}
+    raw = {"plan": plan, "evals": {}, "offline": {}, "priors": {}, "lam": {}, "arms": [], "jobs": [], "videos": {}}
     for f in sorted(glob.glob(f"{out}/evals/*.json")):
         key, seed = split_name(os.path.basename(f)[:-5])
         raw["evals"].setdefault(key, {})[seed] = load(f)
@@ -154,6 +154,11 @@ def collect(plan, out):
         if os.path.exists(f"{out}/{d}/meta/info.json"):
             info = load(f"{out}/{d}/meta/info.json")
             raw[d] = {"episodes": info["total_episodes"], "frames": info["total_frames"], "fps": info["fps"]}
+    for f in sorted(glob.glob(f"{out}/videos/*.json")):  # rollout videos (`video` jobs): where they are and what happened
+        name = os.path.basename(f)[:-5]
+        ev = load(f)
+        raw["videos"][name] = [{"task": t, "episode": i, "success": e["success"], "length": e["length"], "file": f"{out}/videos/{name}/{e['video']}"}
+                               for t, r in ev["tasks"].items() for i, e in enumerate(r["episodes"]) if e.get("video")]
     if os.path.exists(f"{out}/jobs.jsonl"):
         raw["jobs"] = [json.loads(l) for l in open(f"{out}/jobs.jsonl") if l.strip()]
     run = lambda *c: subprocess.run(c, capture_output=True, text=True).stdout.strip()
@@ -200,6 +205,11 @@ def offline_row(raw, key, seeds):
 
 
 OFFLINE_HEAD = "action L1 | transport cost | CE accuracy | L1, code hit | L1, code missed | trace Σ_k | ‖μ_k‖"
+
+
+def videos_folder(raw):
+    """Where `render --results` puts the videos, relative to the page."""
+    return f"metaworld_{raw['plan']}_videos"
 
 
 def render(raw):
@@ -297,6 +307,13 @@ def render(raw):
             lines.append(f"| {k} | {v['used']} / {v['num_codes']} | {v['pair_offset']} | {v['perplexity']:.2f} | "
                          f"{'missing' if v['nmi_task'] is None else format(v['nmi_task'], '.3f')} |")
     lines += ["", "## Reading", "", ("; ".join(reading) + ".") if reading else "No comparison is complete yet."]
+    if raw.get("videos"):
+        lines += ["", "## Rollout videos", "", f"Seed-0 policies on the first evaluation start states (benchmark seed {main_seed}); "
+                  "the policy's cameras side by side, 128 px, real time (80 fps).", "", "| policy | task | episode | outcome | steps |", "|---|---|---|---|---|"]
+        for name, vids in raw["videos"].items():
+            for v in vids:
+                link = f"{videos_folder(raw)}/{name}/{os.path.basename(v['file'])}"
+                lines.append(f"| {name} | {v['task']} | {v['episode']} | [{'success' if v['success'] else 'failure'}]({link}) | {v['length']} |")
     jobs = raw.get("jobs", [])
     if jobs:
         busy = sum(j["end"] - j["start"] for j in jobs)
@@ -337,6 +354,10 @@ def main():
         os.makedirs(a.results, exist_ok=True)
         for p in (path, a.json):
             shutil.copy(p, a.results)
+        for name, vids in raw.get("videos", {}).items():  # the linked videos beside the page
+            os.makedirs(os.path.join(a.results, videos_folder(raw), name), exist_ok=True)
+            for v in vids:
+                shutil.copy(v["file"], os.path.join(a.results, videos_folder(raw), name))
     print(md)
 
 

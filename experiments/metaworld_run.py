@@ -33,12 +33,14 @@ SIM = os.path.join(ROOT, "sim", ".venv", "bin")
 # The defaults of both experiments (issue 19's protocol; the MT10 settings of the earlier page).
 SIZE, CAMERA, LAM_STEPS, LAM_SECONDS, MAX_STEPS = 32, "corner2", 3000, 0.25, 200
 EVAL_SEED, CONFIRM_EVAL_SEED = 1000, 2000
+# Rollout videos linked from the results page: seed 0 of each main-table method, the first episodes of a few tasks.
+VIDEO_TASKS, VIDEO_EPISODES = "reach-v3,pick-place-v3,peg-insert-side-v3", 2
 
 
 @dataclass
 class Job:
     name: str
-    kind: str  # demos | lam | label | train | eval | offline | priors
+    kind: str  # demos | lam | label | train | eval | video | offline | priors
     args: dict
     deps: list = field(default_factory=list)
 
@@ -50,7 +52,7 @@ def lafm_bin():
 def done_path(job, out):
     a = job.args
     return {"demos": lambda: f"{a['out']}/meta/info.json", "lam": lambda: f"{a['out']}/DONE", "label": lambda: f"{a['out']}/meta/info.json",
-            "train": lambda: f"{a['out']}/DONE", "eval": lambda: a["result"], "offline": lambda: a["result"],
+            "train": lambda: f"{a['out']}/DONE", "eval": lambda: a["result"], "video": lambda: a["result"], "offline": lambda: a["result"],
             "priors": lambda: f"{a['out']}/priors.json"}[job.kind]()
 
 
@@ -80,7 +82,7 @@ def command(job):
     if job.kind == "label":
         return [lafm, "lam", "label", "--checkpoint", a["lam"], "--dataset", a["dataset"], "--camera", f"observation.images.{CAMERA}",
                 "--out", a["out"], "--quiet"]
-    if job.kind == "eval":
+    if job.kind in ("eval", "video"):
         return [sys.executable, os.path.abspath(__file__), "serve-eval", json.dumps(a)]
     if job.kind == "offline":
         return ["sh", "-c", f"{shlex.quote(lafm)} eval-offline --checkpoint {shlex.quote(a['run'])} --json > {shlex.quote(a['result'])}.tmp"
@@ -178,6 +180,14 @@ def policy_jobs(out, method, arm, seed, eval_seed, episodes, tasks="mt10"):
     return jobs
 
 
+def video_jobs(out, method, seed, eval_seed):
+    """A short served evaluation of one trained policy that records its episodes as mp4 (`metaworld eval --video`)."""
+    name = run_name(method, "", seed)
+    ev = {"run": f"{out}/runs/{name}", "result": f"{out}/videos/{name}.json", "video": f"{out}/videos/{name}", "seed": seed,
+          "benchmark_seed": eval_seed, "episodes": VIDEO_EPISODES, "tasks": VIDEO_TASKS, "demos": f"{out}/demos", "code_infer": None}
+    return [Job(f"video {name}", "video", ev, [f"train {name}"])]
+
+
 def mt10_plan(out, confirm, smoke=False):
     seeds, episodes, demos = (range(2), 2, 2) if smoke else (range(5), 50, 20)
     lam_steps = 30 if smoke else LAM_STEPS
@@ -190,6 +200,8 @@ def mt10_plan(out, confirm, smoke=False):
     for labels in LAMS:
         if labels != "labelled":
             jobs += label_jobs(out, labels, lam_steps)
+    for method in ("lafm", "fm", "fm_lac"):  # rollout videos of the main table's seed-0 policies
+        jobs += video_jobs(out, method, 0, EVAL_SEED)
     smoke_arms = ("paper", "teacher", "sample", "muinit", "sigma1", "drop", "c16", "steps3x")
     for arm in [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS:  # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference)
         for method in arm.methods:
@@ -265,7 +277,7 @@ def run_plan(jobs, out, parallel, dry_run):
         for j in jobs:
             print(f"{'done ' if j.name in done else 'todo '} {j.name}: {shlex.join(command(j))}")
         return 0
-    for d in ("logs", "runs", "evals", "offline", "priors"):
+    for d in ("logs", "runs", "evals", "videos", "offline", "priors"):
         os.makedirs(f"{out}/{d}", exist_ok=True)
     failed, running = set(), {}
     stop = {"now": False}
@@ -345,6 +357,8 @@ def serve_eval(spec):
         ev = [f"{SIM}/metaworld", "eval", "--server", f"ws://127.0.0.1:{port}", "--tasks", a["tasks"], "--episodes", str(a["episodes"]),
               "--benchmark-seed", str(a["benchmark_seed"]), "--disjoint-from", a["demos"], "--size", str(SIZE), "--max-steps", str(MAX_STEPS),
               "--out", a["result"]]
+        if a.get("video"):
+            ev += ["--video", a["video"], "--video-episodes", str(a["episodes"])]
         sys.exit(subprocess.run(ev).returncode)
     finally:
         server.terminate()

@@ -124,6 +124,7 @@ class Sim:
             sys.exit(f"error: camera(s) {', '.join(missing)} not in {name} (has: {', '.join(sorted(names))})")
         self.env.model.vis.quality.offsamples = 0
         self.renderer = mujoco.Renderer(self.env.model, size, size)
+        self.video_renderer = None
 
     def rand_vec(self, variation):
         """The frozen object/goal positions of one of the benchmark's variations of this task."""
@@ -134,16 +135,27 @@ class Sim:
         obs, _ = self.env.reset(seed=seed)
         return obs
 
-    def images(self):
+    def images(self, renderer=None):
+        renderer = renderer or self.renderer
         out = {}
         for c in self.cameras:
-            self.renderer.update_scene(self.env.data, camera=c)
+            renderer.update_scene(self.env.data, camera=c)
             for flag in (self.mujoco.mjtRndFlag.mjRND_SHADOW, self.mujoco.mjtRndFlag.mjRND_REFLECTION):
-                self.renderer.scene.flags[flag] = False
-            out[c] = np.ascontiguousarray(self.renderer.render()[::-1, ::-1])
+                renderer.scene.flags[flag] = False
+            out[c] = np.ascontiguousarray(renderer.render()[::-1, ::-1])
         return out
 
+    def video_frame(self):
+        """The cameras at the rollout videos' size (their own renderer, made on first use)."""
+        from .video import SIZE
+
+        if self.video_renderer is None:
+            self.video_renderer = self.renderer if self.size == SIZE else self.mujoco.Renderer(self.env.model, SIZE, SIZE)
+        return list(self.images(self.video_renderer).values())
+
     def close(self):
+        if self.video_renderer not in (None, self.renderer):
+            self.video_renderer.close()
         self.renderer.close()
         self.env.close()
 
@@ -238,8 +250,23 @@ def demo_rand_vecs(dataset):
     return meta, out
 
 
+def claim_videos(folder, tasks, resuming):
+    """Before an evaluation records videos of `tasks` into `folder`: videos already there are an unfinished
+    earlier attempt of the same evaluation (resuming: removed, they are recorded again) or another run's (an error)."""
+    from .video import stale
+
+    for name in tasks:
+        old = stale(folder, f"{name}_ep")
+        if old and not resuming:
+            sys.exit(f"error: --video {folder} already holds videos of {name} ({os.path.basename(old[0])}, ...): choose an empty folder")
+        for f in old:
+            os.remove(f)
+
+
 def eval_policy(args):
     from openpi_client import websocket_client_policy
+
+    from .video import EpisodeVideo
 
     tasks = parse_tasks(args.tasks)
     if os.path.exists(args.out):
@@ -273,6 +300,8 @@ def eval_policy(args):
             sys.exit(f"error: {partial} was written with other settings ({saved['settings']}); remove it or use them")
         results = saved["tasks"]
         print(f"resuming {args.out}: {len(results)} of {len(tasks)} tasks done", flush=True)
+    if args.video:
+        claim_videos(args.video, [t for t in tasks if t not in results], resuming=os.path.exists(partial))
     bench = make_benchmark(bench_name, args.benchmark_seed)
     t0 = time.time()
     for name in tasks:
@@ -294,21 +323,33 @@ def eval_policy(args):
         for ep in range(args.episodes):
             reset_seed = args.benchmark_seed * 100003 + 7919 + ep
             obs = sim.reset(ep, reset_seed)
+            video = EpisodeVideo(args.video, f"{name}_ep{ep:02d}", FPS, len(cameras)) if args.video and ep < args.video_episodes else None
             success, step, limit = False, 0, args.max_steps or sim.env.max_path_length
-            while step < limit and not success:
-                request = {k: img for k, img in zip(keys, (sim.images()[c] for c in cameras))}
-                request |= {meta["state_key"]: obs.astype(np.float32), meta["prompt_key"]: INSTRUCTIONS[name]}
-                chunk = np.asarray(client.infer(request)["actions"])
-                for action in chunk[:execute]:
-                    obs, _, _, truncated, info = sim.env.step(np.clip(action, -1.0, 1.0))
-                    step += 1
-                    if info["success"]:
-                        success = True
-                        break
-                    if truncated or step >= limit:
-                        break
+            try:
+                if video:
+                    video.add(sim.video_frame())
+                while step < limit and not success:
+                    request = {k: img for k, img in zip(keys, (sim.images()[c] for c in cameras))}
+                    request |= {meta["state_key"]: obs.astype(np.float32), meta["prompt_key"]: INSTRUCTIONS[name]}
+                    chunk = np.asarray(client.infer(request)["actions"])
+                    for action in chunk[:execute]:
+                        obs, _, _, truncated, info = sim.env.step(np.clip(action, -1.0, 1.0))
+                        step += 1
+                        if video:
+                            video.add(sim.video_frame())
+                        if info["success"]:
+                            success = True
+                            break
+                        if truncated or step >= limit:
+                            break
+            except BaseException:
+                if video:
+                    video.abort()
+                raise
             episodes.append({"success": success, "length": step, "variation": ep, "reset_seed": reset_seed,
                              "rand_vec": sim.rand_vec(ep).tolist()})
+            if video:
+                episodes[-1]["video"] = os.path.basename(video.close(success))
             print(f"{name} episode {ep}: {'success' if success else 'failure'} after {step} steps", flush=True)
         sim.close()
         results[name] = {"success_rate": float(np.mean([e["success"] for e in episodes])),
@@ -357,6 +398,8 @@ def main(argv=None):
     e.add_argument("--size", type=int, default=128, help="rendered image side (the server resizes to its model)")
     e.add_argument("--execute", type=int, help="actions executed per chunk (default: the whole horizon)")
     e.add_argument("--max-steps", type=int, help="step cap per episode (default: MetaWorld's 500)")
+    e.add_argument("--video", metavar="DIR", help="write one mp4 per episode (the cameras side by side, 128 px each)")
+    e.add_argument("--video-episodes", type=int, default=1, help="with --video: the first N episodes of each task")
     e.add_argument("--out", required=True, help="results JSON; progress is kept in OUT.partial and a rerun resumes from it")
     args = p.parse_args(argv)
     if args.episodes < 1:

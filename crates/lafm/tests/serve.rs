@@ -243,6 +243,7 @@ fn metaworld_eval_episode_end_to_end() {
     metaworld_checkpoint(&ckpt);
     let served = serve(&ckpt, &[]);
     let out = dir.path().join("results.json");
+    let videos = dir.path().join("videos");
     let st = Command::new(&bin)
         .args([
             "eval",
@@ -252,14 +253,16 @@ fn metaworld_eval_episode_end_to_end() {
             "reach-v3",
             "--episodes",
             "1",
-            "--seed",
-            "0",
+            "--benchmark-seed",
+            "1000",
             "--execute",
             "5",
             "--max-steps",
             "40",
-            "--out",
+            "--video",
         ])
+        .arg(&videos)
+        .arg("--out")
         .arg(&out)
         .status()
         .unwrap();
@@ -269,6 +272,11 @@ fn metaworld_eval_episode_end_to_end() {
     assert!(ep["length"].as_u64().unwrap() >= 1 && ep["length"].as_u64().unwrap() <= 40, "{ep}");
     assert_eq!(r["execute"], 5);
     assert!(r["mean_success_rate"].as_f64().unwrap() >= 0.0);
+    // The rollout video: both cameras side by side, the outcome in its name.
+    let outcome = if ep["success"].as_bool().unwrap() { "success" } else { "failure" };
+    let video = videos.join(format!("reach-v3_ep00_{outcome}.mp4"));
+    assert_eq!(ep["video"], video.file_name().unwrap().to_str().unwrap(), "{ep}");
+    assert!(std::fs::metadata(&video).map(|m| m.len()).unwrap_or(0) > 1000, "{} missing or empty", video.display());
 }
 
 /// Writes an untrained checkpoint over MetaWorld's features (what `lafm train` writes).
