@@ -60,10 +60,10 @@ pub async fn serve(listener: TcpListener, model: Arc<Model>, opts: ServerOptions
         };
         let sh = shared.clone();
         tokio::spawn(async move {
-            if let Err(e) = connection(stream, peer, &sh).await {
-                if sh.opts.verbose {
-                    eprintln!("serve: {peer}: {e:#}");
-                }
+            if let Err(e) = connection(stream, peer, &sh).await
+                && sh.opts.verbose
+            {
+                eprintln!("serve: {peer}: {e:#}");
             }
         });
     }
