@@ -1,7 +1,7 @@
 //! `lafm serve`: the real openpi-client (PyPI, installed by .ci/setup-sim.sh; `.ci/run` sets
-//! LAFM_SIM_PYTHON) against the binary; the Rust client against the in-process server; the
+//! LAFM_SIM_PYTHON) against the binary, with current openpi's episode control messages; the Rust client against the in-process server; the
 //! observation mapping (rotation, resize, normalisation) against the model called directly; and
-//! (ignored, slow) one MetaWorld evaluation episode through sim/.
+//! (ignored, slow) one MetaWorld evaluation episode through sim/, with its rollout video.
 
 mod common;
 
@@ -94,6 +94,7 @@ fn openpi_client_drives_the_server() {
         assert_eq!(code, Some(1011), "{case}: close code");
     }
     assert_eq!(found["concurrent_clients"], 16);
+    assert_eq!(found["control_messages"], true, "openpi's episode_start / episode_end acknowledged");
     assert!(found["no_api_key"].as_str().unwrap().contains("401"), "{}", found["no_api_key"]);
 }
 
@@ -237,6 +238,7 @@ fn metaworld_eval_episode_end_to_end() {
     metaworld_checkpoint(&ckpt);
     let served = serve(&ckpt, &[]);
     let out = dir.path().join("results.json");
+    let videos = dir.path().join("videos");
     let st = Command::new(&bin)
         .args([
             "eval",
@@ -252,8 +254,10 @@ fn metaworld_eval_episode_end_to_end() {
             "5",
             "--max-steps",
             "40",
-            "--out",
+            "--video",
         ])
+        .arg(&videos)
+        .arg("--out")
         .arg(&out)
         .status()
         .unwrap();
@@ -271,6 +275,10 @@ fn metaworld_eval_episode_end_to_end() {
     }
     assert_ne!(eps[0]["rand_vec"], eps[1]["rand_vec"], "two episodes, two start states");
     assert_eq!((r["execute"].as_u64(), r["benchmark_seed"].as_u64(), task["success_rate"].as_f64()), (Some(5), Some(1000), Some(0.0)));
+    // The rollout video of the first episode: both cameras side by side, the outcome in its name.
+    let video = videos.join("reach-v3_ep00_failure.mp4");
+    assert_eq!(eps[0]["video"], video.file_name().unwrap().to_str().unwrap(), "{}", eps[0]);
+    assert!(std::fs::metadata(&video).map(|m| m.len()).unwrap_or(0) > 1000, "{} missing or empty", video.display());
 }
 
 /// Writes an untrained checkpoint over MetaWorld's features (what `lafm train` writes).
