@@ -135,6 +135,10 @@ class Sim:
         obs, _ = self.env.reset(seed=seed)
         return obs
 
+    def current_rand_vec(self):
+        """The object/goal positions the environment was actually reset to (what the records report)."""
+        return np.asarray(self.env._last_rand_vec, dtype=np.float64).tolist()
+
     def images(self, renderer=None):
         renderer = renderer or self.renderer
         out = {}
@@ -200,6 +204,7 @@ def generate(args):
                 break
             variation, reset_seed = attempt % len(sim.tasks), args.seed * 100003 + attempt
             obs = sim.reset(variation, reset_seed)
+            start = sim.current_rand_vec()
             states, actions, frames, success = [], [], {c: [] for c in cameras}, False
             for _ in range(sim.env.max_path_length):
                 imgs = sim.images()
@@ -219,7 +224,7 @@ def generate(args):
                 writer.add_episode(INSTRUCTIONS[name], {"observation.state": np.stack(states), "action": np.stack(actions)}
                                    | {keys[c]: np.stack(f) for c, f in frames.items()})
                 variations.append({"episode_index": kept, "task": name, "variation": variation, "reset_seed": reset_seed,
-                                   "rand_vec": sim.rand_vec(variation).tolist()})
+                                   "rand_vec": start})
                 kept, ok = kept + 1, ok + 1
             else:
                 dropped += 1
@@ -323,6 +328,7 @@ def eval_policy(args):
         for ep in range(args.episodes):
             reset_seed = args.benchmark_seed * 100003 + 7919 + ep
             obs = sim.reset(ep, reset_seed)
+            start = sim.current_rand_vec()
             video = EpisodeVideo(args.video, f"{name}_ep{ep:02d}", FPS, len(cameras)) if args.video and ep < args.video_episodes else None
             success, step, limit = False, 0, args.max_steps or sim.env.max_path_length
             try:
@@ -347,7 +353,7 @@ def eval_policy(args):
                     video.abort()
                 raise
             episodes.append({"success": success, "length": step, "variation": ep, "reset_seed": reset_seed,
-                             "rand_vec": sim.rand_vec(ep).tolist()})
+                             "rand_vec": start})
             if video:
                 episodes[-1]["video"] = os.path.basename(video.close(success))
             print(f"{name} episode {ep}: {'success' if success else 'failure'} after {step} steps", flush=True)
