@@ -170,7 +170,10 @@ def policy_jobs(out, method, arm, seed, eval_seed, episodes, tasks="mt10"):
                 "--seed", str(seed), "--set", f"model.backbone.image_size={SIZE}", "--set", f"data.cameras=[\"observation.images.{CAMERA}\"]"]
         for s in arm.sets:
             argv += ["--set", s]
-        jobs.append(Job(f"train {name}", "train", {"out": run, "argv": argv, "steps": arm.steps, "codes_from": codes_from}, [arm.labels]))
+        train = {"out": run, "argv": argv, "steps": arm.steps}
+        if method != "act":  # ACT has no priors or codes
+            train["codes_from"] = codes_from
+        jobs.append(Job(f"train {name}", "train", train, [arm.labels]))
     ev = {"run": run, "result": f"{out}/evals/{name}.json", "seed": seed, "benchmark_seed": eval_seed, "episodes": episodes,
           "tasks": tasks, "demos": f"{out}/demos", "code_infer": arm.code_infer}
     jobs.append(Job(f"eval {name}", "eval", ev, [f"train {base}"]))
@@ -195,9 +198,13 @@ def mt10_plan(out, confirm, smoke=False):
     lam_steps = 30 if smoke else LAM_STEPS
     jobs = [Job("demos", "demos", {"tasks": "mt10", "episodes": demos, "out": f"{out}/demos"})]
     jobs += label_jobs(out, "labelled", lam_steps)
-    for seed in seeds:  # 1. main table
+    act_seeds = range(min(3, len(seeds)))
+    for seed in seeds:  # 1. main table; ACT (3 seeds) after the first three seeds of the others
         for method in ("lafm", "fm", "fm_lac"):
             jobs += policy_jobs(out, method, None, seed, EVAL_SEED, episodes)
+        if seed == act_seeds[-1]:
+            for s in act_seeds:
+                jobs += policy_jobs(out, "act", None, s, EVAL_SEED, episodes)
     jobs.append(Job("demos_ood", "demos", {"tasks": "mt50-rest", "episodes": 1 if smoke else 10, "benchmark": "mt50", "out": f"{out}/demos_ood"}))
     for labels in LAMS:
         if labels != "labelled":
@@ -228,8 +235,8 @@ def mt10_plan(out, confirm, smoke=False):
 
 
 def mt50_plan(out, chosen, episodes=20, mt10_out="runs/mt10"):
-    """Issue 20: every MT50 task, FM and LAFM in the configuration chosen on MT10 (5 seeds each), LAFM
-    paper-faithful and FM+LAC (3 seeds), trained for as many passes over the demos as the MT10 runs."""
+    """Issue 20: every MT50 task, FM and LAFM in the configuration chosen on MT10 (5 seeds each), ACT,
+    LAFM paper-faithful and FM+LAC (3 seeds), trained for as many passes over the demos as the MT10 runs."""
     arm = next((a for a in ARMS if a.name == chosen), None) if chosen else Arm("", ("lafm",))
     if arm is None:
         sys.exit(f"error: --chosen {chosen}: no such arm (arms: {', '.join(a.name for a in ARMS)})")
@@ -246,6 +253,9 @@ def mt50_plan(out, chosen, episodes=20, mt10_out="runs/mt10"):
     for seed in range(5):
         for method in ("fm", "lafm"):
             jobs += policy_jobs(out, method, scaled(arm) if method in arm.methods else None, seed, EVAL_SEED, episodes, "mt50")
+        if seed == 2:  # ACT (3 seeds, the main configuration's steps) after the first three seeds of FM and LAFM
+            for s in range(3):
+                jobs += policy_jobs(out, "act", None, s, EVAL_SEED, episodes, "mt50")
     paper = next(a for a in ARMS if a.name == "paper")
     for seed in range(3):
         jobs += policy_jobs(out, "lafm", scaled(paper), seed, EVAL_SEED, episodes, "mt50")

@@ -81,6 +81,17 @@ class Report(unittest.TestCase):
         self.assertIn("| small | 1 |", md)
         self.assertIn("description only", md.split("| small |")[1].split("\n")[0])
 
+    def test_act_gets_a_column_when_its_evals_exist(self):
+        s = [[[1, 0] * 10, [0, 1] * 10]] * 3
+        r = raw(s, s)
+        self.assertNotIn("act", report.render(r).split("## Success rate per task")[1].split("\n")[2])
+        r["evals"]["act"] = {str(i): evaluation([[1] * 20, [1, 0] * 10]) for i in range(3)}
+        r["offline"]["act"] = {"0": {"method": "act", "samples": 10, "action_l1": 0.2}}  # what eval-offline writes for ACT
+        md = report.render(r)
+        self.assertIn("| task | lafm | fm | act |", md)
+        self.assertIn("- ACT − FM: ", md)
+        self.assertIn("| act | 0.2000 | missing | missing |", md)
+
     def test_unpaired_start_states_are_refused(self):
         s = [[[1, 0] * 10, [0, 1] * 10]]
         r = raw(s, s)

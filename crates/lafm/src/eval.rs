@@ -1,13 +1,16 @@
 //! Offline evaluation on held-out data: action L1, transport cost E||A - eps||^2 (Prop. 1) of the
-//! source actually sampled, the same under N(0, I) for reference, and CE accuracy.
+//! source actually sampled, the same under N(0, I) for reference, and CE accuracy; for ACT (which
+//! has neither a source nor a code) action L1 only.
 
-use candle_core::{DType, Tensor};
+use anyhow::Context;
+use candle_core::{DType, Device, Tensor};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::data::{Batch, Dataset};
-use crate::policy::Loaded;
+use crate::data::{Batch, DataConfig, Dataset, DatasetSpec, Normalization};
+use crate::policy::act::LoadedAct;
+use crate::policy::{Checkpoint, Loaded, Method};
 
 #[derive(Debug, Serialize)]
 pub struct OfflineReport {
@@ -26,8 +29,62 @@ pub struct OfflineReport {
     pub action_l1_code_miss: Option<f64>,
 }
 
-/// [`offline`] on the validation split of `dataset` (default: the one the checkpoint was trained
-/// on), with the checkpoint's code choice at inference unless `code_infer` says otherwise.
+/// ACT's offline report: the chunk at z = 0 against the held-out actions.
+#[derive(Debug, Serialize)]
+pub struct ActReport {
+    pub method: Method,
+    pub samples: usize,
+    /// Mean |A_hat - A| over valid (unpadded) entries, in the checkpoint's normalised units.
+    pub action_l1: f64,
+}
+
+/// What `eval-offline` reports for a checkpoint.
+#[derive(Debug, Serialize)]
+#[serde(untagged)]
+pub enum Report {
+    Flow(OfflineReport),
+    Act(ActReport),
+}
+
+impl std::fmt::Display for Report {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        match self {
+            Report::Flow(r) => r.fmt(f),
+            Report::Act(r) => write!(f, "method            {:?}\nsamples           {}\naction_l1         {:.4}", r.method, r.samples, r.action_l1),
+        }
+    }
+}
+
+/// [`offline`] (flow policies) or [`offline_act`] (ACT, of lafm or LeRobot) on the validation
+/// split of `dataset` (default: the one the checkpoint was trained on; a LeRobot checkpoint names
+/// none), with the checkpoint's code choice at inference unless `code_infer` says otherwise.
+pub fn offline_any(
+    ckpt: &std::path::Path,
+    dataset: Option<&str>,
+    steps: usize,
+    batch_size: usize,
+    seed: u64,
+    code_infer: Option<crate::policy::CodeInfer>,
+) -> anyhow::Result<Report> {
+    anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
+    let a = match Checkpoint::load(ckpt, &Device::Cpu)? {
+        Checkpoint::Flow(l) => return Ok(Report::Flow(offline_loaded(l, dataset, steps, batch_size, seed, code_infer)?)),
+        Checkpoint::Act(a) => a,
+    };
+    anyhow::ensure!(code_infer.is_none(), "--code-infer: ACT has no latent-action code (flow policies only)");
+    let (name, data) = match &a.run {
+        Some(run) => (dataset.unwrap_or(&run.dataset).to_string(), run.data.clone()),
+        None => {
+            let name = dataset.with_context(|| format!("{}: a LeRobot checkpoint names no dataset; pass --dataset", a.dir.display()))?;
+            let norm = a.spec.norm.as_ref().map_or(DataConfig::default().norm, |n| n.mode);
+            (name.to_string(), DataConfig { cameras: a.spec.cameras.clone(), norm, ..DataConfig::default() })
+        }
+    };
+    let data = crate::data::open(&name, crate::data::Split::Val, a.spec.image_size, a.spec.horizon, &data)?;
+    Ok(Report::Act(offline_act(&a, data.as_ref(), batch_size)?))
+}
+
+/// [`offline`] for the flow policy in `ckpt`, as [`offline_any`].
 pub fn offline_checkpoint(
     ckpt: &std::path::Path,
     dataset: Option<&str>,
@@ -37,7 +94,17 @@ pub fn offline_checkpoint(
     code_infer: Option<crate::policy::CodeInfer>,
 ) -> anyhow::Result<OfflineReport> {
     anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
-    let mut loaded = crate::policy::Policy::load(ckpt, &candle_core::Device::Cpu)?;
+    offline_loaded(crate::policy::Policy::load(ckpt, &Device::Cpu)?, dataset, steps, batch_size, seed, code_infer)
+}
+
+fn offline_loaded(
+    mut loaded: Loaded,
+    dataset: Option<&str>,
+    steps: usize,
+    batch_size: usize,
+    seed: u64,
+    code_infer: Option<crate::policy::CodeInfer>,
+) -> anyhow::Result<OfflineReport> {
     if let Some(c) = code_infer {
         loaded.policy.cfg.code_infer = c;
     }
@@ -50,6 +117,51 @@ pub fn offline_checkpoint(
         &cfg.data,
     )?;
     offline(&loaded, data.as_ref(), steps, batch_size, seed)
+}
+
+/// `x` (rows of `dim` values) from the units of `from` to those of `to` (None: raw units).
+fn renormalise(x: &Tensor, from: Option<&Normalization>, to: Option<&Normalization>, action: bool) -> anyhow::Result<Tensor> {
+    if from == to {
+        return Ok(x.clone());
+    }
+    let stats = |n: &Normalization| if action { &n.action } else { &n.state };
+    let mut v = x.flatten_all()?.to_vec1::<f32>()?;
+    if let Some(n) = from {
+        stats(n).unnormalize(n.mode, &mut v);
+    }
+    if let Some(n) = to {
+        stats(n).normalize(n.mode, &mut v);
+    }
+    Ok(Tensor::from_vec(v, x.dims(), x.device())?)
+}
+
+/// ACT's chunk (z = 0) on every item of `data`, in batches of `batch_size`. The dataset must have
+/// the checkpoint's cameras, image size, dims and horizon (tasks and labels do not matter); its
+/// state and actions are brought into the checkpoint's normalisation.
+pub fn offline_act(m: &LoadedAct, data: &dyn Dataset, batch_size: usize) -> anyhow::Result<ActReport> {
+    let (want, got) = (&m.spec, data.spec());
+    let features = |s: &DatasetSpec| (s.cameras.clone(), s.image_size, s.state_dim, s.action_dim, s.horizon);
+    anyhow::ensure!(
+        features(want) == features(got),
+        "the dataset's features (cameras, image size, state dim, action dim, horizon) {:?} differ from the checkpoint's {:?}",
+        features(got),
+        features(want)
+    );
+    let device = Device::Cpu;
+    let text = Tensor::zeros((got.tasks.len().max(1), 1), DType::F32, &device)?;
+    let (mut l1, mut valid_n, mut n) = (0f64, 0f64, 0usize);
+    for start in (0..data.len()).step_by(batch_size) {
+        let samples = (start..(start + batch_size).min(data.len())).map(|i| data.get(i)).collect::<anyhow::Result<Vec<_>>>()?;
+        let mut batch = Batch::collate(&samples, got, &text, &device)?;
+        batch.obs.state = renormalise(&batch.obs.state, got.norm.as_ref(), want.norm.as_ref(), false)?;
+        let actions = renormalise(&batch.actions, got.norm.as_ref(), want.norm.as_ref(), true)?;
+        let pred = m.act.sample(&batch.obs)?;
+        let valid = batch.action_is_pad.affine(-1.0, 1.0)?.unsqueeze(2)?;
+        l1 += (pred - actions)?.abs()?.broadcast_mul(&valid)?.sum_all()?.to_dtype(DType::F64)?.to_scalar::<f64>()?;
+        valid_n += valid.sum_all()?.to_dtype(DType::F64)?.to_scalar::<f64>()? * got.action_dim as f64;
+        n += samples.len();
+    }
+    Ok(ActReport { method: Method::Act, samples: n, action_l1: l1 / valid_n })
 }
 
 impl std::fmt::Display for OfflineReport {

@@ -10,6 +10,7 @@ use serde::Serialize;
 
 use lafm::data::lerobot::{self, LeRobotDataset};
 use lafm::lam::{self, LamConfig, Source};
+use lafm::policy::act::{self, ActRunConfig};
 use lafm::policy::{self, CodeInfer, Config, Method};
 use lafm::train::{Outcome, RunOptions, TrainConfig, checkpoint};
 
@@ -33,16 +34,17 @@ enum Command {
         #[arg(long, default_value_t = 1500)]
         lam_steps: usize,
     },
-    /// Train a policy.
+    /// Train a policy: LAFM, FM, FM+LAC (configs/policy/*.toml) or ACT (--method act, configs/act/*.toml).
     Train(TrainArgs),
-    /// Sample chunks on held-out data and report action L1, transport cost and CE accuracy.
+    /// Sample chunks on held-out data and report action L1, transport cost and CE accuracy (ACT: action L1).
     EvalOffline {
+        /// A lafm checkpoint or run folder, or a LeRobot ACT checkpoint folder.
         #[arg(long)]
         checkpoint: PathBuf,
-        /// Defaults to the dataset the checkpoint was trained on.
+        /// Defaults to the dataset the checkpoint was trained on (required for a LeRobot checkpoint).
         #[arg(long)]
         dataset: Option<String>,
-        /// Euler denoising steps.
+        /// Euler denoising steps (flow policies).
         #[arg(long, default_value_t = 10)]
         steps: usize,
         #[arg(long, default_value_t = 256)]
@@ -171,6 +173,7 @@ struct RunArgs {
 
 #[derive(Args)]
 struct ServeArgs {
+    /// A lafm checkpoint or run folder, or a LeRobot ACT checkpoint folder.
     #[arg(long)]
     checkpoint: PathBuf,
     #[arg(long, default_value_t = 8000)]
@@ -187,12 +190,17 @@ struct ServeArgs {
     /// Built-in request keys when there is no config file.
     #[arg(long, value_enum, default_value = "dataset")]
     mapping: lafm::serve::Mapping,
-    /// Euler denoising steps per chunk.
+    /// Euler denoising steps per chunk (flow policies).
     #[arg(long, default_value_t = 10)]
     steps: usize,
     /// Code choice at inference (default: the checkpoint's `model.code_infer`).
     #[arg(long, value_enum)]
     code_infer: Option<CodeInfer>,
+    /// ACT only: temporal ensembling with this coefficient (ACT uses 0.01; default: the checkpoint's
+    /// `temporal_ensemble_coeff`): each request returns one action, the weighted average of every
+    /// chunk predicted for this step in the episode (reset by openpi's episode control messages).
+    #[arg(long)]
+    temporal_ensemble: Option<f64>,
     /// Requests sampled at once.
     #[arg(long, default_value_t = 1)]
     workers: usize,
@@ -456,12 +464,16 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
     match cli.command {
         Command::Train(args) => {
             install_interrupt_handler()?;
-            let (cfg, out, resume) = train_config(&args)?;
+            let (run, out, resume) = train_config(&args)?;
             let opts = RunOptions { out: out.clone(), resume, show_progress: !args.run.quiet, interrupt: &INTERRUPT };
-            Ok(outcome(policy::train::run(&cfg, &opts)?, &out, "train"))
+            let o = match run {
+                TrainRun::Flow(cfg) => policy::train::run(&cfg, &opts)?,
+                TrainRun::Act(cfg) => act::train::run(&cfg, &opts)?,
+            };
+            Ok(outcome(o, &out, "train"))
         }
         Command::EvalOffline { checkpoint, dataset, steps, batch_size, seed, code_infer, json } => {
-            emit(&lafm::eval::offline_checkpoint(&checkpoint, dataset.as_deref(), steps, batch_size, seed, code_infer)?, json)
+            emit(&lafm::eval::offline_any(&checkpoint, dataset.as_deref(), steps, batch_size, seed, code_infer)?, json)
         }
         Command::Bench(cmd) => bench(cmd),
         Command::Lam(cmd) => lam(cmd),
@@ -510,9 +522,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 fn serve(a: ServeArgs) -> anyhow::Result<ExitCode> {
-    let mut model = lafm::serve::Model::load(&a.checkpoint, a.config.as_deref(), a.mapping, a.steps)?;
+    let mut model = lafm::serve::Model::load(&a.checkpoint, a.config.as_deref(), a.mapping, a.steps, a.temporal_ensemble)?;
     if let Some(c) = a.code_infer {
-        model.policy.cfg.code_infer = c;
+        model.set_code_infer(c)?;
     }
     let opts = lafm::serve::ServerOptions {
         api_key: a.api_key,
@@ -695,23 +707,41 @@ impl RunArgs {
     }
 }
 
-/// The configuration, run folder and resume flag for `lafm train`.
-fn train_config(args: &TrainArgs) -> anyhow::Result<(Config, PathBuf, bool)> {
+/// What `lafm train` trains: a flow policy (LAFM, FM, FM+LAC) or ACT, each with its configuration.
+enum TrainRun {
+    Flow(Config),
+    Act(ActRunConfig),
+}
+
+/// The configuration, run folder and resume flag for `lafm train` (`--method act`, or a resumed
+/// ACT checkpoint, takes ACT's configuration).
+fn train_config(args: &TrainArgs) -> anyhow::Result<(TrainRun, PathBuf, bool)> {
     let (out, resume) = args.run.folder()?;
+    let other_dataset = |d: &str| args.dataset.as_ref().is_some_and(|x| x != d);
     if resume {
-        let mut cfg = policy::checkpoint::read_meta(&checkpoint::locate(&out)?)?.config;
-        let fixed = [
-            ("method", args.method.is_some_and(|m| m != cfg.method)),
-            ("dataset", args.dataset.as_ref().is_some_and(|d| *d != cfg.dataset)),
-        ];
+        let dir = checkpoint::locate(&out)?;
+        if checkpoint::read_kind(&dir)?.as_deref() == Some(act::train::KIND) {
+            let mut cfg = act::train::read_meta(&dir)?.config;
+            let fixed = [("method", args.method.is_some_and(|m| m != Method::Act)), ("dataset", other_dataset(&cfg.dataset))];
+            args.run.resume_into(&mut cfg.train, &fixed)?;
+            lafm::config::Preset::validate(&cfg)?;
+            return Ok((TrainRun::Act(cfg), out, true));
+        }
+        let mut cfg = policy::checkpoint::read_meta(&dir)?.config;
+        let fixed = [("method", args.method.is_some_and(|m| m != cfg.method)), ("dataset", other_dataset(&cfg.dataset))];
         args.run.resume_into(&mut cfg.train, &fixed)?;
         lafm::config::Preset::validate(&cfg)?;
-        return Ok((cfg, out, true));
+        return Ok((TrainRun::Flow(cfg), out, true));
     }
     let mut extra = Vec::new();
     extra.extend(args.method.map(|m| format!("method=\"{}\"", m.name())));
     extra.extend(args.dataset.as_ref().map(|d| format!("dataset={}", toml::Value::String(d.clone()))));
-    Ok((Config::resolve(&args.run.preset, args.run.config.as_deref(), &args.run.overrides(extra))?, out, false))
+    let (preset, file, overrides) = (&args.run.preset, args.run.config.as_deref(), args.run.overrides(extra));
+    let run = match args.method {
+        Some(Method::Act) => TrainRun::Act(ActRunConfig::resolve(preset, file, &overrides)?),
+        _ => TrainRun::Flow(Config::resolve(preset, file, &overrides)?),
+    };
+    Ok((run, out, false))
 }
 
 /// The configuration, sources, run folder and resume flag for `lafm lam train`.

@@ -24,23 +24,8 @@ fn fixture_dir() -> PathBuf {
     fixtures().join("act_lerobot")
 }
 
-/// LeRobot's checkpoint folder as it wrote it: the committed files plus `model.safetensors`,
-/// whose backbone tensors are the formula weights the generator loaded (see act_reference.py).
 fn lerobot_checkpoint(dst: &Path) {
-    let src = fixture_dir();
-    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(src.join("meta.json")).unwrap()).unwrap();
-    for name in meta["lerobot_files"].as_array().unwrap() {
-        let name = name.as_str().unwrap();
-        if name != "model.safetensors" {
-            std::fs::copy(src.join(name), dst.join(name)).unwrap();
-        }
-    }
-    let mut tensors = read_safetensors(&src.join("model_without_backbone.safetensors")).unwrap();
-    for (name, shape) in meta["backbone"].as_object().unwrap() {
-        let shape: Vec<usize> = shape.as_array().unwrap().iter().map(|v| v.as_u64().unwrap() as usize).collect();
-        tensors.insert(name.clone(), formula(name.strip_prefix(BACKBONE).unwrap(), &shape));
-    }
-    candle_core::safetensors::save(&tensors, dst.join("model.safetensors")).unwrap();
+    common::lerobot_act_checkpoint(dst, formula);
 }
 
 fn reference() -> HashMap<String, Tensor> {
@@ -310,11 +295,11 @@ fn presets_and_config_errors() {
     let (paper, train) = ActConfig::preset("paper").unwrap();
     assert_eq!((paper.dim_model, paper.dim_feedforward, paper.n_heads), (512, 3200, 8));
     assert_eq!((paper.n_vae_encoder_layers, paper.n_encoder_layers, paper.n_decoder_layers), (4, 4, 1));
-    assert_eq!(
-        (paper.dropout, paper.optimizer_lr, paper.optimizer_weight_decay, paper.latent_dim, paper.kl_weight),
-        (0.1, 8e-5, 1e-2, 32, 10.0)
-    );
+    assert_eq!((paper.dropout, paper.latent_dim, paper.kl_weight), (0.1, 32, 10.0));
     assert_eq!((train.batch_size, train.steps), (512, 200_000));
+    let run = act::ActRunConfig::resolve("paper", None, &[]).unwrap();
+    assert_eq!((run.train.lr, run.train.weight_decay, run.train.warmup_steps), (8e-5, 1e-2, 0));
+    assert_eq!(run.train.schedule, lafm::train::Schedule::Constant, "no scheduler");
     // Same size as LeRobot's ACTPolicy of this config (act_reference.py counts it: "ACT (0.05B)").
     let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(fixture_dir().join("meta.json")).unwrap()).unwrap();
     let mut spec = tiny_spec(1, 128);
@@ -447,4 +432,128 @@ fn bad_lerobot_checkpoints_are_one_clear_error() {
 
     let e = load_error(&dir.join("nope"));
     assert!(e.contains("nope/config.json: cannot read"), "{e}");
+}
+
+/// ACT small enough to train a few steps in seconds (dropout on, so resume must restore the RNG).
+fn small_run(extra: &[&str]) -> Vec<String> {
+    let mut o: Vec<String> = [
+        "model.dim_model=32",
+        "model.dim_feedforward=64",
+        "model.n_encoder_layers=1",
+        "model.n_vae_encoder_layers=1",
+        "model.latent_dim=8",
+        "model.dropout=0.1",
+        "train.batch_size=4",
+        "train.steps=6",
+        "train.warmup_steps=2",
+        "train.log_every=2",
+        "train.checkpoint_every=3",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    o.extend(extra.iter().map(|s| s.to_string()));
+    o
+}
+
+fn cli(args: &[String]) -> std::process::Output {
+    let out = common::lafm_bin().args(args).output().unwrap();
+    assert!(!String::from_utf8_lossy(&out.stderr).contains("panicked"), "{args:?} panicked");
+    out
+}
+
+/// `lafm train --method act` with `small_run` overrides for `steps` steps into `out`.
+fn cli_train(out: &Path, steps: usize) {
+    let mut args: Vec<String> = ["train", "--method", "act", "--preset", "tiny", "--quiet", "--steps"].map(String::from).to_vec();
+    args.extend([steps.to_string(), "--out".into(), out.display().to_string()]);
+    for s in small_run(&[]) {
+        args.extend(["--set".into(), s]);
+    }
+    let o = cli(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn act_trains_through_the_engine_and_resumes_bit_identically() {
+    use lafm::train::Outcome;
+    use std::sync::atomic::AtomicBool;
+    let tmp = tempfile::tempdir().unwrap();
+    let cfg = act::ActRunConfig::resolve("tiny", None, &small_run(&[])).unwrap();
+    let (never, now) = (AtomicBool::new(false), AtomicBool::new(true));
+    let full = tmp.path().join("full");
+    assert_eq!(act::train::run(&cfg, &common::run_opts(&full, false, &never)).unwrap(), Outcome::Finished { step: 6 });
+    // Interrupted after step 1 (a checkpoint), then resumed.
+    let split = tmp.path().join("split");
+    assert_eq!(act::train::run(&cfg, &common::run_opts(&split, false, &now)).unwrap(), Outcome::Interrupted { step: 1 });
+    assert_eq!(act::train::run(&cfg, &common::run_opts(&split, true, &never)).unwrap(), Outcome::Finished { step: 6 });
+    common::assert_same_weights(&full, &split);
+    let lines = |run: &Path| std::fs::read_to_string(run.join("metrics.jsonl")).unwrap();
+    let steps = |run: &Path| -> Vec<u64> {
+        lines(run).lines().map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["step"].as_u64().unwrap()).collect()
+    };
+    assert_eq!(steps(&split), [2, 4, 6], "metrics continue without gaps or repeats");
+    assert_eq!(steps(&full), [2, 4, 6]);
+    let last: serde_json::Value = serde_json::from_str(lines(&full).lines().last().unwrap()).unwrap();
+    assert_eq!(last["step"], 6);
+    for key in ["loss", "l1", "kl", "grad_norm", "lr"] {
+        assert!(last[key].as_f64().is_some_and(f64::is_finite), "metrics line lacks {key}: {last}");
+    }
+    // Training moved the weights.
+    let init = act::build(&cfg.model.act, &act::load(&full, &Device::Cpu).unwrap().spec, &Device::Cpu, 0).unwrap().0;
+    let trained = read_safetensors(&full.join("checkpoint/model.safetensors")).unwrap();
+    let head = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+    assert_ne!(head(&trained["model.action_head.weight"]), head(&init.tensors()["model.action_head.weight"]));
+
+    // The CLI: 2 steps, then --resume to 6 equals the uninterrupted in-process run; config.json
+    // records the method; eval-offline reports ACT's L1 and no flow-only fields.
+    let cut = tmp.path().join("cut");
+    cli_train(&cut, 2);
+    let meta: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(cut.join("checkpoint/config.json")).unwrap()).unwrap();
+    assert_eq!((meta["kind"].as_str(), meta["config"]["method"].as_str()), (Some("lafm-act"), Some("act")));
+    let o = cli(&["train", "--quiet", "--steps", "6", "--resume", &cut.display().to_string()].map(String::from));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::assert_same_weights(&full, &cut);
+    let o = cli(&["train", "--method", "fm", "--resume", &cut.display().to_string()].map(String::from));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--method cannot change when resuming"), "{}", String::from_utf8_lossy(&o.stderr));
+
+    let o = cli(&["eval-offline", "--json", "--batch-size", "64", "--checkpoint", &full.display().to_string()].map(String::from));
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["method"], "act");
+    assert!(r["samples"].as_u64().unwrap() > 0);
+    let l1 = r["action_l1"].as_f64().unwrap();
+    assert!(l1.is_finite() && l1 > 0.0, "{r}");
+    for absent in ["transport_cost", "transport_cost_gaussian", "ce_accuracy", "denoising_steps"] {
+        assert!(r.get(absent).is_none(), "ACT report has {absent}: {r}");
+    }
+    // The same number in-process, on the same split.
+    let loaded = act::load(&full, &Device::Cpu).unwrap();
+    let val = lafm::data::open(&cfg.dataset, lafm::data::Split::Val, 32, 10, &cfg.data).unwrap();
+    let direct = lafm::eval::offline_act(&loaded, val.as_ref(), 7).unwrap();
+    assert!((direct.action_l1 - l1).abs() < 1e-5, "{} vs {l1}", direct.action_l1);
+    let o = cli(&["eval-offline", "--code-infer", "sample", "--checkpoint", &full.display().to_string()].map(String::from));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("ACT has no latent-action code"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn act_run_config_errors_and_divergence() {
+    let e = format!("{:#}", act::ActRunConfig::resolve("tiny", None, &["model.backbone.image_size=48".into()]).unwrap_err());
+    assert!(e.contains("model.backbone.image_size (48) must be a multiple of 32"), "{e}");
+    let e = format!("{:#}", act::ActRunConfig::resolve("tiny", None, &["model.n_heads=5".into()]).unwrap_err());
+    assert!(e.contains("multiple of n_heads (5)"), "{e}");
+    let e = format!("{:#}", act::ActRunConfig::resolve("tiny", None, &["method=\"lafm\"".into()]).unwrap_err());
+    assert!(e.contains("method must be act"), "{e}");
+    let e = format!("{:#}", lafm::policy::Config::resolve("tiny", None, &["method=\"act\"".into()]).unwrap_err());
+    assert!(e.contains("lafm train --method act"), "{e}");
+    // The same data override as the LAFM policy.
+    let cfg = act::ActRunConfig::resolve("tiny", None, &["data.cameras=[\"observation.images.top\"]".into()]).unwrap();
+    assert_eq!(cfg.data.cameras, ["observation.images.top"]);
+
+    let tmp = tempfile::tempdir().unwrap();
+    let never = std::sync::atomic::AtomicBool::new(false);
+    let over = small_run(&["train.lr=1e12", "train.grad_clip=0", "train.warmup_steps=0", "train.steps=100", "train.checkpoint_every=1"]);
+    let cfg = act::ActRunConfig::resolve("tiny", None, &over).unwrap();
+    let e = format!("{:#}", act::train::run(&cfg, &common::run_opts(tmp.path(), false, &never)).unwrap_err());
+    assert!(e.contains("ACT training diverged at step"), "{e}");
+    assert!(act::load(tmp.path(), &Device::Cpu).is_ok(), "the last good checkpoint stays loadable");
 }

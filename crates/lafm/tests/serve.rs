@@ -4,6 +4,7 @@
 //! (ignored, slow) one MetaWorld evaluation episode through sim/, with its rollout video.
 
 mod common;
+mod formula;
 
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::{Path, PathBuf};
@@ -14,8 +15,7 @@ use candle_core::Device;
 use common::lafm_bin;
 use lafm::data::{DatasetSpec, FeatureStats, NormMode, Normalization};
 use lafm::nn::VarStore;
-use lafm::policy::Config;
-use lafm::policy::Policy;
+use lafm::policy::{Config, Method, Policy};
 use lafm::serve::{Mapping, Model, RawImage, ServeConfig, ServerOptions, client, protocol};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -98,6 +98,94 @@ fn openpi_client_drives_the_server() {
     assert!(found["no_api_key"].as_str().unwrap().contains("401"), "{}", found["no_api_key"]);
 }
 
+/// LeRobot 0.4.4's ACT checkpoint (tests/fixtures/act_lerobot) as it wrote it (shared).
+fn lerobot_act() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let dir = tempfile::tempdir().unwrap();
+        common::lerobot_act_checkpoint(dir.path(), formula::formula);
+        dir
+    })
+    .path()
+}
+
+/// The action temporal ensembling executes at step `t` of an episode whose every query returned
+/// `chunk` (rows of A): sum_j w_j chunk[t - j] / sum_j w_j, w_j = exp(-coeff j), j = 0 the oldest.
+fn ensembled(chunk: &[Vec<f64>], coeff: f64, t: usize) -> Vec<f64> {
+    let w: Vec<f64> = (0..=t).map(|j| (-coeff * j as f64).exp()).collect();
+    let total: f64 = w.iter().sum();
+    (0..chunk[0].len()).map(|a| (0..=t).map(|j| w[j] * chunk[t - j][a]).sum::<f64>() / total).collect()
+}
+
+fn assert_near(what: &str, got: &[f64], want: &[f64]) {
+    assert_eq!(got.len(), want.len(), "{what}");
+    for (g, w) in got.iter().zip(want) {
+        assert!((g - w).abs() <= 1e-4 * w.abs().max(1.0), "{what}: {got:?} vs {want:?}");
+    }
+}
+
+#[test]
+fn act_checkpoints_are_served_with_and_without_temporal_ensembling() {
+    let chunked = Model::load(lerobot_act(), None, Mapping::Dataset, 10, None).unwrap();
+    assert_eq!((chunked.method(), chunked.action_horizon()), (Method::Act, 10));
+    let coeff = 0.5;
+    let ens = Model::load(lerobot_act(), None, Mapping::Dataset, 10, Some(coeff)).unwrap();
+    assert_eq!(ens.action_horizon(), 1);
+    let state: Vec<f32> = (0..39).map(|i| (i as f32 * 0.37).sin()).collect();
+    let bytes = protocol::pack(&chunked.request(&[image(64, 64, 1)], &state, "ACT ignores the prompt"));
+    let flat: Vec<f64> = chunked.handle(&bytes, &mut chunked.session(0)).unwrap().into_iter().map(f64::from).collect();
+    let chunk: Vec<Vec<f64>> = flat.chunks(4).map(<[f64]>::to_vec).collect();
+    assert_eq!(chunk.len(), 10);
+    let mut session = ens.session(0);
+    let mut step = |s: &mut lafm::serve::Session| -> Vec<f64> { ens.handle(&bytes, s).unwrap().into_iter().map(f64::from).collect() };
+    for t in 0..3 {
+        assert_near(&format!("ensembled step {t}"), &step(&mut session), &ensembled(&chunk, coeff, t));
+    }
+    session.reset();
+    assert_near("first step after a reset", &step(&mut session), &chunk[0]);
+
+    let mut m = Model::load(lerobot_act(), None, Mapping::Dataset, 10, None).unwrap();
+    let e = format!("{:#}", m.set_code_infer(lafm::policy::CodeInfer::Sample).unwrap_err());
+    assert!(e.contains("ACT has no latent-action code"), "{e}");
+}
+
+#[test]
+fn temporal_ensembling_of_a_flow_checkpoint_is_one_clear_error() {
+    let out = lafm_bin().args(["serve", "--port", "0", "--temporal-ensemble", "0.01", "--checkpoint"]).arg(checkpoint()).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("--temporal-ensemble 0.01: temporal ensembling is for ACT checkpoints") && err.contains("is a lafm policy"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+#[cfg_attr(not(feature = "test-assets"), ignore = "needs a python with openpi-client in LAFM_SIM_PYTHON: --features test-assets")]
+fn openpi_client_drives_a_lerobot_act_checkpoint() {
+    let python = common::asset("LAFM_SIM_PYTHON", ".ci/setup-sim.sh");
+    let coeff = 0.5;
+    let chunked = serve(lerobot_act(), &[]);
+    let ens = serve(lerobot_act(), &["--temporal-ensemble", &coeff.to_string()]);
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/serve_act_client.py");
+    let out = Command::new(python).arg(script).args([&chunked.1, &ens.1]).output().unwrap();
+    assert!(out.status.success(), "serve_act_client.py failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    let found: serde_json::Value =
+        serde_json::from_slice(&out.stdout).unwrap_or_else(|e| panic!("{e}: {}", String::from_utf8_lossy(&out.stdout)));
+    let (meta, ens_meta) = (&found["metadata"], &found["ensemble_metadata"]);
+    assert_eq!((meta["method"].as_str(), meta["action_horizon"].as_u64(), meta["action_dim"].as_u64()), (Some("act"), Some(10), Some(4)));
+    assert_eq!((ens_meta["action_horizon"].as_u64(), ens_meta["temporal_ensemble"].as_f64()), (Some(1), Some(coeff)));
+    assert_eq!(meta["temporal_ensemble"], serde_json::Value::Null);
+    let rows = |v: &serde_json::Value| -> Vec<Vec<f64>> {
+        v.as_array().unwrap().iter().map(|r| r.as_array().unwrap().iter().map(|x| x.as_f64().unwrap()).collect()).collect()
+    };
+    let chunk = rows(&found["chunk"]);
+    for (t, a) in found["ensembled"].as_array().unwrap().iter().enumerate() {
+        let a = rows(a);
+        assert_eq!(a.len(), 1, "one action per request");
+        assert_near(&format!("ensembled step {t}"), &a[0], &ensembled(&chunk, coeff, t));
+    }
+    assert_near("after episode_end", &rows(&found["after_reset"])[0], &chunk[0]);
+}
+
 fn image(h: usize, w: usize, seed: u64) -> RawImage {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     use rand::Rng;
@@ -106,7 +194,7 @@ fn image(h: usize, w: usize, seed: u64) -> RawImage {
 
 #[test]
 fn rust_client_in_process_server_and_healthz() {
-    let model = Arc::new(Model::load(checkpoint(), None, Mapping::Dataset, 4).unwrap());
+    let model = Arc::new(Model::load(checkpoint(), None, Mapping::Dataset, 4, None).unwrap());
     let opts = ServerOptions { api_key: None, max_message_bytes: 1 << 20, workers: 2, seed: 0, verbose: false };
     let addr = lafm::serve::spawn("127.0.0.1:0", model.clone(), opts).unwrap();
     let url = format!("ws://{addr}");
@@ -142,7 +230,7 @@ fn dataset_keys(spec: &DatasetSpec) -> ServeConfig {
 
 fn act(m: &Model, images: &[RawImage], state: &[f32]) -> Vec<f32> {
     let bytes = protocol::pack(&m.request(images, state, &m.spec().tasks[0]));
-    m.handle(&bytes, &mut ChaCha8Rng::seed_from_u64(3)).unwrap()
+    m.handle(&bytes, &mut m.session(3)).unwrap()
 }
 
 fn spec() -> DatasetSpec {
@@ -172,7 +260,7 @@ fn rotation_resize_and_normalisation_match_the_model() {
     assert_eq!(act(&plain, &[image(64, 48, 1)], &state).len(), 40);
     let strict = twin(|s| ServeConfig { resize: false, ..dataset_keys(s) }, None);
     let bytes = protocol::pack(&strict.request(&[image(64, 48, 1)], &state, &strict.spec().tasks[0]));
-    let e = strict.handle(&bytes, &mut ChaCha8Rng::seed_from_u64(0)).unwrap_err();
+    let e = strict.handle(&bytes, &mut strict.session(0)).unwrap_err();
     assert!(format!("{e:#}").contains("resize = false"), "{e:#}");
     // State normalised in, actions un-normalised out with the checkpoint's statistics.
     let stats = |d: usize, k: f32| FeatureStats {

@@ -2,15 +2,14 @@
 
 mod common;
 
-use std::collections::HashMap;
 use std::path::Path;
 
-use common::{lafm_bin, run_opts};
+use common::{assert_same_weights, lafm_bin, run_opts};
 use std::sync::atomic::AtomicBool;
 
-use candle_core::{Device, Tensor};
+use candle_core::Device;
 use lafm::data::{self, Batch, Split};
-use lafm::nn::{Ctx, VarStore, read_safetensors};
+use lafm::nn::{Ctx, VarStore};
 use lafm::policy::Config;
 use lafm::policy::train;
 use lafm::policy::{Noise, Policy};
@@ -85,19 +84,6 @@ fn every_parameter_receives_a_gradient() {
             }
         }
         assert!(missing.is_empty(), "{:?} {:?}: no gradient for {missing:?}", cfg.method, cfg.model.prior_shape);
-    }
-}
-
-fn weights(run: &Path) -> HashMap<String, Tensor> {
-    read_safetensors(&run.join("checkpoint/model.safetensors")).unwrap()
-}
-
-fn assert_same_weights(a: &Path, b: &Path) {
-    let (wa, wb) = (weights(a), weights(b));
-    assert_eq!(wa.len(), wb.len());
-    for (k, ta) in &wa {
-        let (va, vb) = (ta.flatten_all().unwrap().to_vec1::<f32>().unwrap(), wb[k].flatten_all().unwrap().to_vec1::<f32>().unwrap());
-        assert!(va == vb, "{k} differs between {} and {}", a.display(), b.display());
     }
 }
 

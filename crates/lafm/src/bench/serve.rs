@@ -6,15 +6,13 @@ use std::time::Instant;
 
 use anyhow::Context;
 use candle_core::Device;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::{Stats, threads};
 use crate::policy::Config;
 
 /// `lafm bench serve`: round-trip latency over loopback through the websocket server vs the same
-/// request answered in-process (`Model::act` on the decoded request); the difference is the protocol's cost.
+/// request answered in-process (`Model::answer` on the decoded request); the difference is the protocol's cost.
 #[derive(Serialize)]
 pub struct ServeReport {
     pub preset: String,
@@ -74,17 +72,17 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
     let opts = ServerOptions { api_key: None, max_message_bytes: 64 << 20, workers: 1, seed: 0, verbose: false };
     let addr = crate::serve::spawn("127.0.0.1:0", model.clone(), opts)?;
     let mut c = client::Client::connect(&format!("ws://{addr}"))?;
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let mut session = model.session(0);
     for _ in 0..3 {
         c.infer(&request)?;
-        model.act(&decoded, &mut rng)?;
+        model.answer(&decoded, &mut session)?;
     }
     let (mut local, mut remote, mut server, mut codec) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let h_a = [spec.horizon, spec.action_dim];
     let chunk = vec![0.5f32; spec.horizon * spec.action_dim];
     for _ in 0..iterations {
         let t0 = Instant::now();
-        model.act(&decoded, &mut rng)?;
+        model.answer(&decoded, &mut session)?;
         local.push(t0.elapsed().as_secs_f64() * 1e3);
         let t0 = Instant::now();
         let reply = c.infer(&request)?;

@@ -1,12 +1,14 @@
 //! Policy checkpoints: `config.json` (kind `lafm-policy`, the run configuration and the dataset
-//! spec), and the policy rebuilt from a checkpoint folder with its task-embedding table.
+//! spec), and the policy rebuilt from a checkpoint folder with its task-embedding table; and
+//! [`Checkpoint`], any policy `eval-offline` and `serve` take (flow policies, ACT of lafm or LeRobot).
 
 use std::path::{Path, PathBuf};
 
 use candle_core::{Device, Tensor};
 use serde::{Deserialize, Serialize};
 
-use super::{Config, Policy};
+use super::act::{self, LoadedAct};
+use super::{Config, Method, Policy};
 use crate::config::Preset;
 use crate::data::DatasetSpec;
 use crate::nn::VarStore;
@@ -51,5 +53,41 @@ impl Policy {
         let cache = cfg.model.text.cache.clone().or(run_cache);
         let text_table = text::embed_tasks(enc.as_ref(), &meta.spec.tasks, cache.as_deref(), device)?;
         Ok(Loaded { dir, meta, vs, policy, text_table })
+    }
+}
+
+/// A policy checkpoint for inference: a lafm LAFM / FM / FM+LAC one, a lafm ACT one, or a LeRobot
+/// ACT folder (`config.json` with `"type": "act"` beside `model.safetensors`).
+pub enum Checkpoint {
+    Flow(Loaded),
+    Act(LoadedAct),
+}
+
+impl Checkpoint {
+    /// The checkpoint in `path` (a checkpoint folder, or a lafm run folder holding one).
+    pub fn load(path: &Path, device: &Device) -> anyhow::Result<Self> {
+        let lerobot = path.join("config.json");
+        if lerobot.is_file() && checkpoint::read_kind(path)?.is_none() {
+            return Ok(Self::Act(act::load_lerobot(path, device)?));
+        }
+        let dir = checkpoint::locate(path)?;
+        match checkpoint::read_kind(&dir)?.as_deref() {
+            Some(act::train::KIND) => Ok(Self::Act(act::load(&dir, device)?)),
+            _ => Ok(Self::Flow(Policy::load(&dir, device)?)),
+        }
+    }
+
+    pub fn method(&self) -> Method {
+        match self {
+            Self::Flow(l) => l.meta.config.method,
+            Self::Act(_) => Method::Act,
+        }
+    }
+
+    pub fn dir(&self) -> &Path {
+        match self {
+            Self::Flow(l) => &l.dir,
+            Self::Act(a) => &a.dir,
+        }
     }
 }

@@ -8,7 +8,8 @@ use crate::data::DataConfig;
 use crate::text::TextConfig;
 use crate::train::TrainConfig;
 
-/// Which policy to train (paper §2, §3.3).
+/// Which policy to train (paper §2, §3.3; ACT: App. "ACT", trained with its own configuration,
+/// [`crate::policy::act::ActRunConfig`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "snake_case")]
 pub enum Method {
@@ -18,11 +19,13 @@ pub enum Method {
     Fm,
     /// FM plus the latent-action classifier whose predicted code conditions the decoder.
     FmLac,
+    /// The ACT baseline (Zhao et al. 2023), LeRobot's `ACTPolicy`.
+    Act,
 }
 
 impl Method {
     pub fn has_classifier(self) -> bool {
-        self != Method::Fm
+        matches!(self, Method::Lafm | Method::FmLac)
     }
 
     /// The name in configs and run folders (`lafm`, `fm`, `fm_lac`).
@@ -31,6 +34,7 @@ impl Method {
             Method::Lafm => "lafm",
             Method::Fm => "fm",
             Method::FmLac => "fm_lac",
+            Method::Act => "act",
         }
     }
 }
@@ -190,6 +194,7 @@ impl Preset for Config {
     fn validate(&self) -> anyhow::Result<()> {
         let m = &self.model;
         let mut c = Checks::default();
+        c.check(self.method != Method::Act, "method act has its own configuration: lafm train --method act (configs/act/*.toml)");
         c.check(
             m.d_model > 0 && m.heads > 0 && m.d_model.is_multiple_of(m.heads),
             format!("model.d_model ({}) must be a positive multiple of model.heads ({})", m.d_model, m.heads),

@@ -17,7 +17,7 @@ use rand_chacha::ChaCha8Rng;
 
 use crate::data::{Batch, DatasetSpec, Observation};
 use crate::nn::{Builder, Ctx, Embedding, Init, Linear, VarStore, cross_entropy, randn, softmax};
-pub use checkpoint::{Loaded, Meta};
+pub use checkpoint::{Checkpoint, Loaded, Meta};
 pub use config::*;
 use dit::Dit;
 use encoder::{Encoded, Encoder};
@@ -90,6 +90,9 @@ pub struct Sampled {
 impl Policy {
     /// Builds a freshly initialised policy and registers its parameters in `vs`.
     pub fn new(vs: &mut VarStore, method: Method, cfg: &ModelConfig, spec: &DatasetSpec, seed: u64, device: &Device) -> Result<Self> {
+        if method == Method::Act {
+            candle_core::bail!("ACT is not a flow policy: build it with policy::act");
+        }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut b = Builder::new(vs, &mut rng, device.clone(), DType::F32);
         let d = cfg.d_model;

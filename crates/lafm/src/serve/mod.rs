@@ -1,7 +1,8 @@
 //! `lafm serve`: a trained policy behind the openpi websocket protocol (SPEC §4), so robot and
 //! simulator clients built on PyPI `openpi-client` drive it unchanged. [`ServeConfig`] maps request
-//! keys to the checkpoint's cameras, state and prompt; [`Model::act`] normalises the inputs with the
-//! training statistics, samples one chunk (encoder once + Euler steps, paper §2.2) and un-normalises it.
+//! keys to the checkpoint's cameras, state and prompt; [`Model::answer`] normalises the inputs with the
+//! training statistics, samples one chunk (encoder once + Euler steps, paper §2.2; ACT: one pass at
+//! z = 0, or with temporal ensembling the step's averaged action) and un-normalises it.
 
 pub mod client;
 pub mod protocol;
@@ -13,14 +14,16 @@ use std::sync::{Mutex, mpsc};
 
 use anyhow::{Context, bail, ensure};
 use candle_core::{Device, Tensor};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-pub use protocol::{RawImage, Request};
+pub use protocol::{ControlAck, RawImage, Request};
 pub use server::{ServerOptions, serve, spawn};
 
 use crate::data::{DatasetSpec, Observation};
-use crate::policy::Policy;
+use crate::policy::act::{Act, LoadedAct, TemporalEnsembler};
+use crate::policy::{Checkpoint, CodeInfer, Method, Policy};
 use crate::text::{self, TextConfig};
 
 /// Which request keys carry which inputs, and the image transforms applied before the model.
@@ -144,13 +147,40 @@ impl Prompts {
     }
 }
 
+/// What samples the actions: a flow policy with its prompt embeddings, or ACT (which ignores the prompt).
+enum Runner {
+    Flow {
+        policy: Policy,
+        prompts: Prompts,
+        /// Euler denoising steps per chunk.
+        steps: usize,
+    },
+    Act {
+        act: Act,
+        /// Temporal ensembling coefficient (ACT paper Alg. 2): one averaged action per request.
+        temporal_ensemble: Option<f64>,
+    },
+}
+
 /// A policy ready to answer requests; shared by all connections.
 pub struct Model {
-    pub policy: Policy,
+    runner: Runner,
     pub serve: ServeConfig,
-    /// Euler denoising steps per chunk.
-    pub steps: usize,
-    prompts: Prompts,
+}
+
+/// One connection's state: its noise stream and, with temporal ensembling, the episode's chunks.
+pub struct Session {
+    rng: ChaCha8Rng,
+    ensembler: Option<TemporalEnsembler>,
+}
+
+impl Session {
+    /// Forgets the episode (openpi's episode_start / episode_end control messages).
+    pub fn reset(&mut self) {
+        if let Some(e) = &mut self.ensembler {
+            e.reset();
+        }
+    }
 }
 
 impl Model {
@@ -158,23 +188,89 @@ impl Model {
         ensure!(steps > 0, "--steps must be >= 1");
         serve.validate(&policy.spec)?;
         let prompts = Prompts::new(&policy.spec.tasks, text_table, text)?;
-        Ok(Self { policy, serve, steps, prompts })
+        Ok(Self { runner: Runner::Flow { policy, prompts, steps }, serve })
     }
 
-    /// A checkpoint with `config` (a file), else `<checkpoint>/serve.toml` when present, else `mapping`.
-    pub fn load(path: &Path, config: Option<&Path>, mapping: Mapping, steps: usize) -> anyhow::Result<Self> {
-        let loaded = Policy::load(path, &Device::Cpu)?;
-        let beside = loaded.dir.join("serve.toml");
+    /// ACT, with temporal ensembling when `temporal_ensemble` (else the checkpoint's
+    /// `temporal_ensemble_coeff`) is set.
+    pub fn new_act(loaded: LoadedAct, serve: ServeConfig, temporal_ensemble: Option<f64>) -> anyhow::Result<Self> {
+        serve.validate(&loaded.spec)?;
+        let temporal_ensemble = temporal_ensemble.or(loaded.cfg.temporal_ensemble_coeff);
+        if let Some(c) = temporal_ensemble {
+            ensure!(c.is_finite(), "--temporal-ensemble {c}: the coefficient must be a finite number");
+        }
+        Ok(Self { runner: Runner::Act { act: loaded.act, temporal_ensemble }, serve })
+    }
+
+    /// Any checkpoint [`Checkpoint::load`] reads, with `config` (a file), else `<checkpoint>/serve.toml`
+    /// when present, else `mapping`; `temporal_ensemble` is for ACT only.
+    pub fn load(path: &Path, config: Option<&Path>, mapping: Mapping, steps: usize, temporal_ensemble: Option<f64>) -> anyhow::Result<Self> {
+        let ckpt = Checkpoint::load(path, &Device::Cpu)?;
+        let beside = ckpt.dir().join("serve.toml");
+        let spec = match &ckpt {
+            Checkpoint::Flow(l) => &l.meta.spec,
+            Checkpoint::Act(a) => &a.spec,
+        };
         let serve = match config {
             Some(file) => ServeConfig::read(file)?,
             None if beside.is_file() => ServeConfig::read(&beside)?,
-            None => ServeConfig::preset(mapping, &loaded.meta.spec)?,
+            None => ServeConfig::preset(mapping, spec)?,
         };
-        Self::new(loaded.policy, &loaded.text_table, &loaded.meta.config.model.text, serve, steps)
+        match ckpt {
+            Checkpoint::Flow(l) => {
+                if let Some(c) = temporal_ensemble {
+                    bail!(
+                        "--temporal-ensemble {c}: temporal ensembling is for ACT checkpoints; {} is a {} policy",
+                        l.dir.display(),
+                        l.meta.config.method.name()
+                    );
+                }
+                Self::new(l.policy, &l.text_table, &l.meta.config.model.text, serve, steps)
+            }
+            Checkpoint::Act(a) => Self::new_act(a, serve, temporal_ensemble),
+        }
+    }
+
+    /// The code choice at inference (`--code-infer`); flow policies only.
+    pub fn set_code_infer(&mut self, c: CodeInfer) -> anyhow::Result<()> {
+        match &mut self.runner {
+            Runner::Flow { policy, .. } => {
+                policy.cfg.code_infer = c;
+                Ok(())
+            }
+            Runner::Act { .. } => bail!("--code-infer: ACT has no latent-action code (flow policies only)"),
+        }
+    }
+
+    pub fn method(&self) -> Method {
+        match &self.runner {
+            Runner::Flow { policy, .. } => policy.method,
+            Runner::Act { .. } => Method::Act,
+        }
     }
 
     pub fn spec(&self) -> &DatasetSpec {
-        &self.policy.spec
+        match &self.runner {
+            Runner::Flow { policy, .. } => &policy.spec,
+            Runner::Act { act, .. } => &act.spec,
+        }
+    }
+
+    /// Steps per reply: the chunk, or 1 with temporal ensembling.
+    pub fn action_horizon(&self) -> usize {
+        match &self.runner {
+            Runner::Act { temporal_ensemble: Some(_), .. } => 1,
+            _ => self.spec().horizon,
+        }
+    }
+
+    /// A connection's state; its noise stream is seeded with `seed`.
+    pub fn session(&self, seed: u64) -> Session {
+        let ensembler = match &self.runner {
+            Runner::Act { temporal_ensemble: Some(c), act } => Some(TemporalEnsembler::new(*c, act.cfg.chunk_size)),
+            _ => None,
+        };
+        Session { rng: ChaCha8Rng::seed_from_u64(seed), ensembler }
     }
 
     /// The metadata map sent on connect.
@@ -183,11 +279,11 @@ impl Model {
         let spec = self.spec();
         let strs = |v: &[String]| Value::Array(v.iter().map(|s| Value::from(s.as_str())).collect());
         let keys: Vec<String> = spec.cameras.iter().map(|c| self.serve.request_key(c).to_string()).collect();
-        protocol::str_map(vec![
+        let mut entries = vec![
             ("server", Value::from("lafm")),
             ("version", Value::from(env!("CARGO_PKG_VERSION"))),
-            ("method", Value::from(serde_json::to_value(self.policy.method).unwrap().as_str().unwrap_or("?"))),
-            ("action_horizon", Value::from(spec.horizon as u64)),
+            ("method", Value::from(self.method().name())),
+            ("action_horizon", Value::from(self.action_horizon() as u64)),
             ("action_dim", Value::from(spec.action_dim as u64)),
             ("state_dim", Value::from(spec.state_dim as u64)),
             ("image_size", Value::from(spec.image_size as u64)),
@@ -197,9 +293,13 @@ impl Model {
             ("prompt_key", Value::from(self.serve.prompt_key.as_str())),
             ("rotate_180", Value::Boolean(self.serve.rotate_180)),
             ("tasks", strs(&spec.tasks)),
-            ("denoising_steps", Value::from(self.steps as u64)),
             ("normalized", Value::Boolean(spec.norm.is_some())),
-        ])
+        ];
+        match &self.runner {
+            Runner::Flow { steps, .. } => entries.push(("denoising_steps", Value::from(*steps as u64))),
+            Runner::Act { temporal_ensemble, .. } => entries.push(("temporal_ensemble", temporal_ensemble.map_or(Value::Nil, Value::F64))),
+        }
+        protocol::str_map(entries)
     }
 
     /// HWC uint8 → optional 180° rotation → bilinear resize to `image_size` → CHW f32 in [0, 1].
@@ -227,8 +327,8 @@ impl Model {
         Ok(chw)
     }
 
-    /// One action chunk [H * A] in the dataset's units for a decoded request.
-    pub fn act(&self, req: &Request, rng: &mut ChaCha8Rng) -> anyhow::Result<Vec<f32>> {
+    /// The actions [action_horizon * A] in the dataset's units for a decoded request.
+    pub fn answer(&self, req: &Request, session: &mut Session) -> anyhow::Result<Vec<f32>> {
         let spec = self.spec();
         let dev = Device::Cpu;
         let s = spec.image_size;
@@ -238,16 +338,25 @@ impl Model {
         if let Some(n) = &spec.norm {
             n.state.normalize(n.mode, &mut state);
         }
-        let text = self.prompts.embedding(&req.prompt)?;
-        let dim = text.len();
-        let obs = Observation {
-            images,
-            state: Tensor::from_vec(state, (1, spec.state_dim), &dev)?,
-            text: Tensor::from_vec(text, (1, dim), &dev)?,
+        let state = Tensor::from_vec(state, (1, spec.state_dim), &dev)?;
+        let actions = match &self.runner {
+            Runner::Flow { policy, prompts, steps } => {
+                let text = prompts.embedding(&req.prompt)?;
+                let dim = text.len();
+                let obs = Observation { images, state, text: Tensor::from_vec(text, (1, dim), &dev)? };
+                let noise = policy.draw_noise(&mut session.rng, 1, &dev)?;
+                policy.sample(&obs, &noise, *steps, false)?.actions
+            }
+            Runner::Act { act, .. } => {
+                let obs = Observation { images, state, text: Tensor::zeros((1, 1), candle_core::DType::F32, &dev)? };
+                let chunk = act.sample(&obs)?;
+                match &mut session.ensembler {
+                    Some(e) => e.update(&chunk)?,
+                    None => chunk,
+                }
+            }
         };
-        let noise = self.policy.draw_noise(rng, 1, &dev)?;
-        let out = self.policy.sample(&obs, &noise, self.steps, false)?;
-        let mut actions = out.actions.flatten_all()?.to_vec1::<f32>()?;
+        let mut actions = actions.flatten_all()?.to_vec1::<f32>()?;
         if let Some(n) = &spec.norm {
             n.action.unnormalize(n.mode, &mut actions);
         }
@@ -269,8 +378,8 @@ impl Model {
     }
 
     /// Decodes one request and answers it.
-    pub fn handle(&self, bytes: &[u8], rng: &mut ChaCha8Rng) -> anyhow::Result<Vec<f32>> {
+    pub fn handle(&self, bytes: &[u8], session: &mut Session) -> anyhow::Result<Vec<f32>> {
         let req = protocol::parse_request(bytes, &self.serve, self.spec())?;
-        self.act(&req, rng)
+        self.answer(&req, session)
     }
 }

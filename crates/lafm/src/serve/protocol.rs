@@ -137,20 +137,28 @@ pub fn str_map(entries: Vec<(&str, Value)>) -> Value {
     Value::Map(entries.into_iter().map(|(k, v)| (Value::from(k), v)).collect())
 }
 
+/// The answer to a control message.
+pub struct ControlAck {
+    /// `{"__ack__": <name>}`.
+    pub reply: Value,
+    /// episode_start or episode_end: the connection's episode state (temporal ensembling) resets.
+    pub episode_boundary: bool,
+}
+
 /// Current openpi clients (`examples/libero/main.py`) bracket each episode with control messages
 /// `{"__ctrl__": "episode_start" | "episode_end", ...}`; openpi's server answers `{"__ack__": <name>}`
-/// (`"ignored"` for other names). The reply to such a message, `None` for an observation.
-pub fn control_ack(bytes: &[u8]) -> Option<Value> {
+/// (`"ignored"` for other names). The answer to such a message, `None` for an observation.
+pub fn control_ack(bytes: &[u8]) -> Option<ControlAck> {
     // Control messages are a few short fields; observations with images are far larger.
     if bytes.len() > 4096 {
         return None;
     }
     let Ok(Value::Map(m)) = unpack(bytes) else { return None };
-    let ack = match lookup(&m, "__ctrl__").map(key_name)? {
-        Some(name @ ("episode_start" | "episode_end")) => name.to_string(),
-        _ => "ignored".into(),
+    let (ack, episode_boundary) = match lookup(&m, "__ctrl__").map(key_name)? {
+        Some(name @ ("episode_start" | "episode_end")) => (name.to_string(), true),
+        _ => ("ignored".into(), false),
     };
-    Some(str_map(vec![("__ack__", Value::from(ack))]))
+    Some(ControlAck { reply: str_map(vec![("__ack__", Value::from(ack))]), episode_boundary })
 }
 
 /// Decodes an observation per `cfg`: every mapped camera, the state and the prompt must be there.
@@ -246,8 +254,11 @@ mod tests {
     #[test]
     fn control_messages_are_acknowledged_observations_are_not() {
         let start = str_map(vec![("__ctrl__", Value::from("episode_start")), ("__episode_id__", Value::from(3))]);
-        let ack = |v: &Value| control_ack(&pack(v)).map(|a| pack(&a));
+        let ack = |v: &Value| control_ack(&pack(v)).map(|a| pack(&a.reply));
         assert_eq!(ack(&start), Some(pack(&str_map(vec![("__ack__", Value::from("episode_start"))]))));
+        let boundary = |v: &Value| control_ack(&pack(v)).map(|a| a.episode_boundary);
+        assert_eq!(boundary(&start), Some(true));
+        assert_eq!(boundary(&str_map(vec![("__ctrl__", Value::from("reset"))])), Some(false));
         let end = str_map(vec![("__ctrl__", Value::from("episode_end")), ("__success__", Value::Boolean(true))]);
         assert_eq!(ack(&end), Some(pack(&str_map(vec![("__ack__", Value::from("episode_end"))]))));
         assert_eq!(

@@ -8,8 +8,6 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use futures_util::{SinkExt, StreamExt};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio::net::{TcpListener, TcpStream};
 use tokio::sync::Semaphore;
@@ -143,7 +141,7 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
         eprintln!("serve: {peer} connected (connection {id})");
     }
     ws.send(Message::Binary(sh.metadata.clone().into())).await?;
-    let mut rng = ChaCha8Rng::seed_from_u64(sh.opts.seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15));
+    let mut session = sh.model.session(sh.opts.seed ^ id.wrapping_mul(0x9e37_79b9_7f4a_7c15));
     let mut prev_total_ms: Option<f64> = None;
     loop {
         let start = Instant::now();
@@ -156,13 +154,16 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
             Some(Err(e)) => return Err(e).context("reading a request"),
         };
         if let Some(ack) = protocol::control_ack(&bytes) {
-            ws.send(Message::Binary(protocol::pack(&ack).into())).await?;
+            if ack.episode_boundary {
+                session.reset();
+            }
+            ws.send(Message::Binary(protocol::pack(&ack.reply).into())).await?;
             continue;
         }
         let t0 = Instant::now();
         let permit = sh.permits.acquire().await?;
         // On this worker thread (its other tasks move to another): no thread hand-off per request.
-        let result = tokio::task::block_in_place(|| sh.model.handle(&bytes, &mut rng));
+        let result = tokio::task::block_in_place(|| sh.model.handle(&bytes, &mut session));
         drop(permit);
         let infer_ms = t0.elapsed().as_secs_f64() * 1e3;
         let actions = match result {
@@ -180,7 +181,7 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
             timing.push(("prev_total_ms", rmpv::Value::F64(p)));
         }
         let reply = protocol::str_map(vec![
-            ("actions", protocol::f32_array(&[spec.horizon, spec.action_dim], &actions)),
+            ("actions", protocol::f32_array(&[sh.model.action_horizon(), spec.action_dim], &actions)),
             ("server_timing", protocol::str_map(timing)),
         ]);
         ws.send(Message::Binary(protocol::pack(&reply).into())).await?;

@@ -87,6 +87,14 @@ pub fn read_meta<M: DeserializeOwned>(dir: &Path, want: &str, what: &str, check:
     Ok(meta)
 }
 
+/// The `kind` field of the `config.json` in checkpoint folder `dir` (None: the file has none).
+pub fn read_kind(dir: &Path) -> anyhow::Result<Option<String>> {
+    let path = dir.join("config.json");
+    let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let value: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    Ok(value.get("kind").and_then(|k| k.as_str()).map(String::from))
+}
+
 /// Fails unless the `kind` field of the `config.json` text at `path` is `want` (what: "a policy").
 fn check_kind(path: &Path, text: &str, want: &str, what: &str) -> anyhow::Result<()> {
     let value: serde_json::Value = serde_json::from_str(text).with_context(|| format!("{}: not JSON", path.display()))?;

@@ -10,6 +10,9 @@ pub struct TrainConfig {
     pub lr: f64,
     pub weight_decay: f64,
     pub warmup_steps: usize,
+    /// The learning rate after warm-up.
+    #[serde(default)]
+    pub schedule: Schedule,
     pub betas: [f64; 2],
     pub eps: f64,
     /// Global-norm gradient clipping threshold (0 disables).
@@ -24,6 +27,17 @@ pub struct TrainConfig {
     /// `cpu`, `cuda` or `cuda:N` (see [`device`]).
     #[serde(default = "cpu")]
     pub device: String,
+}
+
+/// The learning rate after the linear warm-up.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Schedule {
+    /// Cosine decay to zero at `steps` (paper App. C).
+    #[default]
+    Cosine,
+    /// `lr` throughout (ACT, LeRobot: no scheduler).
+    Constant,
 }
 
 fn one() -> f64 {

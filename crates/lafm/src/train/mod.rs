@@ -6,5 +6,5 @@ pub mod config;
 pub mod engine;
 pub mod optim;
 
-pub use config::{TrainConfig, device};
+pub use config::{Schedule, TrainConfig, device};
 pub use engine::{Objective, Outcome, RunOptions, fit};

@@ -9,6 +9,7 @@ use rayon::prelude::*;
 
 use crate::nn::VarStore;
 use crate::train::TrainConfig;
+use crate::train::Schedule;
 
 /// Elements per rayon task of the fused CPU passes.
 const CHUNK: usize = 1 << 14;
@@ -169,10 +170,13 @@ impl InplaceOp2 for Update {
     }
 }
 
-/// Learning rate at 0-based `step`: linear warm-up to `lr`, then cosine decay to 0 at `steps`.
+/// Learning rate at 0-based `step`: linear warm-up to `lr`, then cosine decay to 0 at `steps` or constant.
 pub fn lr_at(cfg: &TrainConfig, step: usize) -> f64 {
     if step < cfg.warmup_steps {
         return cfg.lr * (step + 1) as f64 / cfg.warmup_steps as f64;
+    }
+    if cfg.schedule == Schedule::Constant {
+        return cfg.lr;
     }
     let span = cfg.steps.saturating_sub(cfg.warmup_steps).max(1) as f64;
     let progress = ((step - cfg.warmup_steps) as f64 / span).min(1.0);
@@ -214,6 +218,9 @@ mod tests {
         assert!((lr_at(&c, 9) - c.lr).abs() < 1e-12);
         assert!((lr_at(&c, 60) - c.lr * 0.5).abs() < 1e-9);
         assert!(lr_at(&c, 110) < 1e-12);
+        c.schedule = Schedule::Constant;
+        assert!((lr_at(&c, 5) - c.lr / 2.0).abs() < 1e-12);
+        assert_eq!((lr_at(&c, 60), lr_at(&c, 110)), (c.lr, c.lr));
     }
 
     #[test]

@@ -13,18 +13,9 @@ use candle_core::{Device, Tensor};
 use serde::de::{Deserializer, MapAccess, Visitor};
 use serde::{Deserialize, de::DeserializeOwned};
 
-use super::{Act, ActConfig, Activation, ImageStats};
+use super::{ActConfig, Activation, ImageStats, LoadedAct};
 use crate::data::{DatasetSpec, FeatureStats, NormMode, Normalization};
-use crate::nn::{VarStore, read_safetensors};
-
-/// A LeRobot ACT checkpoint as lafm objects: the model, its store, its config and the dataset
-/// spec (cameras, dims, horizon and the normalisation statistics) it was trained with.
-pub struct LeRobotAct {
-    pub cfg: ActConfig,
-    pub spec: DatasetSpec,
-    pub vs: VarStore,
-    pub act: Act,
-}
+use crate::nn::read_safetensors;
 
 /// A JSON object read in file order (LeRobot's camera order is `input_features`' order).
 struct Ordered<V>(Vec<(String, V)>);
@@ -79,9 +70,6 @@ struct LeRobotActConfig {
     temporal_ensemble_coeff: Option<f64>,
     dropout: f64,
     kl_weight: f64,
-    optimizer_lr: f64,
-    optimizer_weight_decay: f64,
-    optimizer_lr_backbone: f64,
 }
 
 #[derive(Deserialize)]
@@ -192,7 +180,7 @@ fn norm_mode(mode: &str) -> Option<NormMode> {
 /// Reads a LeRobot ACT checkpoint folder onto `device`. A checkpoint of another policy type, an
 /// ACT variant lafm does not implement, or a state dict with missing / unexpected / mis-shaped
 /// keys is one error that lists every problem.
-pub fn load_lerobot(dir: &Path, device: &Device) -> anyhow::Result<LeRobotAct> {
+pub fn load_lerobot(dir: &Path, device: &Device) -> anyhow::Result<LoadedAct> {
     let config_path = dir.join("config.json");
     let raw: serde_json::Value = read_json(&config_path)?;
     match raw.get("type").and_then(|t| t.as_str()) {
@@ -316,9 +304,6 @@ pub fn load_lerobot(dir: &Path, device: &Device) -> anyhow::Result<LeRobotAct> {
         temporal_ensemble_coeff: lr.temporal_ensemble_coeff,
         pretrained_backbone_weights: None,
         image_stats,
-        optimizer_lr: lr.optimizer_lr,
-        optimizer_lr_backbone: lr.optimizer_lr_backbone,
-        optimizer_weight_decay: lr.optimizer_weight_decay,
     };
     let spec = DatasetSpec {
         cameras,
@@ -334,5 +319,5 @@ pub fn load_lerobot(dir: &Path, device: &Device) -> anyhow::Result<LeRobotAct> {
     let model = dir.join("model.safetensors");
     let tensors = read_safetensors(&model)?;
     vs.assign(&tensors).with_context(|| format!("{}: does not match the ACT of config.json", model.display()))?;
-    Ok(LeRobotAct { cfg, spec, vs, act })
+    Ok(LoadedAct { dir: dir.to_path_buf(), run: None, cfg, spec, vs, act })
 }

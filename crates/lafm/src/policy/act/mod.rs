@@ -16,6 +16,7 @@
 
 pub mod ensemble;
 pub mod lerobot;
+pub mod train;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -27,7 +28,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 pub use ensemble::TemporalEnsembler;
-pub use lerobot::{LeRobotAct, load_lerobot};
+pub use lerobot::load_lerobot;
+pub use train::{ActRunConfig, ActTrainer};
 
 use super::resnet::{BnKind, IMAGENET_MEAN, IMAGENET_STD, ResNet18};
 use crate::data::{Batch, DatasetSpec, Observation};
@@ -90,12 +92,9 @@ pub struct ActConfig {
     /// Image normalisation per camera feature; a camera not listed uses ImageNet statistics.
     #[serde(default)]
     pub image_stats: BTreeMap<String, ImageStats>,
-    pub optimizer_lr: f64,
-    pub optimizer_lr_backbone: f64,
-    pub optimizer_weight_decay: f64,
 }
 
-/// Batch size and steps a preset trains with (AdamW, constant learning rate: no scheduler).
+/// Batch size and steps a preset trains with.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TrainPreset {
     pub batch_size: usize,
@@ -103,38 +102,11 @@ pub struct TrainPreset {
 }
 
 impl ActConfig {
-    /// `tiny`: CPU scale (d 64, 2 + 2 + 1 layers, chunk 10 as the LAFM tiny preset, dropout 0
-    /// like it, lr 1e-3, batch 64, 1500 steps); `paper`: the paper's ACT table (d 512, ff 3200,
-    /// 4 VAE-encoder / 4 encoder / 1 decoder layers, 8 heads, dropout 0.1, AdamW 8e-5, wd 1e-2,
-    /// batch 512, 200k steps, no scheduler) with ACT's latent 32 and KL weight 10; chunk 10 as
-    /// the LAFM paper preset.
+    /// The model and training length of preset `configs/act/NAME.toml` ([`ActRunConfig`]):
+    /// `tiny` (CPU scale, chunk 10 as the LAFM tiny preset) or `paper` (the paper's ACT table).
     pub fn preset(name: &str) -> anyhow::Result<(Self, TrainPreset)> {
-        let base = |d, ff, heads, enc, dec, vae, dropout, lr, wd| Self {
-            chunk_size: 10,
-            dim_model: d,
-            n_heads: heads,
-            dim_feedforward: ff,
-            feedforward_activation: Activation::Relu,
-            n_encoder_layers: enc,
-            n_decoder_layers: dec,
-            pre_norm: false,
-            use_vae: true,
-            latent_dim: 32,
-            n_vae_encoder_layers: vae,
-            dropout,
-            kl_weight: 10.0,
-            temporal_ensemble_coeff: None,
-            pretrained_backbone_weights: None,
-            image_stats: BTreeMap::new(),
-            optimizer_lr: lr,
-            optimizer_lr_backbone: lr,
-            optimizer_weight_decay: wd,
-        };
-        Ok(match name {
-            "tiny" => (base(64, 128, 4, 2, 1, 2, 0.0, 1e-3, 1e-2), TrainPreset { batch_size: 64, steps: 1500 }),
-            "paper" => (base(512, 3200, 8, 4, 1, 4, 0.1, 8e-5, 1e-2), TrainPreset { batch_size: 512, steps: 200_000 }),
-            other => bail!("unknown ACT preset '{other}' (known: tiny, paper)"),
-        })
+        let run = ActRunConfig::resolve(name, None, &[])?;
+        Ok((run.model.act, TrainPreset { batch_size: run.train.batch_size, steps: run.train.steps }))
     }
 
     /// Every inconsistency, as one error naming the fields.
@@ -163,13 +135,6 @@ impl ActConfig {
         check(self.kl_weight >= 0.0 && self.kl_weight.is_finite(), format!("kl_weight ({}) must be finite and >= 0", self.kl_weight));
         if let Some(c) = self.temporal_ensemble_coeff {
             check(c.is_finite(), format!("temporal_ensemble_coeff ({c}) must be finite"));
-        }
-        for (k, v) in [
-            ("optimizer_lr", self.optimizer_lr),
-            ("optimizer_lr_backbone", self.optimizer_lr_backbone),
-            ("optimizer_weight_decay", self.optimizer_weight_decay),
-        ] {
-            check(v >= 0.0 && v.is_finite(), format!("{k} ({v}) must be finite and >= 0"));
         }
         for (cam, s) in &self.image_stats {
             check(s.std.iter().all(|&v| v > 0.0), format!("image_stats.{cam}.std must be > 0"));
@@ -623,6 +588,28 @@ impl Act {
         }
         self.action_head.forward(&self.decoder_norm.forward(&y)?)
     }
+}
+
+/// An ACT ready for inference: a lafm ACT checkpoint ([`load`]) or a LeRobot one ([`load_lerobot`]),
+/// with the dataset spec (cameras, dims, horizon, normalisation statistics) it was trained with.
+pub struct LoadedAct {
+    pub dir: PathBuf,
+    /// The lafm run's configuration (dataset, `data` section); None for a LeRobot checkpoint.
+    pub run: Option<ActRunConfig>,
+    pub cfg: ActConfig,
+    pub spec: DatasetSpec,
+    pub vs: VarStore,
+    pub act: Act,
+}
+
+/// The ACT of lafm checkpoint folder `path` (a checkpoint, or a run folder holding one).
+pub fn load(path: &Path, device: &Device) -> anyhow::Result<LoadedAct> {
+    let dir = crate::train::checkpoint::locate(path)?;
+    let meta = train::read_meta(&dir)?;
+    let cfg = meta.config.model.act.clone();
+    let (vs, act) = build(&cfg, &meta.spec, device, meta.config.train.seed)?;
+    vs.load(&dir.join("model.safetensors"))?;
+    Ok(LoadedAct { dir, run: Some(meta.config), cfg, spec: meta.spec, vs, act })
 }
 
 /// A fresh ACT in its own store (CPU or `device`, f32), seeded.
