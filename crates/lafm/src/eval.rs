@@ -50,7 +50,9 @@ impl std::fmt::Display for Report {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         match self {
             Report::Flow(r) => r.fmt(f),
-            Report::Act(r) => write!(f, "method            {:?}\nsamples           {}\naction_l1         {:.4}", r.method, r.samples, r.action_l1),
+            Report::Act(r) => {
+                write!(f, "method            {:?}\nsamples           {}\naction_l1         {:.4}", r.method, r.samples, r.action_l1)
+            }
         }
     }
 }
@@ -124,13 +126,15 @@ fn renormalise(x: &Tensor, from: Option<&Normalization>, to: Option<&Normalizati
     if from == to {
         return Ok(x.clone());
     }
-    let stats = |n: &Normalization| if action { &n.action } else { &n.state };
+    fn stats(n: &Normalization, action: bool) -> &crate::data::FeatureStats {
+        if action { &n.action } else { &n.state }
+    }
     let mut v = x.flatten_all()?.to_vec1::<f32>()?;
     if let Some(n) = from {
-        stats(n).unnormalize(n.mode, &mut v);
+        stats(n, action).unnormalize(n.mode, &mut v);
     }
     if let Some(n) = to {
-        stats(n).normalize(n.mode, &mut v);
+        stats(n, action).normalize(n.mode, &mut v);
     }
     Ok(Tensor::from_vec(v, x.dims(), x.device())?)
 }

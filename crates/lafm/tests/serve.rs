@@ -137,7 +137,7 @@ fn act_checkpoints_are_served_with_and_without_temporal_ensembling() {
     let chunk: Vec<Vec<f64>> = flat.chunks(4).map(<[f64]>::to_vec).collect();
     assert_eq!(chunk.len(), 10);
     let mut session = ens.session(0);
-    let mut step = |s: &mut lafm::serve::Session| -> Vec<f64> { ens.handle(&bytes, s).unwrap().into_iter().map(f64::from).collect() };
+    let step = |s: &mut lafm::serve::Session| -> Vec<f64> { ens.handle(&bytes, s).unwrap().into_iter().map(f64::from).collect() };
     for t in 0..3 {
         assert_near(&format!("ensembled step {t}"), &step(&mut session), &ensembled(&chunk, coeff, t));
     }
@@ -154,7 +154,10 @@ fn temporal_ensembling_of_a_flow_checkpoint_is_one_clear_error() {
     let out = lafm_bin().args(["serve", "--port", "0", "--temporal-ensemble", "0.01", "--checkpoint"]).arg(checkpoint()).output().unwrap();
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("--temporal-ensemble 0.01: temporal ensembling is for ACT checkpoints") && err.contains("is a lafm policy"), "{err}");
+    assert!(
+        err.contains("--temporal-ensemble 0.01: temporal ensembling is for ACT checkpoints") && err.contains("is a lafm policy"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 

@@ -204,7 +204,13 @@ impl Model {
 
     /// Any checkpoint [`Checkpoint::load`] reads, with `config` (a file), else `<checkpoint>/serve.toml`
     /// when present, else `mapping`; `temporal_ensemble` is for ACT only.
-    pub fn load(path: &Path, config: Option<&Path>, mapping: Mapping, steps: usize, temporal_ensemble: Option<f64>) -> anyhow::Result<Self> {
+    pub fn load(
+        path: &Path,
+        config: Option<&Path>,
+        mapping: Mapping,
+        steps: usize,
+        temporal_ensemble: Option<f64>,
+    ) -> anyhow::Result<Self> {
         let ckpt = Checkpoint::load(path, &Device::Cpu)?;
         let beside = ckpt.dir().join("serve.toml");
         let spec = match &ckpt {

@@ -138,6 +138,7 @@ pub fn str_map(entries: Vec<(&str, Value)>) -> Value {
 }
 
 /// The answer to a control message.
+#[derive(Debug, PartialEq)]
 pub struct ControlAck {
     /// `{"__ack__": <name>}`.
     pub reply: Value,

@@ -8,8 +8,8 @@ use candle_core::{CpuStorage, DType, InplaceOp2, Layout, Result, Storage, Tensor
 use rayon::prelude::*;
 
 use crate::nn::VarStore;
-use crate::train::TrainConfig;
 use crate::train::Schedule;
+use crate::train::TrainConfig;
 
 /// Elements per rayon task of the fused CPU passes.
 const CHUNK: usize = 1 << 14;

@@ -14,9 +14,9 @@ use crate::config::{Checks, Preset};
 use crate::data::{self, Batch, DataConfig, Dataset, DatasetSpec, Sample, Split, loader};
 use crate::nn::{Ctx, VarStore};
 use crate::policy::Method;
+use crate::train::TrainConfig;
 use crate::train::checkpoint;
 use crate::train::engine::{self, Objective, Outcome, RunOptions};
-use crate::train::TrainConfig;
 
 /// The `kind` of an ACT checkpoint's `config.json`.
 pub const KIND: &str = "lafm-act";
@@ -211,7 +211,8 @@ impl Objective for ActTrainer {
     fn metrics(&mut self, step: usize, lr: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
         let (l, grad_norm) = self.last.as_ref().context("metrics before the first step")?;
         let loss = l.total.to_scalar::<f32>()?;
-        let m = ActMetrics { step, loss, l1: l.l1.to_scalar::<f32>()?, kl: l.kl.to_scalar::<f32>()?, grad_norm: *grad_norm, lr, samples_per_s };
+        let m =
+            ActMetrics { step, loss, l1: l.l1.to_scalar::<f32>()?, kl: l.kl.to_scalar::<f32>()?, grad_norm: *grad_norm, lr, samples_per_s };
         Ok((serde_json::to_string(&m)?, format!("loss {loss:.4}")))
     }
 }
