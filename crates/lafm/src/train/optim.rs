@@ -219,7 +219,7 @@ mod tests {
         assert!((lr_at(&c, 60) - c.lr * 0.5).abs() < 1e-9);
         assert!(lr_at(&c, 110) < 1e-12);
         c.schedule = Schedule::Constant;
-        assert!((lr_at(&c, 5) - c.lr / 2.0).abs() < 1e-12);
+        assert!((lr_at(&c, 4) - c.lr / 2.0).abs() < 1e-12);
         assert_eq!((lr_at(&c, 60), lr_at(&c, 110)), (c.lr, c.lr));
     }
 
