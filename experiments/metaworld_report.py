@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Results pages of experiments/metaworld_run.py (issues 19, 20).
 
-    experiments/metaworld_report.py collect mt10|mt50 OUT        -> OUT/metaworld_<plan>.json
+    experiments/metaworld_report.py collect mt10|mt50 OUT [--archive DIR] -> OUT/metaworld_<plan>.json
     experiments/metaworld_report.py render OUT/metaworld_mt10.json [--results docs/results]
 
 `collect` gathers what the runs wrote (missing runs are missing, not errors); `render` writes the
@@ -130,18 +130,26 @@ def lam_summary(labelled):
             "perplexity": math.exp(-sum(x * math.log(x) for x in p)), "nmi_task": nmi(codes, tasks)}
 
 
-def collect(plan, out):
+def collect(plan, out, archive=None):
+    """What the runs in `out` wrote; the LAM and demo summaries, which need the (uncommitted) datasets,
+    are also kept in `archive/summaries.json` and read from there when the datasets are gone."""
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import metaworld_run as driver  # noqa: E402
 
     raw = {"plan": plan, "evals": {}, "offline": {}, "priors": {}, "lam": {}, "arms": [], "jobs": [], "videos": {}}
-    for f in sorted(glob.glob(f"{out}/evals/*.json")):
+    kept = load(f"{archive}/summaries.json") if archive and os.path.exists(f"{archive}/summaries.json") else {}
+
+    def files(pattern):  # out's file, else the archive's copy
+        found = {os.path.relpath(f, d): f for d in ([archive] if archive else []) + [out] for f in glob.glob(f"{d}/{pattern}")}
+        return [found[k] for k in sorted(found)]
+
+    for f in files("evals/*.json"):
         key, seed = split_name(os.path.basename(f)[:-5])
         raw["evals"].setdefault(key, {})[seed] = load(f)
-    for f in sorted(glob.glob(f"{out}/offline/*.json")):
+    for f in files("offline/*.json"):
         key, seed = split_name(os.path.basename(f)[:-5])
         raw["offline"].setdefault(key, {})[seed] = load(f)
-    for f in sorted(glob.glob(f"{out}/priors/*/priors.json")):
+    for f in files("priors/*/priors.json"):
         key, seed = split_name(os.path.basename(os.path.dirname(f)))
         rows = [r for r in load(f) if r["usage"] > 0]
         raw["priors"].setdefault(key, {})[seed] = {
@@ -150,22 +158,33 @@ def collect(plan, out):
     for labels in driver.LAMS:
         if os.path.exists(f"{out}/{labels}/meta/latent_action.json"):
             raw["lam"][labels] = lam_summary(f"{out}/{labels}")
+        elif labels in kept.get("lam", {}):
+            raw["lam"][labels] = kept["lam"][labels]
     from lafm_sim.metaworld_cli import GROUPS, MT10  # the sim venv's package
 
     raw["groups"] = {"MT10 tasks": MT10, "the other 40": [t for g in GROUPS.values() for t in g if t not in MT10]} | GROUPS
+    plan_jobs = driver.mt10_plan(out, []) if plan == "mt10" else driver.mt50_plan(out, None)
+    raw["planned_evals"] = [j.name[len("eval "):] for j in plan_jobs if j.kind == "eval"]
     raw["arms"] = [{"name": a.name, "methods": list(a.methods), "sets": list(a.sets), "labels": a.labels, "steps": a.steps,
                     "code_infer": a.code_infer, "note": a.note} for a in driver.ARMS]
     for d in ("demos", "demos_ood"):
         if os.path.exists(f"{out}/{d}/meta/info.json"):
             info = load(f"{out}/{d}/meta/info.json")
             raw[d] = {"episodes": info["total_episodes"], "frames": info["total_frames"], "fps": info["fps"]}
-    for f in sorted(glob.glob(f"{out}/videos/*.json")):  # rollout videos (`video` jobs): where they are and what happened
+        elif d in kept:
+            raw[d] = kept[d]
+    if archive:
+        os.makedirs(archive, exist_ok=True)
+        with open(f"{archive}/summaries.json", "w") as f:
+            json.dump({"lam": raw["lam"]} | {d: raw[d] for d in ("demos", "demos_ood") if d in raw}, f, indent=1)
+    for f in files("videos/*.json"):  # rollout videos (`video` jobs): where they are and what happened
         name = os.path.basename(f)[:-5]
         ev = load(f)
-        raw["videos"][name] = [{"task": t, "episode": i, "success": e["success"], "length": e["length"], "file": f"{out}/videos/{name}/{e['video']}"}
+        raw["videos"][name] = [{"task": t, "episode": i, "success": e["success"], "length": e["length"], "file": f"{os.path.dirname(f)}/{name}/{e['video']}"}
                                for t, r in ev["tasks"].items() for i, e in enumerate(r["episodes"]) if e.get("video")]
-    if os.path.exists(f"{out}/jobs.jsonl"):
-        raw["jobs"] = [json.loads(l) for l in open(f"{out}/jobs.jsonl") if l.strip()]
+    log = next((f for f in (f"{archive}/jobs.jsonl" if archive else None, f"{out}/jobs.jsonl") if f and os.path.exists(f)), None)
+    if log:  # the archive's log spans every session; out's only this clone's
+        raw["jobs"] = [json.loads(l) for l in open(log) if l.strip()]
     run = lambda *c: subprocess.run(c, capture_output=True, text=True).stdout.strip()
     mw = f"{driver.SIM}/python"
     raw["versions"] = {"lafm": run("git", "-C", driver.ROOT, "rev-parse", "--short", "HEAD"), "python": platform.python_version(),
@@ -237,6 +256,13 @@ def render(raw):
               "to all of them), screened with 1 policy seed (seed 0) on the main evaluation seed; the best arms and the paper-faithful "
               "arm are then confirmed with 5 new policy seeds (10..14) on a new evaluation benchmark seed. An arm is only called a win "
               "after its confirmation.", ""]
+    planned = raw.get("planned_evals", [])
+    if planned:
+        have = {f"{k}_s{seed}" for k, runs in raw["evals"].items() for seed in runs}
+        missing = [n for n in planned if n not in have]
+        if missing:
+            lines += [f"**Partial result: {len(planned) - len(missing)} of the {len(planned)} planned evaluations are in** "
+                      f"(missing: {', '.join(missing[:12])}{', ...' if len(missing) > 12 else ''}); rerunning the driver continues it.", ""]
     if "demos" in raw:
         d = raw["demos"]
         lines += [f"Demos: {d['episodes']} episodes, {d['frames']} frames at {d['fps']} fps. Policies: `tiny` preset at 32 px "
@@ -357,12 +383,14 @@ def main():
     c = sub.add_parser("collect")
     c.add_argument("plan", choices=["mt10", "mt50"])
     c.add_argument("out")
+    c.add_argument("--archive", help="the driver's archive (default experiments/results/PLAN; 'none': do not use one)")
     r = sub.add_parser("render")
     r.add_argument("json")
     r.add_argument("--results", help="also copy the page and its JSON here")
     a = ap.parse_args()
     if a.cmd == "collect":
-        raw = collect(a.plan, a.out)
+        archive = None if a.archive == "none" else a.archive or os.path.join(os.path.dirname(os.path.abspath(__file__)), "results", a.plan)
+        raw = collect(a.plan, a.out, archive)
         path = f"{a.out}/metaworld_{a.plan}.json"
         with open(path, "w") as f:
             json.dump(raw, f, indent=1)

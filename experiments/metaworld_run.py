@@ -7,7 +7,10 @@
 
 Every job (demos, LAM, labels, a policy, an evaluation, offline metrics) writes one output and is
 skipped when that output exists; training resumes from its last checkpoint and `metaworld eval`
-from its last finished task, so rerunning the same command after an interruption continues. Jobs
+from its last finished task, so rerunning the same command after an interruption continues.
+The small final outputs (evaluations, offline metrics, prior statistics, videos, the job log) are
+also kept in `--archive` (default experiments/results/PLAN, committed): a fresh clone restores them
+and only runs what they do not cover (a policy whose every result is archived is not retrained). Jobs
 run `--jobs` at a time (one thread each, at lower priority), in the order the plan lists them.
 The protocol (docs/results/metaworld_mt10.md, top): demos from benchmark seed 0; evaluation start
 states from a reserved benchmark seed (1000; confirmation 2000), checked disjoint from the demos';
@@ -19,6 +22,7 @@ import argparse
 import json
 import os
 import shlex
+import shutil
 import signal
 import socket
 import subprocess
@@ -54,6 +58,38 @@ def done_path(job, out):
     return {"demos": lambda: f"{a['out']}/meta/info.json", "lam": lambda: f"{a['out']}/DONE", "label": lambda: f"{a['out']}/meta/info.json",
             "train": lambda: f"{a['out']}/DONE", "eval": lambda: a["result"], "video": lambda: a["result"], "offline": lambda: a["result"],
             "priors": lambda: f"{a['out']}/priors.json"}[job.kind]()
+
+
+def archived(job):
+    """The files of a finished job worth keeping in the archive (relative to the run folder)."""
+    if job.kind in ("eval", "offline", "video"):
+        return [job.args["result"]]
+    if job.kind == "priors":
+        return [f"{job.args['out']}/priors.json"]
+    return []
+
+
+def sync(src, dst, rel):
+    """Copies `rel` (and a video job's mp4 folder) from folder src to dst where dst lacks it."""
+    paths = [rel] + ([os.path.join(os.path.splitext(rel)[0], f) for f in os.listdir(os.path.join(src, os.path.splitext(rel)[0]))]
+                     if rel.startswith("videos/") and os.path.isdir(os.path.join(src, os.path.splitext(rel)[0])) else [])
+    for r in paths:
+        if os.path.exists(os.path.join(src, r)) and not os.path.exists(os.path.join(dst, r)):
+            os.makedirs(os.path.dirname(os.path.join(dst, r)), exist_ok=True)
+            shutil.copy(os.path.join(src, r), os.path.join(dst, r))
+
+
+def needed(jobs, done):
+    """The jobs still to run: not done, and either a final output or a dependency of a job still to run."""
+    by_name, need = {j.name: j for j in jobs}, set()
+    dependents = {j.name: [] for j in jobs}
+    for j in jobs:
+        for d in j.deps:
+            dependents[d].append(j.name)
+    for j in reversed(jobs):  # plans list dependencies first
+        if j.name not in done and (not dependents[j.name] or any(d in need for d in dependents[j.name])):
+            need.add(j.name)
+    return [by_name[n] for n in (j.name for j in jobs) if n in need]
 
 
 def trained(run, steps):
@@ -195,9 +231,8 @@ def mt10_plan(out, confirm, smoke=False):
     lam_steps = 30 if smoke else LAM_STEPS
     jobs = [Job("demos", "demos", {"tasks": "mt10", "episodes": demos, "out": f"{out}/demos"})]
     jobs += label_jobs(out, "labelled", lam_steps)
-    for seed in seeds:  # 1. main table
-        for method in ("lafm", "fm", "fm_lac"):
-            jobs += policy_jobs(out, method, None, seed, EVAL_SEED, episodes)
+    main_table = lambda seeds: [j for seed in seeds for method in ("lafm", "fm", "fm_lac") for j in policy_jobs(out, method, None, seed, EVAL_SEED, episodes)]
+    jobs += main_table(seeds[:3])  # 1. main table, first three seeds (seeds 3, 4 after the screen: its verdict needs them, the screen is faster to read)
     jobs.append(Job("demos_ood", "demos", {"tasks": "mt50-rest", "episodes": 1 if smoke else 10, "benchmark": "mt50", "out": f"{out}/demos_ood"}))
     for labels in LAMS:
         if labels != "labelled":
@@ -208,6 +243,7 @@ def mt10_plan(out, confirm, smoke=False):
     for arm in [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS:  # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference)
         for method in arm.methods:
             jobs += policy_jobs(out, method, arm, 0, EVAL_SEED, episodes)
+    jobs += main_table(seeds[3:])
     for name in confirm:  # 3. confirmation: new policy seeds, new evaluation benchmark seed
         arm = next((a for a in ARMS if a.name == name), None)
         if arm is None:
@@ -269,18 +305,29 @@ def dedupe(jobs):
 
 # --- runner ------------------------------------------------------------------------------------
 
-def run_plan(jobs, out, parallel, dry_run):
+def run_plan(jobs, out, parallel, dry_run, archive=None):
     by_name = {j.name: j for j in jobs}
     for j in jobs:
         missing = [d for d in j.deps if d not in by_name]
         assert not missing, f"{j.name}: unknown dependencies {missing}"
-    done = {j.name for j in jobs if os.path.exists(done_path(j, out))}
+    rel = lambda path: os.path.relpath(path, out)
+    if archive and not dry_run:
+        for j in jobs:
+            for f in archived(j):
+                sync(archive, out, rel(f))
+    done = {j.name for j in jobs if os.path.exists(done_path(j, out)) or (dry_run and archive and all(
+        os.path.exists(os.path.join(archive, rel(f))) for f in archived(j)) and archived(j))}
+    todo = {j.name for j in needed(jobs, done)}
     if dry_run:
         for j in jobs:
-            print(f"{'done ' if j.name in done else 'todo '} {j.name}: {shlex.join(command(j))}")
+            state = "done " if j.name in done else "todo " if j.name in todo else "skip "
+            print(f"{state} {j.name}: {shlex.join(command(j))}")
         return 0
+    done |= {j.name for j in jobs if j.name not in todo}  # not needed: everything downstream is archived
     for d in ("logs", "runs", "evals", "videos", "offline", "priors"):
         os.makedirs(f"{out}/{d}", exist_ok=True)
+    if archive:
+        os.makedirs(archive, exist_ok=True)
     failed, running = set(), {}
     stop = {"now": False}
 
@@ -299,8 +346,13 @@ def run_plan(jobs, out, parallel, dry_run):
                 started = running.pop(name)[2]
                 job = by_name[name]
                 finish(job)
-                with open(f"{out}/jobs.jsonl", "a") as f:
-                    f.write(json.dumps({"job": name, "start": round(started), "end": round(time.time()), "rc": p.returncode}) + "\n")
+                line = json.dumps({"job": name, "start": round(started), "end": round(time.time()), "rc": p.returncode}) + "\n"
+                for d in [out] + ([archive] if archive else []):
+                    with open(f"{d}/jobs.jsonl", "a") as f:
+                        f.write(line)
+                if archive and p.returncode == 0:
+                    for f in archived(job):
+                        sync(out, archive, rel(f))
                 if os.path.exists(done_path(job, out)):
                     done.add(name)
                     stamp(f"done {name} ({len(done)}/{len(jobs)})")
@@ -377,6 +429,7 @@ def main():
     ap.add_argument("--confirm", default="", help="mt10: comma-separated arms to confirm with 5 new seeds on a new evaluation seed")
     ap.add_argument("--chosen", default="", help="mt50: the arm chosen on MT10 (default: the main-table configuration)")
     ap.add_argument("--dry-run", action="store_true", help="list the jobs and their commands")
+    ap.add_argument("--archive", help="where the small final outputs are kept and restored from (default experiments/results/PLAN; 'none': nowhere)")
     ap.add_argument("--smoke", action="store_true", help="mt10: the whole graph at toy size (2 demos, 30 steps, 2 episodes) to check the plumbing")
     a = ap.parse_args()
     status = a.plan[0] == "status"
@@ -391,7 +444,8 @@ def main():
         sys.exit(f"error: unknown plan {name} (mt10, mt50)")
     if not os.path.exists(lafm_bin()):
         sys.exit(f"error: {lafm_bin()} not found: cargo build --release (or set LAFM)")
-    return run_plan(jobs, out, a.jobs, a.dry_run or status)
+    archive = None if a.smoke or a.archive == "none" else os.path.abspath(a.archive or os.path.join(ROOT, "experiments", "results", name))
+    return run_plan(jobs, out, a.jobs, a.dry_run or status, archive)
 
 
 if __name__ == "__main__":

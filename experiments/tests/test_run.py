@@ -1,0 +1,46 @@
+"""experiments/metaworld_run.py's resume logic: archived results restore a fresh clone, and a policy
+whose every result is archived is not retrained, while one with a missing result is."""
+
+import json
+import os
+import sys
+import tempfile
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+import metaworld_run as driver  # noqa: E402
+
+
+class Resume(unittest.TestCase):
+    def plan(self, out):
+        return driver.mt10_plan(out, [])
+
+    def test_everything_to_do_on_an_empty_folder(self):
+        with tempfile.TemporaryDirectory() as out:
+            jobs = self.plan(out)
+            self.assertEqual([j.name for j in driver.needed(jobs, set())], [j.name for j in jobs])
+
+    def test_archived_results_skip_their_training_but_not_the_rest(self):
+        with tempfile.TemporaryDirectory() as tmp:
+            out, archive = f"{tmp}/out", f"{tmp}/archive"
+            jobs = self.plan(out)
+            by = {j.name: j for j in jobs}
+            for name in ("eval fm_s1", "offline fm_s1", "eval lafm_s1"):
+                (f,) = driver.archived(by[name])
+                path = os.path.join(archive, os.path.relpath(f, out))
+                os.makedirs(os.path.dirname(path), exist_ok=True)
+                json.dump({}, open(path, "w"))
+            for j in jobs:  # what run_plan does on a fresh clone
+                for f in driver.archived(j):
+                    driver.sync(archive, out, os.path.relpath(f, out))
+            done = {j.name for j in jobs if os.path.exists(driver.done_path(j, out))}
+            self.assertEqual(done, {"eval fm_s1", "offline fm_s1", "eval lafm_s1"})
+            todo = {j.name for j in driver.needed(jobs, done)}
+            self.assertNotIn("train fm_s1", todo)  # every result of it is archived
+            self.assertIn("train lafm_s1", todo)  # its offline metrics and priors are not
+            self.assertNotIn("eval lafm_s1", todo)
+            self.assertIn("train lafm_s0", todo)  # the video job and the inference-only arm need it
+            self.assertIn("demos", todo)
+
+if __name__ == "__main__":
+    unittest.main()
