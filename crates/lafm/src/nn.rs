@@ -15,15 +15,34 @@ use rand_distr::{Distribution, StandardNormal};
 
 pub mod kernels;
 
+thread_local! {
+    static PRIMITIVE: std::cell::Cell<bool> = std::cell::Cell::new(std::env::var_os("LAFM_PRIMITIVE_OPS").is_some_and(|v| v == "1"));
+}
+
+/// Whether `device` takes our CPU kernels (`kernels`, AdamW's in-place update) rather than the
+/// primitive candle ops CUDA runs. `LAFM_PRIMITIVE_OPS=1` or [`primitive_ops`] sends CPU down the
+/// primitive path too, so the tests cover what CUDA executes.
+pub fn fused(device: &Device) -> bool {
+    device.is_cpu() && !PRIMITIVE.with(|p| p.get())
+}
+
+/// Runs `f` with this thread's ops on the primitive path (see [`fused`]).
+pub fn primitive_ops<T>(f: impl FnOnce() -> T) -> T {
+    let before = PRIMITIVE.with(|p| p.replace(true));
+    let out = f();
+    PRIMITIVE.with(|p| p.set(before));
+    out
+}
+
 /// `x + b` with `b` broadcast to `x`'s shape; on CPU through [`kernels::expand`], whose gradient
 /// reduction is vectorised.
 pub(crate) fn badd(x: &Tensor, b: &Tensor) -> Result<Tensor> {
-    if x.device().is_cpu() { x + kernels::expand(b, x.dims())? } else { x.broadcast_add(b) }
+    if fused(x.device()) { x + kernels::expand(b, x.dims())? } else { x.broadcast_add(b) }
 }
 
 /// `x * s` with `s` broadcast to `x`'s shape (see [`badd`]).
 fn bmul(x: &Tensor, s: &Tensor) -> Result<Tensor> {
-    if x.device().is_cpu() { x * kernels::expand(s, x.dims())? } else { x.broadcast_mul(s) }
+    if fused(x.device()) { x * kernels::expand(s, x.dims())? } else { x.broadcast_mul(s) }
 }
 
 /// Every tensor of a model, keyed by its PyTorch state-dict name: trainable parameters, and
@@ -220,7 +239,7 @@ pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
 
 /// Softmax over the last dimension from exp/sum (the max shift is detached; softmax is shift-invariant).
 pub fn softmax(x: &Tensor) -> Result<Tensor> {
-    if x.device().is_cpu() && x.elem_count() > 0 {
+    if fused(x.device()) && x.elem_count() > 0 {
         return kernels::softmax_last_dim(x);
     }
     let shifted = x.broadcast_sub(&x.max_keepdim(D::Minus1)?.detach())?;
@@ -307,7 +326,7 @@ impl LayerNorm {
     }
 
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        let y = if x.device().is_cpu() && x.elem_count() > 0 {
+        let y = if fused(x.device()) && x.elem_count() > 0 {
             kernels::normalize_last_dim(x, self.eps)?
         } else {
             let mean = x.mean_keepdim(D::Minus1)?;
@@ -434,7 +453,7 @@ impl Mlp {
 
     pub fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
         let h = self.fc1.forward(x)?;
-        let h = if h.device().is_cpu() { kernels::gelu(&h)? } else { h.gelu_erf()? };
+        let h = if fused(h.device()) { kernels::gelu(&h)? } else { h.gelu_erf()? };
         let h = dropout(&h, self.dropout, ctx)?;
         self.fc2.forward(&h)
     }
@@ -506,7 +525,7 @@ impl Conv2d {
     }
 
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        if x.device().is_cpu() {
+        if fused(x.device()) {
             return kernels::conv2d(x, &self.weight, self.bias.as_ref(), self.stride, self.padding);
         }
         let y = x.conv2d(&self.weight, self.padding, self.stride, 1, 1)?;
@@ -565,7 +584,7 @@ impl BatchNorm2d {
     pub fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
         let c = x.dim(1)?;
         let per_channel = |t: &Tensor| t.reshape((1, c, 1, 1));
-        let cpu = x.device().is_cpu();
+        let cpu = fused(x.device());
         let (xc, var) = if ctx.train && !self.frozen {
             let n = (x.elem_count() / c) as f64;
             let (mean, xc, var) = if cpu {

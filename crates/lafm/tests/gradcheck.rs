@@ -15,9 +15,15 @@ fn rand_var(rng: &mut ChaCha8Rng, shape: &[usize]) -> Var {
     Var::from_tensor(&Tensor::from_vec(v, shape, &Device::Cpu).unwrap()).unwrap()
 }
 
-/// Compares autograd with central differences for up to 40 entries of each var.
+/// Compares autograd with central differences for up to 40 entries of each var, on our CPU
+/// kernels and again on the primitive candle ops that CUDA runs ([`primitive_ops`]).
 /// The scalar is `sum(f() * R)` with a fixed random R so that every output entry matters.
 fn check(name: &str, vars: &[Var], f: impl Fn() -> Result<Tensor>) {
+    check_once(name, vars, &f);
+    primitive_ops(|| check_once(&format!("{name} (primitive ops)"), vars, &f));
+}
+
+fn check_once(name: &str, vars: &[Var], f: &impl Fn() -> Result<Tensor>) {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let out = f().unwrap();
     let r = Tensor::from_vec((0..out.elem_count()).map(|_| rng.random_range(-1.0..1.0)).collect::<Vec<f64>>(), out.dims(), &Device::Cpu)
@@ -342,6 +348,7 @@ fn max_diff(a: &Tensor, b: &Tensor) -> f64 {
 #[test]
 fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
     use lafm::nn::kernels;
+    assert!(primitive_ops(|| !fused(&Device::Cpu)), "primitive_ops must switch this thread off the CPU kernels");
     let mut rng = ChaCha8Rng::seed_from_u64(21);
     // Broadcasts over leading, middle, trailing and several dims.
     let big = [3, 4, 5];

@@ -200,7 +200,7 @@ pub fn expand(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
     if x.dims() == shape {
         return Ok(x.clone());
     }
-    if !x.device().is_cpu() {
+    if !super::fused(x.device()) {
         return x.broadcast_as(shape)?.contiguous();
     }
     x.contiguous()?.apply_op1(Expand(Shape::from(shape)))
@@ -211,7 +211,7 @@ pub fn sum_to(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
     if x.dims() == shape {
         return Ok(x.clone());
     }
-    if !x.device().is_cpu() {
+    if !super::fused(x.device()) {
         runs(shape, x.dims())?;
         let pad = x.rank() - shape.len();
         let dims: Vec<usize> = (0..x.rank()).filter(|&i| i < pad || shape[i - pad] == 1 && x.dims()[i] != 1).collect();
@@ -223,7 +223,7 @@ pub fn sum_to(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
 /// `x [rows, in] @ w[out, in]^T`. For up to 256 rows as `(w @ x^T)^T`: gemm then packs the small
 /// operand instead of transposing the whole weight (2x faster at the DiT's 10 tokens, issue 9).
 pub fn matmul_t(x: &Tensor, w: &Tensor) -> Result<Tensor> {
-    if x.device().is_cpu() && x.dim(0)? <= 256 { w.matmul(&x.t()?)?.t()?.contiguous() } else { x.matmul(&w.t()?) }
+    if super::fused(x.device()) && x.dim(0)? <= 256 { w.matmul(&x.t()?)?.t()?.contiguous() } else { x.matmul(&w.t()?) }
 }
 
 // ---------------------------------------------------------------------------------------------

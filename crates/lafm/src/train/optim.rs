@@ -46,7 +46,7 @@ impl AdamW {
                 None => Tensor::zeros([&[2], p.dims()].concat(), p.dtype(), p.device())?,
             };
             let update = Update { lr, decay: 1.0 - lr * self.weight_decay, c1, c2, eps: self.eps };
-            if p.device().is_cpu() && p.dtype() == DType::F32 {
+            if crate::nn::fused(p.device()) && p.dtype() == DType::F32 {
                 mv.inplace_op2(&g.detach().contiguous()?, &Moments { b1, b2, scale: grad_scale })?;
                 p.inplace_op2(&mv, &update)?;
                 self.moments.insert(name.clone(), mv);
@@ -254,6 +254,15 @@ mod tests {
 
     #[test]
     fn fused_adamw_matches_scalar_reference_over_steps() {
+        adamw_matches_scalar_reference();
+    }
+
+    #[test]
+    fn tensor_adamw_matches_scalar_reference_over_steps() {
+        crate::nn::primitive_ops(adamw_matches_scalar_reference); // the update CUDA runs
+    }
+
+    fn adamw_matches_scalar_reference() {
         // torch.optim.AdamW in f64 on 40 000 elements (several rayon chunks), clip scale 0.5.
         let c = Config::resolve("tiny", None, &[]).unwrap().train;
         let n = 40_000;
@@ -280,6 +289,6 @@ mod tests {
         }
         let got = var.as_tensor().to_vec1::<f32>().unwrap();
         let worst = got.iter().zip(&p).map(|(&a, &b)| (a as f64 - b).abs()).fold(0.0, f64::max);
-        assert!(worst < 1e-5, "max |fused - reference| = {worst}");
+        assert!(worst < 1e-5, "max |lafm - reference| = {worst}");
     }
 }
