@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# System ffmpeg libraries (Debian bookworm: ffmpeg 5.1 with dav1d for AV1) for the LeRobot video
+# For the optional `ffmpeg` feature only: system ffmpeg libraries (Debian bookworm: ffmpeg 5.1 with dav1d for AV1) for the LeRobot video
 # reader (crate ffmpeg-next), plus clang for its bindgen step. Idempotent.
 set -euo pipefail
 pkgs="libavcodec-dev libavformat-dev libavutil-dev libswscale-dev libavfilter-dev libavdevice-dev pkg-config clang libclang-dev"

@@ -85,6 +85,23 @@ enum DatasetCmd {
     },
     /// Checks every file and index; exits 1 with the list of problems.
     Validate { path: PathBuf },
+    /// Writes one episode's frames of one camera as PNGs plus a contact sheet (sheet.png), decoded
+    /// as training decodes them.
+    Frames {
+        path: PathBuf,
+        /// Camera feature, e.g. observation.images.top.
+        #[arg(long)]
+        camera: String,
+        #[arg(long)]
+        episode: usize,
+        /// Every N-th frame.
+        #[arg(long, default_value_t = 1)]
+        every: usize,
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long)]
+        json: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -332,6 +349,14 @@ enum BenchCmd {
         #[arg(long, default_value_t = 64)]
         label_batch: usize,
     },
+    /// Frames/s decoding mp4 files to RGB: the built-in decoders (and ffmpeg beside them in a `--features ffmpeg` build).
+    Video {
+        files: Vec<PathBuf>,
+        #[arg(long, default_value_t = 5)]
+        iterations: usize,
+        #[arg(long)]
+        json: bool,
+    },
     /// Round-trip p50/p99 latency through `lafm serve` over loopback vs the same request in-process.
     Serve {
         #[command(flatten)]
@@ -466,6 +491,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Bench(cmd) => bench(cmd),
         Command::Lam(cmd) => lam(cmd),
         Command::Dataset(DatasetCmd::Info { path, json }) => emit(&LeRobotDataset::open(&path)?.summary(), json),
+        Command::Dataset(DatasetCmd::Frames { path, camera, episode, every, out, json }) => {
+            emit(&LeRobotDataset::open(&path)?.export_frames(&camera, episode, every, &out)?, json)
+        }
         Command::Dataset(DatasetCmd::Validate { path }) => {
             let problems = lerobot::validate::validate(&path);
             if problems.is_empty() {
@@ -552,6 +580,7 @@ fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
         BenchCmd::Act { preset, image_size, cameras, batch_size, iterations, device, json } => {
             emit(&bench::act::run(&preset, image_size, cameras, batch_size, iterations, &lafm::train::device(&device)?)?, json)
         }
+        BenchCmd::Video { files, iterations, json } => emit(&lafm::bench::video::video(&files, iterations)?, json),
         BenchCmd::Resnet { sizes, iterations } => {
             for size in sizes {
                 println!("{}", bench::resnet::resnet(size, iterations)?);

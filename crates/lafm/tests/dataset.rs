@@ -322,6 +322,34 @@ fn dataset_info_and_validate_cli() {
     assert!(err.contains("2 problem(s)") && err.contains("episode_000000.mp4") && err.contains("episode_000002.mp4"), "{err}");
 }
 
+/// `lafm dataset frames`: the PNGs are the frames training decodes (pixel for pixel), the sheet
+/// holds them in a grid, and an existing sheet or a missing episode is refused.
+#[test]
+fn dataset_frames_cli_writes_what_training_decodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out_dir = dir.path().join("frames");
+    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_lafm")).args(["dataset", "frames"]).arg(fx("v30_video")).args(args).output().unwrap();
+    let o = run(&["--camera", TOP, "--episode", "1", "--every", "2", "--out", out_dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let ds = LeRobotDataset::open(&fx("v30_video")).unwrap();
+    let (from, to) = EPISODES[1];
+    let read = |p: &Path| lafm::data::lerobot::frames::decode_png(&std::fs::read(p).unwrap()).unwrap();
+    for (k, g) in (from..to).step_by(2).enumerate() {
+        let png = read(&out_dir.join(format!("frame_{:06}.png", 2 * k)));
+        assert_eq!(png.data, ds.frame_rgb(TOP, g).unwrap().data, "frame {g}");
+    }
+    assert!(!out_dir.join(format!("frame_{:06}.png", 1)).exists());
+    let sheet = read(&out_dir.join("sheet.png"));
+    let n = (to - from).div_ceil(2); // 5 frames: 3 columns, 2 rows
+    assert_eq!((n, sheet.width, sheet.height), (5, 3 * 66 - 2, 2 * 66 - 2));
+    let o = run(&["--camera", TOP, "--episode", "1", "--out", out_dir.to_str().unwrap()]);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("sheet.png: exists"), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&["--camera", TOP, "--episode", "7", "--out", dir.path().join("x").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no episode 7 (episodes 0..=2)"), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&["--camera", "observation.images.side", "--episode", "0", "--out", dir.path().join("y").to_str().unwrap()]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no camera 'observation.images.side'"), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn writer_adds_a_label_column_as_v30() {
     let dir = tempfile::tempdir().unwrap();

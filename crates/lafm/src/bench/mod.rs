@@ -1,5 +1,5 @@
 //! `lafm bench ...`: one benchmark per hot path (training step, inference, the loader, the
-//! ResNet18 backbone, the LAM, the server), each timed with [`repeat`] and reported by a type that
+//! ResNet18 backbone, the LAM, the server, video decoding), each timed with [`repeat`] and reported by a type that
 //! prints itself (`Display`) or serialises to JSON.
 
 pub mod act;
@@ -8,6 +8,7 @@ pub mod lam;
 pub mod policy;
 pub mod resnet;
 pub mod serve;
+pub mod video;
 
 use std::time::Instant;
 

@@ -14,10 +14,7 @@ use serde::Serialize;
 use super::model::unpatchify;
 use super::train::{Pair, load_batch, pairs};
 use super::{Loaded, open_frames};
-
-fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
-    anyhow::anyhow!("drawing the PNG: {e}")
-}
+use crate::viz::plot_err;
 
 const LABEL_H: u32 = 20;
 const GAP: u32 = 4;
@@ -27,7 +24,7 @@ pub fn image_grid(rows: &[Vec<Vec<f32>>], titles: &[String], size: usize, scale:
     let cols = rows.iter().map(|r| r.len()).max().unwrap_or(0).max(titles.len()) as u32;
     let cell = size as u32 * scale;
     let (w, h) = (cols * (cell + GAP) + GAP, LABEL_H + rows.len() as u32 * (cell + GAP) + GAP);
-    let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
+    let root = crate::viz::canvas(path, (w, h));
     root.fill(&WHITE).map_err(plot_err)?;
     for (c, t) in titles.iter().enumerate() {
         let x = (GAP + c as u32 * (cell + GAP)) as i32;
@@ -51,7 +48,7 @@ pub fn image_grid(rows: &[Vec<Vec<f32>>], titles: &[String], size: usize, scale:
 
 /// Bar chart of `counts` per code.
 pub fn histogram(counts: &[usize], title: &str, path: &Path) -> anyhow::Result<()> {
-    let root = BitMapBackend::new(path, (900, 420)).into_drawing_area();
+    let root = crate::viz::canvas(path, (900, 420));
     root.fill(&WHITE).map_err(plot_err)?;
     let top = counts.iter().copied().max().unwrap_or(0).max(1);
     let mut chart = ChartBuilder::on(&root)

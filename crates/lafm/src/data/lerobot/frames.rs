@@ -17,6 +17,35 @@ pub struct Rgb {
 }
 
 impl Rgb {
+    /// The image as PNG bytes (RGB, 8 bits).
+    pub fn to_png(&self) -> anyhow::Result<Vec<u8>> {
+        let mut out = Vec::new();
+        let mut enc = png::Encoder::new(&mut out, self.width as u32, self.height as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc.write_header()?;
+        w.write_image_data(&self.data)?;
+        w.finish()?;
+        Ok(out)
+    }
+
+    /// Frames side by side in a grid of `cols` columns (the first frame's size, black gaps of 2 px).
+    pub fn sheet(frames: &[Rgb], cols: usize) -> Rgb {
+        let (w, h) = frames.first().map_or((0, 0), |f| (f.width, f.height));
+        let cols = cols.clamp(1, frames.len().max(1));
+        let rows = frames.len().div_ceil(cols);
+        let (sw, sh) = (cols * (w + 2) - 2, (rows * (h + 2)).max(2) - 2);
+        let mut data = vec![0u8; sw * sh * 3];
+        for (i, f) in frames.iter().enumerate() {
+            let (x0, y0) = ((i % cols) * (w + 2), (i / cols) * (h + 2));
+            for y in 0..h.min(f.height) {
+                let src = &f.data[y * f.width * 3..][..w.min(f.width) * 3];
+                data[((y0 + y) * sw + x0) * 3..][..src.len()].copy_from_slice(src);
+            }
+        }
+        Rgb { width: sw, height: sh, data }
+    }
+
     /// Bilinear resample of the crop (x0, y0, w, h) to `size` x `size`, as CHW f32 in [0, 1]
     /// (pixel centres aligned, like `align_corners=False`).
     pub fn to_chw(&self, size: usize, crop: Option<(f32, f32, f32, f32)>) -> Vec<f32> {
@@ -214,5 +243,49 @@ impl crate::data::FrameSource for Camera {
 
     fn frame(&self, index: usize, size: usize) -> anyhow::Result<Vec<f32>> {
         Ok(self.ds.frame_rgb(&self.key, index)?.to_chw(size, None))
+    }
+}
+
+/// What `lafm dataset frames` wrote.
+#[derive(serde::Serialize)]
+pub struct FramesExport {
+    pub files: Vec<std::path::PathBuf>,
+    pub sheet: std::path::PathBuf,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl std::fmt::Display for FramesExport {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "wrote {} frames ({}x{}) and {}", self.files.len(), self.width, self.height, self.sheet.display())
+    }
+}
+
+impl LeRobotDataset {
+    /// Writes every `every`-th frame of episode `episode` of camera `key` as `frame_NNNNNN.png`
+    /// (index within the episode) plus the contact sheet `sheet.png`, decoded as training decodes them.
+    pub fn export_frames(&self, key: &str, episode: usize, every: usize, out: &std::path::Path) -> anyhow::Result<FramesExport> {
+        anyhow::ensure!(every >= 1, "--every must be at least 1");
+        let ep = self.episodes.iter().find(|e| e.index == episode).with_context(|| {
+            let (lo, hi) = (self.episodes.first().map_or(0, |e| e.index), self.episodes.last().map_or(0, |e| e.index));
+            format!("{}: no episode {episode} (episodes {lo}..={hi})", self.root.display())
+        })?;
+        let cameras = self.camera_keys();
+        anyhow::ensure!(cameras.iter().any(|c| c == key), "{}: no camera '{key}' (cameras: {})", self.root.display(), cameras.join(", "));
+        let sheet = out.join("sheet.png");
+        anyhow::ensure!(!sheet.exists(), "{}: exists; choose another --out or remove it", sheet.display());
+        std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+        let (mut frames, mut files) = (Vec::new(), Vec::new());
+        for g in (ep.from..ep.to).step_by(every) {
+            let img = self.frame_rgb(key, g)?;
+            let file = out.join(format!("frame_{:06}.png", g - ep.from));
+            std::fs::write(&file, img.to_png()?).with_context(|| format!("{}: cannot write", file.display()))?;
+            files.push(file);
+            frames.push((*img).clone());
+        }
+        let cols = (frames.len() as f64).sqrt().ceil() as usize;
+        std::fs::write(&sheet, Rgb::sheet(&frames, cols).to_png()?).with_context(|| format!("{}: cannot write", sheet.display()))?;
+        let (width, height) = frames.first().map_or((0, 0), |f| (f.width, f.height));
+        Ok(FramesExport { files, sheet, width, height })
     }
 }

@@ -1,5 +1,5 @@
 //! LeRobot dataset folders (codebase v3.0 and v2.1, SPEC §4): metadata, per-frame columns, camera
-//! frames from PNG image features or mp4 video (ffmpeg), training samples and the v3.0 writer.
+//! frames from PNG image features or mp4 video (`video`), training samples and the v3.0 writer.
 
 pub mod frames;
 pub mod samples;

@@ -239,17 +239,6 @@ pub struct NewEpisode {
     pub images: BTreeMap<String, Vec<super::frames::Rgb>>,
 }
 
-fn encode_png(img: &super::frames::Rgb) -> anyhow::Result<Vec<u8>> {
-    let mut out = Vec::new();
-    let mut enc = png::Encoder::new(&mut out, img.width as u32, img.height as u32);
-    enc.set_color(png::ColorType::Rgb);
-    enc.set_depth(png::BitDepth::Eight);
-    let mut w = enc.write_header()?;
-    w.write_image_data(&img.data)?;
-    w.finish()?;
-    Ok(out)
-}
-
 /// Writes a new v3.0 dataset at `dst` (refusing an existing one) from frames: `observation.state`,
 /// `action` and PNG `image` features, one data file, stats computed. Written to a temporary
 /// folder and renamed when complete.
@@ -299,7 +288,7 @@ pub fn write_dataset(dst: &Path, fps: f64, episodes: &[NewEpisode]) -> anyhow::R
                     shape.1,
                     shape.0
                 );
-                pngs.entry(cam.as_str()).or_default().push(encode_png(img)?);
+                pngs.entry(cam.as_str()).or_default().push(img.to_png()?);
             }
         }
         eps.push(super::Episode {

@@ -1,26 +1,23 @@
-//! mp4 video features decoded with the system ffmpeg libraries (ffmpeg-next): AV1 (libdav1d or
-//! libaom), H.264 and whatever else the libraries decode. Frames are found by presentation time.
+//! Video decoding with the system ffmpeg libraries (feature `ffmpeg`, crate ffmpeg-next), for the
+//! codecs the built-in decoders lack (HEVC, VP9, ...).
 
-use std::collections::HashMap;
-use std::path::{Path, PathBuf};
-use std::sync::{Mutex, Once};
+use std::path::Path;
+use std::sync::Once;
 
 use anyhow::Context;
 use ffmpeg_next as ff;
 
-use super::frames::Rgb;
-
-/// Continue decoding forward instead of seeking when the target is at most this far ahead.
-const FORWARD_S: f64 = 0.5;
+use super::super::frames::Rgb;
+use super::FORWARD_S;
 
 /// An open video file positioned somewhere in its stream.
-struct Reader {
+pub struct Reader {
     input: ff::format::context::Input,
     decoder: ff::decoder::Video,
     stream: usize,
     time_base: f64,
     /// Time of the last frame handed out (the decoder continues after it).
-    last: Option<f64>,
+    pub last: Option<f64>,
 }
 
 fn init() {
@@ -32,7 +29,7 @@ fn init() {
 }
 
 impl Reader {
-    fn open(path: &Path) -> anyhow::Result<Self> {
+    pub fn open(path: &Path) -> anyhow::Result<Self> {
         init();
         anyhow::ensure!(path.exists(), "{}: video file missing", path.display());
         let input = ff::format::input(path).with_context(|| format!("{}: not a readable video file", path.display()))?;
@@ -48,7 +45,7 @@ impl Reader {
 
     /// Decodes from the keyframe at or before `ts` (or onwards from the current position) until a
     /// frame at or past `ts - tol`; returns every decoded frame with its time in seconds.
-    fn decode_at(&mut self, path: &Path, ts: f64, tol: f64) -> anyhow::Result<Vec<(f64, Rgb)>> {
+    pub fn decode_at(&mut self, path: &Path, ts: f64, tol: f64) -> anyhow::Result<Vec<(f64, Rgb)>> {
         let forward = self.last.is_some_and(|l| l < ts - tol && ts - l <= FORWARD_S);
         if !forward {
             let t = (ts.max(0.0) * ff::ffi::AV_TIME_BASE as f64) as i64;
@@ -114,49 +111,19 @@ fn to_rgb(frame: &ff::frame::Video) -> anyhow::Result<Rgb> {
     Ok(Rgb { width: w, height: h, data })
 }
 
-/// Open readers per video file, each used by one thread at a time.
-#[derive(Default)]
-pub struct Pool {
-    readers: Mutex<HashMap<PathBuf, Vec<Reader>>>,
-}
-
-impl Pool {
-    /// Frames of `file` decoded up to the one at `ts` seconds (see [`Reader::decode_at`]).
-    pub fn decode_at(&self, file: &Path, ts: f64, tol: f64) -> anyhow::Result<Vec<(f64, Rgb)>> {
-        let taken = {
-            let mut map = self.readers.lock().expect("pool lock");
-            let list = map.entry(file.to_path_buf()).or_default();
-            let best = list.iter().position(|r| r.last.is_some_and(|l| l < ts - tol && ts - l <= FORWARD_S));
-            match best {
-                Some(i) => Some(list.swap_remove(i)),
-                None => list.pop(),
-            }
-        };
-        let mut r = match taken {
-            Some(r) => r,
-            None => Reader::open(file)?,
-        };
-        let out = r.decode_at(file, ts, tol);
-        if out.is_ok() {
-            self.readers.lock().expect("pool lock").entry(file.to_path_buf()).or_default().push(r);
-        }
-        out
-    }
-}
-
-/// Number of frames and codec name of a video file (decodes every frame: for `validate`).
-pub fn probe(path: &Path) -> anyhow::Result<(usize, String, Vec<f64>)> {
+/// Every frame of a video file with its time.
+pub fn decode_all(path: &Path) -> anyhow::Result<Vec<(f64, Rgb)>> {
     let mut r = Reader::open(path)?;
-    let codec = r.decoder.codec().map(|c| c.name().to_string()).unwrap_or_default();
-    let mut times = Vec::new();
+    let mut out = Vec::new();
     let mut frame = ff::frame::Video::empty();
     let mut eof = false;
     loop {
         while r.decoder.receive_frame(&mut frame).is_ok() {
-            times.push(frame.timestamp().or(frame.pts()).unwrap_or(0) as f64 * r.time_base);
+            let t = frame.timestamp().or(frame.pts()).unwrap_or(0) as f64 * r.time_base;
+            out.push((t, to_rgb(&frame).with_context(|| format!("{}: converting a frame to RGB", path.display()))?));
         }
         if eof {
-            break;
+            return Ok(out);
         }
         match r.next_packet() {
             Some(p) => r.decoder.send_packet(&p).with_context(|| format!("{}: corrupt video data", path.display()))?,
@@ -166,5 +133,4 @@ pub fn probe(path: &Path) -> anyhow::Result<(usize, String, Vec<f64>)> {
             }
         }
     }
-    Ok((times.len(), codec, times))
 }
