@@ -328,7 +328,9 @@ fn dataset_info_and_validate_cli() {
 fn dataset_frames_cli_writes_what_training_decodes() {
     let dir = tempfile::tempdir().unwrap();
     let out_dir = dir.path().join("frames");
-    let run = |args: &[&str]| Command::new(env!("CARGO_BIN_EXE_lafm")).args(["dataset", "frames"]).arg(fx("v30_video")).args(args).output().unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_lafm")).args(["dataset", "frames"]).arg(fx("v30_video")).args(args).output().unwrap()
+    };
     let o = run(&["--camera", TOP, "--episode", "1", "--every", "2", "--out", out_dir.to_str().unwrap()]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let ds = LeRobotDataset::open(&fx("v30_video")).unwrap();
@@ -343,7 +345,11 @@ fn dataset_frames_cli_writes_what_training_decodes() {
     let n = (to - from).div_ceil(2); // 5 frames: 3 columns, 2 rows
     assert_eq!((n, sheet.width, sheet.height), (5, 3 * 66 - 2, 2 * 66 - 2));
     let o = run(&["--camera", TOP, "--episode", "1", "--out", out_dir.to_str().unwrap()]);
-    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("sheet.png: exists"), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        !o.status.success() && String::from_utf8_lossy(&o.stderr).contains("sheet.png: exists"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let o = run(&["--camera", TOP, "--episode", "7", "--out", dir.path().join("x").to_str().unwrap()]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("no episode 7 (episodes 0..=2)"), "{}", String::from_utf8_lossy(&o.stderr));
     let o = run(&["--camera", "observation.images.side", "--episode", "0", "--out", dir.path().join("y").to_str().unwrap()]);

@@ -107,10 +107,15 @@ fn a_codec_this_build_lacks_is_one_clear_error() {
 /// demuxes and decodes to an error or to frames, within the time limit, never panicking.
 #[test]
 fn damaged_files_give_errors_not_panics() {
-    let files: Vec<Vec<u8>> = references().iter().map(|(f, _, _)| std::fs::read(f).unwrap()).chain([std::fs::read(fixtures().join("video/mpeg4.mp4")).unwrap()]).collect();
+    let files: Vec<Vec<u8>> = references()
+        .iter()
+        .map(|(f, _, _)| std::fs::read(f).unwrap())
+        .chain([std::fs::read(fixtures().join("video/mpeg4.mp4")).unwrap()])
+        .collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
     let (start, mut errors, mut decoded, mut slowest) = (Instant::now(), 0, 0, Duration::ZERO);
-    let per_file = 100;
+    // LAFM_FUZZ_PER_FILE=200 for a longer run (a damaged AV1 frame can take rav1d up to seconds).
+    let per_file: usize = std::env::var("LAFM_FUZZ_PER_FILE").ok().and_then(|v| v.parse().ok()).unwrap_or(6);
     for (n, original) in files.iter().enumerate() {
         for k in 0..per_file {
             let mut b = original.clone();

@@ -39,7 +39,13 @@ pub fn video(files: &[PathBuf], iterations: usize) -> anyhow::Result<VideoReport
         .map(|file| {
             let codec = Track::open(file)?.codec.name().to_string();
             let (frames, builtin) = frames_per_s(iterations, || Ok(video::decode_all(Track::open(file)?)?.len()))?;
-            Ok(VideoRow { file: file.clone(), codec, frames, builtin_frames_per_s: builtin, ffmpeg_frames_per_s: ffmpeg(file, iterations)? })
+            Ok(VideoRow {
+                file: file.clone(),
+                codec,
+                frames,
+                builtin_frames_per_s: builtin,
+                ffmpeg_frames_per_s: ffmpeg(file, iterations)?,
+            })
         })
         .collect::<anyhow::Result<_>>()?;
     Ok(VideoReport { iterations, rows })

@@ -71,7 +71,11 @@ impl Av1 {
 }
 
 fn to_yuv(p: &re_rav1d::Picture) -> anyhow::Result<Yuv> {
-    anyhow::ensure!(p.bit_depth() == 8, "AV1 at {} bits per sample (only 8-bit is supported; the `ffmpeg` feature decodes more)", p.bit_depth());
+    anyhow::ensure!(
+        p.bit_depth() == 8,
+        "AV1 at {} bits per sample (only 8-bit is supported; the `ffmpeg` feature decodes more)",
+        p.bit_depth()
+    );
     let shift = match p.pixel_layout() {
         PixelLayout::I420 => (1, 1),
         PixelLayout::I422 => (1, 0),

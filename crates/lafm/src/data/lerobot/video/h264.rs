@@ -2,9 +2,9 @@
 //! MP4 samples carry length-prefixed NAL units; OpenH264 reads Annex B (start codes), with the
 //! avcC parameter sets in front of every keyframe so that decoding can start at any of them.
 
+use openh264::OpenH264API;
 use openh264::decoder::{Decoder, DecoderConfig, Flush};
 use openh264::formats::YUVSource;
-use openh264::OpenH264API;
 
 use super::yuv::{Matrix, Yuv};
 

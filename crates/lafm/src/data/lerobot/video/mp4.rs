@@ -139,7 +139,9 @@ impl Track {
         debug_assert!(s.offset + s.size as u64 <= self.size);
         let r = self.source.reader();
         let mut buf = vec![0; s.size];
-        r.seek(SeekFrom::Start(s.offset)).and_then(|_| r.read_exact(&mut buf)).with_context(|| format!("{}: reading sample {i}", self.path.display()))?;
+        r.seek(SeekFrom::Start(s.offset))
+            .and_then(|_| r.read_exact(&mut buf))
+            .with_context(|| format!("{}: reading sample {i}", self.path.display()))?;
         Ok(buf)
     }
 }

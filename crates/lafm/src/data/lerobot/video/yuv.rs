@@ -31,7 +31,8 @@ impl Yuv {
         };
         let kg = 1.0 - kr - kb;
         let (ys, yo, cs) = if self.full_range { (1.0, 0.0, 1.0) } else { (255.0 / 219.0, 16.0, 255.0 / 224.0) };
-        let (rv, gu, gv, bu) = (2.0 * (1.0 - kr) * cs, 2.0 * kb * (1.0 - kb) / kg * cs, 2.0 * kr * (1.0 - kr) / kg * cs, 2.0 * (1.0 - kb) * cs);
+        let (rv, gu, gv, bu) =
+            (2.0 * (1.0 - kr) * cs, 2.0 * kb * (1.0 - kb) / kg * cs, 2.0 * kr * (1.0 - kr) / kg * cs, 2.0 * (1.0 - kb) * cs);
         let mono = self.planes[1].is_empty();
         let mut data = Vec::with_capacity(self.width * self.height * 3);
         let px = |v: f32| v.round().clamp(0.0, 255.0) as u8;
