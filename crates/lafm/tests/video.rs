@@ -96,7 +96,7 @@ fn a_codec_this_build_lacks_is_one_clear_error() {
     if cfg!(feature = "ffmpeg") {
         assert_eq!(r.unwrap().len(), 17);
     } else {
-        let e = format!("{:#}", r.err().expect("mpeg4 decoded without the ffmpeg feature"));
+        let e = format!("{:#}", r.expect_err("mpeg4 decoded without the ffmpeg feature"));
         assert!(e.contains("mpeg4.mp4") && e.contains("mp4v") && e.contains("--features ffmpeg"), "{e}");
     }
     let e = format!("{:#}", Track::open(Path::new("/nonexistent/x.mp4")).err().unwrap());
