@@ -235,7 +235,7 @@ def mt10_plan(out, confirm, smoke=False):
     jobs = [Job("demos", "demos", {"tasks": "mt10", "episodes": demos, "out": f"{out}/demos"})]
     jobs += label_jobs(out, "labelled", lam_steps)
     main_table = lambda seeds: [j for seed in seeds for method in ("lafm", "fm", "fm_lac") for j in policy_jobs(out, method, None, seed, EVAL_SEED, episodes)]
-    jobs += main_table(seeds[:3])  # 1. main table, first three seeds (seeds 3, 4 after the screen: its verdict needs them, the screen is faster to read)
+    jobs += main_table(seeds)  # 1. main table, all five seeds (the verdict of issue 19 needs them)
     for seed in seeds[:3]:  # ACT, 3 seeds (issue 16)
         jobs += policy_jobs(out, "act", None, seed, EVAL_SEED, episodes)
     jobs.append(Job("demos_ood", "demos", {"tasks": "mt50-rest", "episodes": 1 if smoke else 10, "benchmark": "mt50", "out": f"{out}/demos_ood"}))
@@ -248,7 +248,6 @@ def mt10_plan(out, confirm, smoke=False):
     for arm in [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS:  # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference)
         for method in arm.methods:
             jobs += policy_jobs(out, method, arm, 0, EVAL_SEED, episodes)
-    jobs += main_table(seeds[3:])
     for name in confirm:  # 3. confirmation: new policy seeds, new evaluation benchmark seed
         arm = next((a for a in ARMS if a.name == name), None)
         if arm is None:

@@ -440,8 +440,20 @@ fn tune_allocator() {
 #[cfg(not(all(target_os = "linux", target_env = "gnu")))]
 fn tune_allocator() {}
 
+/// candle asks for its thread count at every matmul and, unless `RAYON_NUM_THREADS` is set, recounts
+/// the physical cores from /proc/cpuinfo each time (4.6x slower tiny sampling here, issue 18): fix
+/// the count once, as candle would compute it.
+fn pin_thread_count() {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        let n = candle_core::utils::get_num_threads();
+        // SAFETY: called first thing in main, before any other thread exists.
+        unsafe { std::env::set_var("RAYON_NUM_THREADS", n.to_string()) };
+    }
+}
+
 fn main() -> ExitCode {
     tune_allocator();
+    pin_thread_count();
     match run(Cli::parse()) {
         Ok(code) => code,
         Err(e) => {

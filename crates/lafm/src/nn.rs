@@ -345,6 +345,12 @@ impl LayerNorm {
     }
 }
 
+/// Keys and values split into heads [B, heads, M, d / heads] (see [`MultiheadAttention::memory_kv`]).
+pub struct KeysValues {
+    k: Tensor,
+    v: Tensor,
+}
+
 /// Multi-head attention with PyTorch `nn.MultiheadAttention` parameters (packed `in_proj_weight`).
 #[derive(Clone)]
 pub struct MultiheadAttention {
@@ -384,12 +390,23 @@ impl MultiheadAttention {
 
     /// Cross-attention: queries from `x`, keys and values from `memory`.
     pub fn cross_attn(&self, x: &Tensor, memory: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
-        let d = x.dim(D::Minus1)?;
-        let w = &self.in_proj_weight;
-        let bias = &self.in_proj_bias;
-        let q = linear(x, &w.narrow(0, 0, d)?, Some(&bias.narrow(0, 0, d)?))?;
+        self.cross_attn_kv(x, &self.memory_kv(memory)?, ctx)
+    }
+
+    /// The keys and values of `memory`, split into heads: the part of cross-attention that sampling
+    /// computes once per chunk (they do not depend on the flow time).
+    pub fn memory_kv(&self, memory: &Tensor) -> Result<KeysValues> {
+        let d = memory.dim(D::Minus1)?;
+        let (w, bias) = (&self.in_proj_weight, &self.in_proj_bias);
         let kv = linear(memory, &w.narrow(0, d, 2 * d)?, Some(&bias.narrow(0, d, 2 * d)?))?;
-        self.attend(&q, &kv.narrow(D::Minus1, 0, d)?, &kv.narrow(D::Minus1, d, d)?, None, ctx)
+        Ok(KeysValues { k: self.split_heads(&kv.narrow(D::Minus1, 0, d)?)?, v: self.split_heads(&kv.narrow(D::Minus1, d, d)?)? })
+    }
+
+    /// Cross-attention to keys and values from [`Self::memory_kv`].
+    pub fn cross_attn_kv(&self, x: &Tensor, kv: &KeysValues, ctx: &mut Ctx) -> Result<Tensor> {
+        let d = x.dim(D::Minus1)?;
+        let q = linear(x, &self.in_proj_weight.narrow(0, 0, d)?, Some(&self.in_proj_bias.narrow(0, 0, d)?))?;
+        self.attend_heads(&self.split_heads(&q)?, &kv.k, &kv.v, None, ctx)
     }
 
     /// torch's general `forward(query, key, value, key_padding_mask)`: separate inputs for the q, k
@@ -420,15 +437,19 @@ impl MultiheadAttention {
 
     /// Scaled dot-product attention; `mask` is added to the scores [B, heads, Nq, Nk] (broadcast).
     fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, mask: Option<&Tensor>, ctx: &mut Ctx) -> Result<Tensor> {
-        let (b, n, d) = q.dims3()?;
-        let scale = 1.0 / ((d / self.heads) as f64).sqrt();
-        let (q, k, v) = (self.split_heads(q)?, self.split_heads(k)?, self.split_heads(v)?);
+        self.attend_heads(&self.split_heads(q)?, &self.split_heads(k)?, &self.split_heads(v)?, mask, ctx)
+    }
+
+    /// [`Self::attend`] on inputs already split into heads [B, heads, N, d / heads].
+    fn attend_heads(&self, q: &Tensor, k: &Tensor, v: &Tensor, mask: Option<&Tensor>, ctx: &mut Ctx) -> Result<Tensor> {
+        let (b, _, n, dh) = q.dims4()?;
+        let (d, scale) = (dh * self.heads, 1.0 / (dh as f64).sqrt());
         let mut scores = (q.matmul(&k.t()?)? * scale)?;
         if let Some(m) = mask {
             scores = badd(&scores, m)?;
         }
         let p = dropout(&softmax(&scores)?, self.dropout, ctx)?;
-        let o = p.matmul(&v)?.transpose(1, 2)?.reshape((b, n, d))?;
+        let o = p.matmul(v)?.transpose(1, 2)?.reshape((b, n, d))?;
         self.out_proj.forward(&o)
     }
 }

@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use candle_core::Device;
+use rand::SeedableRng;
 use serde::Serialize;
 
 use super::{Stats, threads};
@@ -22,6 +23,8 @@ pub struct ServeReport {
     pub image_size: usize,
     pub in_process_p50_ms: f64,
     pub in_process_p99_ms: f64,
+    /// `Policy::sample` alone on the same observation (what `bench infer` times), in the same loop.
+    pub sample_p50_ms: f64,
     pub round_trip_p50_ms: f64,
     pub round_trip_p99_ms: f64,
     /// round_trip_p50 - in_process_p50.
@@ -47,6 +50,8 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
     use std::sync::Arc;
     anyhow::ensure!(iterations >= 2, "--iterations must be >= 2");
     let (_vs, policy, _) = super::policy::setup(cfg, 1, &Device::Cpu)?;
+    let (_vs2, sampler, batch) = super::policy::setup(cfg, 1, &Device::Cpu)?;
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let (spec, table, mut samples) = super::policy::samples(cfg, 1, &Device::Cpu)?;
     let sample = samples.remove(0);
     let size = request_size.unwrap_or(spec.image_size);
@@ -77,13 +82,17 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
         c.infer(&request)?;
         model.answer(&decoded, &mut session)?;
     }
-    let (mut local, mut remote, mut server, mut codec) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let (mut local, mut remote, mut server, mut codec, mut sample) = (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let h_a = [spec.horizon, spec.action_dim];
     let chunk = vec![0.5f32; spec.horizon * spec.action_dim];
     for _ in 0..iterations {
         let t0 = Instant::now();
         model.answer(&decoded, &mut session)?;
         local.push(t0.elapsed().as_secs_f64() * 1e3);
+        let noise = sampler.draw_noise(&mut rng, 1, &Device::Cpu)?;
+        let t0 = Instant::now();
+        sampler.sample(&batch.obs, &noise, 10, false)?.actions.to_vec3::<f32>()?;
+        sample.push(t0.elapsed().as_secs_f64() * 1e3);
         let t0 = Instant::now();
         let reply = c.infer(&request)?;
         remote.push(t0.elapsed().as_secs_f64() * 1e3);
@@ -106,6 +115,7 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
         image_size: size,
         in_process_p50_ms: l50,
         in_process_p99_ms: local.percentile(0.99),
+        sample_p50_ms: Stats::new(sample).percentile(0.5),
         round_trip_p50_ms: r50,
         round_trip_p99_ms: remote.percentile(0.99),
         overhead_p50_ms: r50 - l50,
@@ -119,7 +129,7 @@ impl fmt::Display for ServeReport {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         write!(
             f,
-            "bench serve preset={} method={:?} threads={} request {} bytes ({}x{} images), {} iterations:\n  in-process  p50 {:.3} ms  p99 {:.3} ms\n  round trip  p50 {:.3} ms  p99 {:.3} ms\n  protocol overhead at p50: {:.3} ms (server-side decode + sampling p50 {:.3} ms; msgpack encode/decode alone p50 {:.3} ms)",
+            "bench serve preset={} method={:?} threads={} request {} bytes ({}x{} images), {} iterations:\n  in-process  p50 {:.3} ms  p99 {:.3} ms  (Policy::sample alone p50 {:.3} ms: {:.2}x)\n  round trip  p50 {:.3} ms  p99 {:.3} ms\n  protocol overhead at p50: {:.3} ms (server-side decode + sampling p50 {:.3} ms; msgpack encode/decode alone p50 {:.3} ms)",
             self.preset,
             self.method,
             self.threads,
@@ -129,6 +139,8 @@ impl fmt::Display for ServeReport {
             self.iterations,
             self.in_process_p50_ms,
             self.in_process_p99_ms,
+            self.sample_p50_ms,
+            self.in_process_p50_ms / self.sample_p50_ms,
             self.round_trip_p50_ms,
             self.round_trip_p99_ms,
             self.overhead_p50_ms,

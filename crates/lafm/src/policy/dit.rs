@@ -4,7 +4,7 @@
 
 use candle_core::{D, Result, Tensor};
 
-use crate::nn::{Builder, Ctx, Init, LayerNorm, Linear, Mlp, MultiheadAttention, modulate, timestep_embedding};
+use crate::nn::{Builder, Ctx, Init, KeysValues, LayerNorm, Linear, Mlp, MultiheadAttention, modulate, timestep_embedding};
 use crate::policy::ModelConfig;
 
 /// tau in [0, 1] is scaled to DiT's timestep range before the sinusoidal features.
@@ -34,12 +34,12 @@ impl DitBlock {
         })
     }
 
-    fn forward(&self, x: &Tensor, c: &Tensor, memory: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+    fn forward(&self, x: &Tensor, c: &Tensor, memory: &KeysValues, ctx: &mut Ctx) -> Result<Tensor> {
         let m = self.ada.forward(&c.silu()?)?.chunk(9, D::Minus1)?;
         let gate = |g: &Tensor, y: Tensor| y.broadcast_mul(&g.unsqueeze(1)?);
         let h = self.attn.self_attn(&modulate(&self.norm.forward(x)?, &m[0], &m[1])?, ctx)?;
         let x = (x + gate(&m[2], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;
-        let h = self.cross_attn.cross_attn(&modulate(&self.norm.forward(&x)?, &m[3], &m[4])?, memory, ctx)?;
+        let h = self.cross_attn.cross_attn_kv(&modulate(&self.norm.forward(&x)?, &m[3], &m[4])?, memory, ctx)?;
         let x = (&x + gate(&m[5], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;
         let h = self.mlp.forward(&modulate(&self.norm.forward(&x)?, &m[6], &m[7])?, ctx)?;
         &x + gate(&m[8], crate::nn::dropout(&h, self.dropout, ctx)?)?
@@ -84,11 +84,22 @@ impl Dit {
 
     /// Velocity v_theta(A^tau, o, tau): x [B, H, A], tau [B], memory [B, M, d] → [B, H, A].
     pub fn forward(&self, x: &Tensor, tau: &Tensor, memory: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+        self.forward_kv(x, tau, &self.memory_kv(memory)?, ctx)
+    }
+
+    /// Each block's cross-attention keys and values of the memory: sampling computes them once per
+    /// chunk, not once per Euler step (they do not depend on tau).
+    pub fn memory_kv(&self, memory: &Tensor) -> Result<Vec<KeysValues>> {
+        self.blocks.iter().map(|b| b.cross_attn.memory_kv(memory)).collect()
+    }
+
+    /// [`Self::forward`] with the memory's keys and values from [`Self::memory_kv`].
+    pub fn forward_kv(&self, x: &Tensor, tau: &Tensor, memory: &[KeysValues], ctx: &mut Ctx) -> Result<Tensor> {
         let t = timestep_embedding(&(tau * TAU_SCALE)?, self.time_embed_dim, MAX_PERIOD)?;
         let c = self.t_mlp[1].forward(&self.t_mlp[0].forward(&t)?.silu()?)?;
         let mut h = self.action_in.forward(x)?.broadcast_add(&self.pos_embed)?;
-        for block in &self.blocks {
-            h = block.forward(&h, &c, memory, ctx)?;
+        for (block, kv) in self.blocks.iter().zip(memory) {
+            h = block.forward(&h, &c, kv, ctx)?;
         }
         let m = self.final_ada.forward(&c.silu()?)?.chunk(2, D::Minus1)?;
         self.final_linear.forward(&modulate(&self.final_norm.forward(&h)?, &m[0], &m[1])?)

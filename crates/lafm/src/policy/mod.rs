@@ -218,8 +218,8 @@ impl Policy {
         let enc = self.encoder.forward(obs, &mut ctx)?;
         let code = self.logits(&enc)?.map(|l| self.infer_code(&l, noise.code_u.as_deref())).transpose()?;
         let eps = self.source(code.as_ref(), &noise.zeta)?;
-        let memory = self.memory(&enc, code.as_ref())?;
-        let (actions, path) = flow::euler(&eps, steps, keep_path, |x, tau| self.decoder.forward(x, tau, &memory, &mut ctx))?;
+        let memory = self.decoder.memory_kv(&self.memory(&enc, code.as_ref())?)?;
+        let (actions, path) = flow::euler(&eps, steps, keep_path, |x, tau| self.decoder.forward_kv(x, tau, &memory, &mut ctx))?;
         let code = code.map(|k| k.to_vec1::<u32>()).transpose()?;
         Ok(Sampled { actions, eps, code, path })
     }
