@@ -114,8 +114,8 @@ fn damaged_files_give_errors_not_panics() {
         .collect();
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(14);
     let (start, mut errors, mut decoded, mut slowest) = (Instant::now(), 0, 0, Duration::ZERO);
-    // LAFM_FUZZ_PER_FILE=200 for a longer run (a damaged AV1 frame can take rav1d up to seconds).
-    let per_file: usize = std::env::var("LAFM_FUZZ_PER_FILE").ok().and_then(|v| v.parse().ok()).unwrap_or(6);
+    // 3000 copies by default (about 2 s in a release build); LAFM_FUZZ_PER_FILE=2000 for 24 000.
+    let per_file: usize = std::env::var("LAFM_FUZZ_PER_FILE").ok().and_then(|v| v.parse().ok()).unwrap_or(250);
     for (n, original) in files.iter().enumerate() {
         for k in 0..per_file {
             let mut b = original.clone();

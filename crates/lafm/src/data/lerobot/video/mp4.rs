@@ -63,6 +63,37 @@ impl Source {
 trait ReadSeek: Read + Seek {}
 impl<T: Read + Seek> ReadSeek for T {}
 
+/// The reader `re_mp4` parses through, with a budget of bytes read and seeks: on some damaged box
+/// sizes (a child box of size 0 re-reads its own header) its parse loops forever; a sound file is
+/// read about once, so the budget (16 x the file + 1 MiB, a seek costing 8) only ends such loops.
+struct Bounded<'a> {
+    inner: &'a mut dyn ReadSeek,
+    budget: u64,
+}
+
+impl Bounded<'_> {
+    fn spend(&mut self, n: u64) -> std::io::Result<()> {
+        self.budget = self.budget.checked_sub(n).ok_or_else(|| {
+            std::io::Error::new(std::io::ErrorKind::InvalidData, "the demuxer read far more than the file holds (damaged box sizes)")
+        })?;
+        Ok(())
+    }
+}
+
+impl Read for Bounded<'_> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        self.spend(buf.len().max(1) as u64)?;
+        self.inner.read(buf)
+    }
+}
+
+impl Seek for Bounded<'_> {
+    fn seek(&mut self, pos: SeekFrom) -> std::io::Result<u64> {
+        self.spend(8)?;
+        self.inner.seek(pos)
+    }
+}
+
 /// Largest frame side accepted (a damaged or hostile header must not make a decoder allocate gigapixels).
 pub const MAX_SIDE: usize = 8192;
 
@@ -90,7 +121,10 @@ impl Track {
     pub fn read(path: &Path, mut source: Source) -> anyhow::Result<Self> {
         let bad = || format!("{}: not a readable MP4 file", path.display());
         let size = source.size().with_context(bad)?;
-        let mp4 = re_mp4::Mp4::read(source.reader(), size).with_context(bad)?;
+        let reader = Bounded { inner: source.reader(), budget: size.saturating_mul(16).saturating_add(1 << 20) };
+        // re_mp4 also panics on some damaged sizes (an unchecked subtraction in avcC): an error here.
+        let parsed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| re_mp4::Mp4::read(reader, size)));
+        let mp4 = parsed.map_err(|_| anyhow::anyhow!("the MP4 parser failed on a damaged box")).with_context(bad)?.with_context(bad)?;
         let (_, track) = mp4
             .tracks()
             .iter()
