@@ -21,6 +21,11 @@ fn rand_var(rng: &mut ChaCha8Rng, shape: &[usize]) -> Var {
 fn check(name: &str, vars: &[Var], f: impl Fn() -> Result<Tensor>) {
     check_once(name, vars, &f);
     primitive_ops(|| check_once(&format!("{name} (primitive ops)"), vars, &f));
+    // The CPU kernels compute what the primitive ops compute.
+    let fused = f().unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap();
+    let plain = primitive_ops(|| f().unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap());
+    let diff = fused.iter().zip(&plain).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(diff < 1e-9, "{name}: the CPU kernel and the primitive ops differ by {diff}");
 }
 
 fn check_once(name: &str, vars: &[Var], f: &impl Fn() -> Result<Tensor>) {
