@@ -69,6 +69,21 @@ fn every_frame_matches_pyav() {
     eprintln!("lowest PSNR against PyAV: {worst:.2} dB");
 }
 
+/// A `--features ffmpeg` build decodes the same AV1 and H.264 files through the system libraries
+/// (which must not call into the built-in rav1d's exported dav1d API) to the same pictures.
+#[cfg(feature = "ffmpeg")]
+#[test]
+fn ffmpeg_decodes_what_pyav_decodes() {
+    for (file, times, frames) in references() {
+        let decoded = lafm::data::lerobot::video::decode_all_ffmpeg(&file).unwrap();
+        assert_eq!(decoded.len(), times.len(), "{}: frame count", file.display());
+        for (i, ((_, img), reference)) in decoded.iter().zip(&frames).enumerate() {
+            let p = psnr(img, reference);
+            assert!(p >= 30.0, "{}: frame {i}: ffmpeg's PSNR {p:.2} dB against PyAV", file.display());
+        }
+    }
+}
+
 #[test]
 fn seeking_returns_the_same_frames_as_decoding_in_order() {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
