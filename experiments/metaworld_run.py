@@ -312,7 +312,7 @@ def dedupe(jobs):
 
 # --- runner ------------------------------------------------------------------------------------
 
-def run_plan(jobs, out, parallel, dry_run, archive=None):
+def run_plan(jobs, out, parallel, dry_run, archive=None, threads=1):
     by_name = {j.name: j for j in jobs}
     for j in jobs:
         missing = [d for d in j.deps if d not in by_name]
@@ -375,7 +375,7 @@ def run_plan(jobs, out, parallel, dry_run, archive=None):
             if job.kind == "train" and not os.path.exists(os.path.join(job.args["out"], "checkpoint")) and os.path.isdir(job.args["out"]):
                 subprocess.run(["rm", "-r", job.args["out"]], check=True)  # interrupted before its first checkpoint: nothing to keep
             log = open(f"{out}/logs/{slug(job.name)}.log", "a")
-            env = dict(os.environ, RAYON_NUM_THREADS="1", MUJOCO_GL="egl")
+            env = dict(os.environ, RAYON_NUM_THREADS=str(threads), MUJOCO_GL="egl")
             stamp(f"start {job.name}")
             proc = subprocess.Popen(["nice", "-n", "10", *command(job)], stdout=log, stderr=subprocess.STDOUT, env=env, cwd=ROOT)
             running[job.name] = (proc, log, time.time())
@@ -432,7 +432,8 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("plan", nargs="+", help="mt10 | mt50 | status mt10 | status mt50")
     ap.add_argument("--out")
-    ap.add_argument("--jobs", type=int, default=2, help="jobs at a time (one thread each)")
+    ap.add_argument("--jobs", type=int, default=2, help="jobs at a time")
+    ap.add_argument("--threads", type=int, default=1, help="threads per job (e.g. --jobs 1 --threads 2 to finish one long run sooner)")
     ap.add_argument("--confirm", default="", help="mt10: comma-separated arms to confirm with 5 new seeds on a new evaluation seed")
     ap.add_argument("--chosen", default="", help="mt50: the arm chosen on MT10 (default: the main-table configuration)")
     ap.add_argument("--dry-run", action="store_true", help="list the jobs and their commands")
@@ -452,7 +453,7 @@ def main():
     if not os.path.exists(lafm_bin()):
         sys.exit(f"error: {lafm_bin()} not found: cargo build --release (or set LAFM)")
     archive = None if a.smoke or a.archive == "none" else os.path.abspath(a.archive or os.path.join(ROOT, "experiments", "results", name))
-    return run_plan(jobs, out, a.jobs, a.dry_run or status, archive)
+    return run_plan(jobs, out, a.jobs, a.dry_run or status, archive, a.threads)
 
 
 if __name__ == "__main__":
