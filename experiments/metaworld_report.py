@@ -65,7 +65,12 @@ def paired_bootstrap(a, b, iterations=B, seed=0):
     return {"diff": d, "lo": float(lo), "hi": float(hi), "p": float(p), "seeds_a": len(A), "seeds_b": len(Bm), "tasks": t, "states": v}
 
 
+MIN_SEEDS = 3  # fewer policy seeds on either side: the bootstrap cannot see seed-to-seed variation
+
+
 def verdict(test, a="LAFM", b="FM"):
+    if min(test["seeds_a"], test["seeds_b"]) < MIN_SEEDS:
+        return f"{a} vs {b}: no verdict with fewer than {MIN_SEEDS} seeds each ({test['seeds_a']} vs {test['seeds_b']})"
     if test["lo"] > 0:
         return f"{a} beats {b}"
     if test["hi"] < 0:

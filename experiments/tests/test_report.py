@@ -44,6 +44,15 @@ class Report(unittest.TestCase):
         self.assertGreaterEqual(t["hi"], 0.0)
         self.assertIn("within noise", report.verdict(t))
 
+    def test_one_seed_gets_no_verdict(self):
+        # A clear difference, but one seed on a side: the seed variation is unseen, so no verdict.
+        one = [report.successes({"0": evaluation([[1] * 20, [1] * 20])}, TASKS)["0"]]
+        three = [report.successes({"0": evaluation([[0] * 20, [0] * 20])}, TASKS)["0"]] * 3
+        t = report.paired_bootstrap(one, three, iterations=200)
+        self.assertGreater(t["lo"], 0.0)
+        self.assertIn("no verdict", report.verdict(t, "ACT"))
+        self.assertIn("ACT beats FM", report.verdict(report.paired_bootstrap(one * 3, three, iterations=200), "ACT"))
+
     def test_interval_covers_a_seed_effect(self):
         # Seeds that disagree widen the interval beyond what the start states alone give.
         seeds = [[[1] * 20, [1] * 20], [[0] * 20, [0] * 20], [[1] * 20, [0] * 20]]
