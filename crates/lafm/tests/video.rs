@@ -74,14 +74,17 @@ fn every_frame_matches_pyav() {
 #[cfg(feature = "ffmpeg")]
 #[test]
 fn ffmpeg_decodes_what_pyav_decodes() {
+    let mut worst = f64::INFINITY;
     for (file, times, frames) in references() {
         let decoded = lafm::data::lerobot::video::decode_all_ffmpeg(&file).unwrap();
         assert_eq!(decoded.len(), times.len(), "{}: frame count", file.display());
         for (i, ((_, img), reference)) in decoded.iter().zip(&frames).enumerate() {
             let p = psnr(img, reference);
-            assert!(p >= 30.0, "{}: frame {i}: ffmpeg's PSNR {p:.2} dB against PyAV", file.display());
+            assert!(p >= 40.0, "{}: frame {i}: ffmpeg's PSNR {p:.2} dB against PyAV", file.display());
+            worst = worst.min(p);
         }
     }
+    eprintln!("lowest PSNR of ffmpeg's decode against PyAV: {worst:.2} dB");
 }
 
 #[test]
