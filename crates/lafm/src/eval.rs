@@ -70,7 +70,7 @@ pub fn offline_any(
 ) -> anyhow::Result<Report> {
     anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
     let a = match Checkpoint::load(ckpt, &Device::Cpu)? {
-        Checkpoint::Flow(l) => return Ok(Report::Flow(offline_loaded(l, dataset, steps, batch_size, seed, code_infer)?)),
+        Checkpoint::Flow(l) => return Ok(Report::Flow(offline_policy(l, dataset, steps, batch_size, seed, code_infer)?)),
         Checkpoint::Act(a) => a,
     };
     anyhow::ensure!(code_infer.is_none(), "--code-infer: ACT has no latent-action code (flow policies only)");
@@ -86,20 +86,8 @@ pub fn offline_any(
     Ok(Report::Act(offline_act(&a, data.as_ref(), batch_size)?))
 }
 
-/// [`offline`] for the flow policy in `ckpt`, as [`offline_any`].
-pub fn offline_checkpoint(
-    ckpt: &std::path::Path,
-    dataset: Option<&str>,
-    steps: usize,
-    batch_size: usize,
-    seed: u64,
-    code_infer: Option<crate::policy::CodeInfer>,
-) -> anyhow::Result<OfflineReport> {
-    anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
-    offline_loaded(crate::policy::Policy::load(ckpt, &Device::Cpu)?, dataset, steps, batch_size, seed, code_infer)
-}
-
-fn offline_loaded(
+/// [`offline`] for a loaded flow policy, with the arguments of [`offline_any`].
+pub fn offline_policy(
     mut loaded: Loaded,
     dataset: Option<&str>,
     steps: usize,
@@ -107,6 +95,7 @@ fn offline_loaded(
     seed: u64,
     code_infer: Option<crate::policy::CodeInfer>,
 ) -> anyhow::Result<OfflineReport> {
+    anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
     if let Some(c) = code_infer {
         loaded.policy.cfg.code_infer = c;
     }

@@ -106,7 +106,7 @@ pub fn run(opts: &Options, interrupt: &AtomicBool) -> anyhow::Result<Option<Repo
         if let Outcome::Interrupted { .. } = policy::train::run(&cfg, &o)? {
             return Ok(None);
         }
-        rows.push((method, eval::offline_checkpoint(&dir, None, 10, 256, 0, None)?));
+        rows.push((method, eval::offline_policy(policy::Policy::load(&dir, &candle_core::Device::Cpu)?, None, 10, 256, 0, None)?));
     }
     let mut used = codes.clone();
     used.sort_unstable();

@@ -238,7 +238,7 @@ fn lafm_and_fm_learn_synthetic_modes() {
         let cfg = Config::resolve("tiny", None, &[format!("method=\"{method}\"")]).unwrap();
         let run = tmp.path().join(method);
         train::run(&cfg, &run_opts(&run, false, &never)).unwrap();
-        let r = lafm::eval::offline_checkpoint(&run, None, 10, 256, 0, None).unwrap();
+        let r = lafm::eval::offline_policy(Policy::load(&run, &Device::Cpu).unwrap(), None, 10, 256, 0, None).unwrap();
         eprintln!("{method}: action L1 {:.4}, transport cost {:.2}", r.action_l1, r.transport_cost);
         assert!(r.action_l1 < 0.1, "{method} did not learn: held-out action L1 {}", r.action_l1);
         reports.push(r);

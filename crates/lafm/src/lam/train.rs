@@ -16,8 +16,7 @@ use super::{KIND, Lam, LamConfig, Meta, Source, open_frames};
 use crate::data::FrameSource;
 use crate::data::loader::LoadFn;
 use crate::nn::{Ctx, VarStore};
-use crate::train::TrainConfig;
-use crate::train::engine::{self, Objective, Outcome, RunOptions};
+use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions};
 
 /// One training pair: frames `from` and `to` of source `source`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -103,12 +102,8 @@ pub fn open_sources(cfg: &LamConfig, sources: &[Source]) -> anyhow::Result<Opene
 /// dead-code replacement (SPEC §3) after the update.
 pub struct LamTrainer {
     cfg: LamConfig,
-    meta: Meta,
-    vs: VarStore,
+    parts: Parts<Batch, Meta>,
     lam: Lam,
-    frames: Arc<Vec<Box<dyn FrameSource>>>,
-    pairs: Arc<Vec<Pair>>,
-    device: Device,
     window: Window,
     /// The last step's MSE, copy-last-frame MSE and codes, until `after_step` records them.
     last: Option<(f32, f32, Vec<u32>)>,
@@ -121,8 +116,15 @@ impl LamTrainer {
         let mut vs = VarStore::default();
         let lam = Lam::new(&mut vs, &cfg.model, cfg.train.seed, &device)?;
         let meta = Meta { kind: KIND.into(), config: cfg.clone(), sources: sources.to_vec() };
-        let window = Window::new(cfg.model.num_codes);
-        Ok(Self { cfg: cfg.clone(), meta, vs, lam, frames: Arc::new(frames), pairs: Arc::new(pairs), device, window, last: None })
+        let (examples, pairs) = (pairs.len(), Arc::new(pairs));
+        let (size, patch) = (cfg.model.image_size, cfg.model.patch_size);
+        let load: LoadFn<Batch> = Arc::new(move |idx: &[usize]| {
+            let refs: Vec<&dyn FrameSource> = frames.iter().map(|f| f.as_ref()).collect();
+            let batch: Vec<Pair> = idx.iter().map(|&i| pairs[i]).collect();
+            load_batch(&refs, &batch, size, patch, &device)
+        });
+        let parts = Parts { what: "LAM training", train: cfg.train.clone(), meta, vars: vs, examples, load, workers: (1, 2) };
+        Ok(Self { cfg: cfg.clone(), parts, lam, window: Window::new(cfg.model.num_codes), last: None })
     }
 }
 
@@ -132,25 +134,15 @@ pub fn run(cfg: &LamConfig, sources: &[Source], opts: &RunOptions) -> anyhow::Re
     engine::fit(&mut LamTrainer::new(cfg, sources)?, opts)
 }
 
+/// Patches of o_t and o_{t+T} [B, P, p·p·3] and the batch's copy-last-frame MSE.
+type Batch = (Tensor, Tensor, f32);
+
 impl Objective for LamTrainer {
-    /// Patches of o_t and o_{t+T} [B, P, p·p·3] and the batch's copy-last-frame MSE.
-    type Batch = (Tensor, Tensor, f32);
+    type Batch = Batch;
     type Meta = Meta;
 
-    fn what(&self) -> &'static str {
-        "LAM training"
-    }
-
-    fn train_config(&self) -> &TrainConfig {
-        &self.cfg.train
-    }
-
-    fn meta(&self) -> &Meta {
-        &self.meta
-    }
-
-    fn vars(&self) -> &VarStore {
-        &self.vs
+    fn parts(&self) -> &Parts<Batch, Meta> {
+        &self.parts
     }
 
     fn check_resume(&self, dir: &Path) -> anyhow::Result<()> {
@@ -159,29 +151,11 @@ impl Objective for LamTrainer {
             saved.config.model == cfg.model
                 && saved.config.vq == cfg.vq
                 && saved.config.pairs == cfg.pairs
-                && saved.sources == self.meta.sources,
+                && saved.sources == self.parts.meta.sources,
             "{}: the checkpoint's model, codebook schedule, pairs or datasets differ from this run's",
             dir.display()
         );
         Ok(())
-    }
-
-    fn examples(&self) -> usize {
-        self.pairs.len()
-    }
-
-    fn loader(&self) -> LoadFn<Self::Batch> {
-        let (frames, pairs, device) = (self.frames.clone(), self.pairs.clone(), self.device.clone());
-        let (size, patch) = (self.cfg.model.image_size, self.cfg.model.patch_size);
-        Arc::new(move |idx: &[usize]| {
-            let refs: Vec<&dyn FrameSource> = frames.iter().map(|f| f.as_ref()).collect();
-            let batch: Vec<Pair> = idx.iter().map(|&i| pairs[i]).collect();
-            load_batch(&refs, &batch, size, patch, &device)
-        })
-    }
-
-    fn workers(&self) -> (usize, usize) {
-        (1, 2)
     }
 
     fn loss(&mut self, (x0, x1, copy): Self::Batch, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
@@ -203,7 +177,7 @@ impl Objective for LamTrainer {
         Ok(())
     }
 
-    fn metrics(&mut self, step: usize, lr: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
+    fn metrics(&mut self, step: usize, lr: f64, _grad_norm: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
         let m = self.window.metrics(step, lr, samples_per_s);
         self.window = Window::new(self.cfg.model.num_codes);
         Ok((serde_json::to_string(&m)?, format!("mse {:.5} (copy {:.5}) ppl {:.1}", m.mse, m.copy_mse, m.perplexity)))

@@ -86,6 +86,41 @@ macro_rules! dispatch {
     };
 }
 
+/// `impl CustomOp1`: the op's name, its forward on `(storage, layout, self)` dispatched by dtype,
+/// and its gradient from `(arg, res, grad, self)`.
+macro_rules! op1 {
+    ($ty:ident, $name:literal, |$s:ident, $l:ident, $op:tt| $f:ident($($a:expr),*), |$arg:tt, $res:tt, $g:ident, $op2:tt| $bwd:expr) => {
+        impl CustomOp1 for $ty {
+            fn name(&self) -> &'static str {
+                concat!("lafm-", $name)
+            }
+            fn cpu_fwd(&self, $s: &CpuStorage, $l: &Layout) -> Result<(CpuStorage, Shape)> {
+                let $op = self;
+                dispatch!($s, $name, $f($($a),*))
+            }
+            fn bwd(&self, $arg: &Tensor, $res: &Tensor, $g: &Tensor) -> Result<Option<Tensor>> {
+                let $op2 = self;
+                Ok(Some($bwd))
+            }
+        }
+    };
+}
+
+/// `impl CustomOp2` for a gradient op (no gradient of its own): name and dtype-dispatched forward.
+macro_rules! op2 {
+    ($ty:ident, $name:literal, |$s1:ident, $l1:ident, $s2:ident, $l2:ident, $op:tt| $f:ident($($a:expr),*)) => {
+        impl CustomOp2 for $ty {
+            fn name(&self) -> &'static str {
+                concat!("lafm-", $name)
+            }
+            fn cpu_fwd(&self, $s1: &CpuStorage, $l1: &Layout, $s2: &CpuStorage, $l2: &Layout) -> Result<(CpuStorage, Shape)> {
+                let $op = self;
+                dispatch!($s1, $name, $f($($a),*))
+            }
+        }
+    };
+}
+
 // ---------------------------------------------------------------------------------------------
 // Broadcast (expand) and its adjoint (sum to a shape).
 
@@ -170,29 +205,13 @@ struct Expand(Shape);
 /// Sums over the broadcast dims down to `shape`; its gradient is [`Expand`].
 struct SumTo(Shape);
 
-impl CustomOp1 for Expand {
-    fn name(&self) -> &'static str {
-        "lafm-expand"
-    }
-    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s, "expand", expand_impl(s, l, &self.0))
-    }
-    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(grad.contiguous()?.apply_op1(SumTo(arg.shape().clone()))?))
-    }
-}
+op1!(Expand, "expand", |s, l, op| expand_impl(s, l, &op.0), |arg, _res, grad, _| grad
+    .contiguous()?
+    .apply_op1(SumTo(arg.shape().clone()))?);
 
-impl CustomOp1 for SumTo {
-    fn name(&self) -> &'static str {
-        "lafm-sum-to"
-    }
-    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s, "sum_to", sum_to_impl(s, l, &self.0))
-    }
-    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(grad.contiguous()?.apply_op1(Expand(arg.shape().clone()))?))
-    }
-}
+op1!(SumTo, "sum-to", |s, l, op| sum_to_impl(s, l, &op.0), |arg, _res, grad, _| grad
+    .contiguous()?
+    .apply_op1(Expand(arg.shape().clone()))?);
 
 /// `x` broadcast to `shape` as a new contiguous tensor whose gradient is summed back with a
 /// vectorised loop (candle's broadcast gradient divides twice per element).
@@ -314,29 +333,9 @@ fn col2im_impl<T: Real>(s: &CpuStorage, l: &Layout, g: Geom) -> Result<(CpuStora
     Ok((T::store(dst), Shape::from((g.b, g.c, g.h, g.w))))
 }
 
-impl CustomOp1 for Im2Col {
-    fn name(&self) -> &'static str {
-        "lafm-im2col"
-    }
-    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s, "im2col", im2col_impl(s, l, self.0))
-    }
-    fn bwd(&self, _arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(grad.contiguous()?.apply_op1(Col2Im(self.0))?))
-    }
-}
+op1!(Im2Col, "im2col", |s, l, op| im2col_impl(s, l, op.0), |_arg, _res, grad, op| grad.contiguous()?.apply_op1(Col2Im(op.0))?);
 
-impl CustomOp1 for Col2Im {
-    fn name(&self) -> &'static str {
-        "lafm-col2im"
-    }
-    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s, "col2im", col2im_impl(s, l, self.0))
-    }
-    fn bwd(&self, _arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(grad.contiguous()?.apply_op1(Im2Col(self.0))?))
-    }
-}
+op1!(Col2Im, "col2im", |s, l, op| col2im_impl(s, l, op.0), |_arg, _res, grad, op| grad.contiguous()?.apply_op1(Im2Col(op.0))?);
 
 /// 2-D convolution (dilation 1, groups 1) as im2col + one matmul: the weight gradient is a matmul
 /// and the input gradient a matmul + col2im. `bias` is added per output channel.
@@ -408,26 +407,9 @@ fn softmax_bwd_impl<T: Real>(ys: &CpuStorage, yl: &Layout, gs: &CpuStorage, gl: 
 struct Softmax;
 struct SoftmaxBwd;
 
-impl CustomOp1 for Softmax {
-    fn name(&self) -> &'static str {
-        "lafm-softmax"
-    }
-    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s, "softmax", softmax_impl(s, l))
-    }
-    fn bwd(&self, _arg: &Tensor, res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(res.apply_op2_no_bwd(&grad.contiguous()?, &SoftmaxBwd)?))
-    }
-}
+op1!(Softmax, "softmax", |s, l, _| softmax_impl(s, l), |_arg, res, grad, _| res.apply_op2_no_bwd(&grad.contiguous()?, &SoftmaxBwd)?);
 
-impl CustomOp2 for SoftmaxBwd {
-    fn name(&self) -> &'static str {
-        "lafm-softmax-bwd"
-    }
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "softmax bwd", softmax_bwd_impl(s1, l1, s2, l2))
-    }
-}
+op2!(SoftmaxBwd, "softmax-bwd", |s1, l1, s2, l2, _| softmax_bwd_impl(s1, l1, s2, l2));
 
 /// Softmax over the last dimension (CPU tensors only; see [`crate::nn::softmax`]).
 pub fn softmax_last_dim(x: &Tensor) -> Result<Tensor> {
@@ -482,26 +464,10 @@ fn layer_norm_bwd_impl<T: Real>(xs: &CpuStorage, xl: &Layout, gs: &CpuStorage, g
 struct LayerNormOp(f64);
 struct LayerNormBwd(f64);
 
-impl CustomOp1 for LayerNormOp {
-    fn name(&self) -> &'static str {
-        "lafm-layer-norm"
-    }
-    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s, "layer_norm", layer_norm_impl(s, l, self.0))
-    }
-    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(arg.apply_op2_no_bwd(&grad.contiguous()?, &LayerNormBwd(self.0))?))
-    }
-}
+op1!(LayerNormOp, "layer-norm", |s, l, op| layer_norm_impl(s, l, op.0), |arg, _res, grad, op| arg
+    .apply_op2_no_bwd(&grad.contiguous()?, &LayerNormBwd(op.0))?);
 
-impl CustomOp2 for LayerNormBwd {
-    fn name(&self) -> &'static str {
-        "lafm-layer-norm-bwd"
-    }
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "layer_norm bwd", layer_norm_bwd_impl(s1, l1, s2, l2, self.0))
-    }
-}
+op2!(LayerNormBwd, "layer-norm-bwd", |s1, l1, s2, l2, op| layer_norm_bwd_impl(s1, l1, s2, l2, op.0));
 
 /// `(x − mean) / sqrt(var + eps)` over the last dimension, without affine parameters (CPU only).
 pub fn normalize_last_dim(x: &Tensor, eps: f64) -> Result<Tensor> {
@@ -546,26 +512,9 @@ fn gelu_bwd_impl<T: Real>(xs: &CpuStorage, xl: &Layout, gs: &CpuStorage, gl: &La
 struct Gelu;
 struct GeluBwd;
 
-impl CustomOp1 for Gelu {
-    fn name(&self) -> &'static str {
-        "lafm-gelu"
-    }
-    fn cpu_fwd(&self, s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s, "gelu", gelu_impl(s, l))
-    }
-    fn bwd(&self, arg: &Tensor, _res: &Tensor, grad: &Tensor) -> Result<Option<Tensor>> {
-        Ok(Some(arg.apply_op2_no_bwd(&grad.contiguous()?, &GeluBwd)?))
-    }
-}
+op1!(Gelu, "gelu", |s, l, _| gelu_impl(s, l), |arg, _res, grad, _| arg.apply_op2_no_bwd(&grad.contiguous()?, &GeluBwd)?);
 
-impl CustomOp2 for GeluBwd {
-    fn name(&self) -> &'static str {
-        "lafm-gelu-bwd"
-    }
-    fn cpu_fwd(&self, s1: &CpuStorage, l1: &Layout, s2: &CpuStorage, l2: &Layout) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "gelu bwd", gelu_bwd_impl(s1, l1, s2, l2))
-    }
-}
+op2!(GeluBwd, "gelu-bwd", |s1, l1, s2, l2, _| gelu_bwd_impl(s1, l1, s2, l2));
 
 /// Exact (erf) GELU, as torch's `F.gelu` default (CPU only).
 pub fn gelu(x: &Tensor) -> Result<Tensor> {

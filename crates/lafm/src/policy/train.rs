@@ -14,7 +14,7 @@ use super::{Config, Losses, Noise, Policy, PriorInit};
 use crate::data::{self, Batch, Dataset, Sample, Split, loader};
 use crate::nn::{Ctx, VarStore};
 use crate::text;
-use crate::train::engine::{self, Objective, Outcome, RunOptions};
+use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions};
 
 /// One line of `metrics.jsonl` (the values of the logged step).
 #[derive(Serialize)]
@@ -32,14 +32,13 @@ pub struct Metrics {
 
 pub struct PolicyTrainer {
     cfg: Config,
-    meta: Meta,
-    vs: VarStore,
+    parts: Parts<Vec<Sample>, Meta>,
     policy: Policy,
     dataset: Arc<dyn Dataset>,
     text_table: Tensor,
     device: Device,
-    /// The last step's loss terms (detached) and gradient norm.
-    last: Option<(Losses, f64)>,
+    /// The last step's loss terms (detached).
+    last: Option<Losses>,
 }
 
 impl PolicyTrainer {
@@ -61,7 +60,10 @@ impl PolicyTrainer {
         let mut vs = VarStore::default();
         let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, &device)?;
         let meta = Meta { kind: KIND.into(), config: cfg.clone(), spec };
-        Ok(Self { cfg: cfg.clone(), meta, vs, policy, dataset, text_table, device, last: None })
+        let (examples, load) = (dataset.len(), loader::samples(dataset.clone()));
+        let workers = (cfg.data.workers, cfg.data.prefetch);
+        let parts = Parts { what: "training", train: cfg.train.clone(), meta, vars: vs, examples, load, workers };
+        Ok(Self { cfg: cfg.clone(), parts, policy, dataset, text_table, device, last: None })
     }
 }
 
@@ -75,42 +77,18 @@ impl Objective for PolicyTrainer {
     type Batch = Vec<Sample>;
     type Meta = Meta;
 
-    fn what(&self) -> &'static str {
-        "training"
-    }
-
-    fn train_config(&self) -> &crate::train::TrainConfig {
-        &self.cfg.train
-    }
-
-    fn meta(&self) -> &Meta {
-        &self.meta
-    }
-
-    fn vars(&self) -> &VarStore {
-        &self.vs
+    fn parts(&self) -> &Parts<Vec<Sample>, Meta> {
+        &self.parts
     }
 
     fn check_resume(&self, dir: &Path) -> anyhow::Result<()> {
         let saved = read_meta(dir)?;
         anyhow::ensure!(
-            saved.config.model == self.cfg.model && saved.config.method == self.cfg.method && saved.spec == self.meta.spec,
+            saved.config.model == self.cfg.model && saved.config.method == self.cfg.method && saved.spec == self.parts.meta.spec,
             "{}: the checkpoint's model, method or dataset differ from this run's configuration",
             dir.display()
         );
         Ok(())
-    }
-
-    fn examples(&self) -> usize {
-        self.dataset.len()
-    }
-
-    fn loader(&self) -> loader::LoadFn<Vec<Sample>> {
-        loader::samples(self.dataset.clone())
-    }
-
-    fn workers(&self) -> (usize, usize) {
-        (self.cfg.data.workers, self.cfg.data.prefetch)
     }
 
     fn lr_groups(&self) -> Vec<(String, f64)> {
@@ -118,34 +96,27 @@ impl Objective for PolicyTrainer {
     }
 
     fn init_fresh(&self) -> anyhow::Result<()> {
-        super::backbone::load_pretrained(&self.vs, &self.cfg.model.backbone, self.meta.spec.cameras.len())?;
+        super::backbone::load_pretrained(&self.parts.vars, &self.cfg.model.backbone, self.parts.meta.spec.cameras.len())?;
         if let (Some(p), PriorInit::CodeMean) = (&self.policy.priors, self.cfg.model.prior_init) {
             let means = super::priors::code_means(self.dataset.as_ref(), self.cfg.model.num_codes, p.shape, p.horizon, p.action_dim)?;
-            let mu = self.vs.get("priors.mu.weight").expect("lafm registers its prior means");
+            let mu = self.parts.vars.get("priors.mu.weight").expect("lafm registers its prior means");
             mu.set(&Tensor::from_vec(means, mu.dims(), &self.device)?)?;
         }
         Ok(())
     }
 
     fn loss(&mut self, samples: Vec<Sample>, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
-        let spec = &self.meta.spec;
+        let spec = &self.parts.meta.spec;
         let batch = Batch::collate(&samples, spec, &self.text_table, &self.device)?;
         let noise = Noise::draw(rng, samples.len(), spec.horizon, spec.action_dim, &self.device)?;
         let losses = self.policy.loss(&batch, &noise, &mut Ctx { train: true, rng })?;
         let total = losses.total.clone();
-        self.last = Some((losses.detach(), 0.0));
+        self.last = Some(losses.detach());
         Ok(total)
     }
 
-    fn after_step(&mut self, _step: usize, grad_norm: f64, _rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
-        if let Some(last) = &mut self.last {
-            last.1 = grad_norm;
-        }
-        Ok(())
-    }
-
-    fn metrics(&mut self, step: usize, lr: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
-        let (l, grad_norm) = self.last.as_ref().context("metrics before the first step")?;
+    fn metrics(&mut self, step: usize, lr: f64, grad_norm: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
+        let l = self.last.as_ref().context("metrics before the first step")?;
         let scalar = |t: &Option<Tensor>| t.as_ref().map(|t| t.to_scalar::<f32>()).transpose();
         let loss = l.total.to_scalar::<f32>()?;
         let m = Metrics {
@@ -155,7 +126,7 @@ impl Objective for PolicyTrainer {
             ce: scalar(&l.ce)?,
             kl: scalar(&l.kl)?,
             ce_accuracy: l.accuracy,
-            grad_norm: *grad_norm,
+            grad_norm,
             lr,
             samples_per_s,
         };

@@ -22,27 +22,31 @@ use crate::data::loader::{LoadFn, Loader};
 use crate::data::sampler::{Sampler, SamplerState};
 use crate::nn::VarStore;
 
+/// What every run hands the engine besides its step: settings, checkpoint metadata, parameters, data.
+pub struct Parts<B, M> {
+    /// "training", "LAM training": how messages name the run.
+    pub what: &'static str,
+    pub train: TrainConfig,
+    /// The checkpoint's `config.json`: what rebuilds the model without its data.
+    pub meta: M,
+    pub vars: VarStore,
+    /// Examples the sampler shuffles, and the function the loader threads build batches with.
+    pub examples: usize,
+    pub load: LoadFn<B>,
+    /// Loader threads and batches queued ahead (0 threads: load on the training thread).
+    pub workers: (usize, usize),
+}
+
 /// What a model tells the engine about its training.
 pub trait Objective {
     /// What the loader threads build from a list of example indices.
     type Batch: Send + 'static;
-    /// The checkpoint's `config.json`: what rebuilds the model without its data.
+    /// The checkpoint's `config.json`.
     type Meta: Serialize;
 
-    /// "training", "LAM training": how messages name the run.
-    fn what(&self) -> &'static str;
-    fn train_config(&self) -> &TrainConfig;
-    fn meta(&self) -> &Self::Meta;
-    fn vars(&self) -> &VarStore;
+    fn parts(&self) -> &Parts<Self::Batch, Self::Meta>;
     /// Fails unless the checkpoint in `dir` holds this run's model and data.
     fn check_resume(&self, dir: &Path) -> anyhow::Result<()>;
-    /// Examples the sampler shuffles, and the function the loader threads build batches with.
-    fn examples(&self) -> usize;
-    fn loader(&self) -> LoadFn<Self::Batch>;
-    /// Loader threads and batches queued ahead (0 threads: load on the training thread).
-    fn workers(&self) -> (usize, usize) {
-        (0, 1)
-    }
     /// Parameter groups with their own learning-rate multiplier: (parameter-name prefix, scale).
     fn lr_groups(&self) -> Vec<(String, f64)> {
         Vec::new()
@@ -57,9 +61,9 @@ pub trait Objective {
     fn after_step(&mut self, _step: usize, _grad_norm: f64, _rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
         Ok(())
     }
-    /// One JSON line of `metrics.jsonl` for `step` (covering the steps since the previous line) and
-    /// the progress bar's message.
-    fn metrics(&mut self, step: usize, lr: f64, samples_per_s: f64) -> anyhow::Result<(String, String)>;
+    /// One JSON line of `metrics.jsonl` for `step` (covering the steps since the previous line; the
+    /// step's gradient norm) and the progress bar's message.
+    fn metrics(&mut self, step: usize, lr: f64, grad_norm: f64, samples_per_s: f64) -> anyhow::Result<(String, String)>;
 }
 
 /// How a run ended.
@@ -111,24 +115,24 @@ pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outco
     check_out(out, opts.resume)?;
     let ckpt_dir = if opts.resume { Some(checkpoint::locate(out)?) } else { None };
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let cfg = obj.train_config().clone();
+    let cfg = obj.parts().train.clone();
     let mut opt = AdamW::new(&cfg, obj.lr_groups());
     let mut state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_add(1)), sampler: SamplerState::default() };
     let metrics_path = out.join("metrics.jsonl");
     match &ckpt_dir {
         Some(dir) => {
             obj.check_resume(dir)?;
-            obj.vars().load(&dir.join("model.safetensors"))?;
+            obj.parts().vars.load(&dir.join("model.safetensors"))?;
             state = checkpoint::read_state(dir)?;
             let opt_path = dir.join("optimizer.safetensors");
-            opt.load_state(state.step, crate::nn::read_safetensors(&opt_path)?, obj.vars())
+            opt.load_state(state.step, crate::nn::read_safetensors(&opt_path)?, &obj.parts().vars)
                 .with_context(|| format!("{}", opt_path.display()))?;
             trim_metrics(&metrics_path, state.step)?;
             eprintln!("resuming {} from step {}", out.display(), state.step);
         }
         None => obj.init_fresh()?,
     }
-    fs::write(out.join("config.json"), serde_json::to_string_pretty(obj.meta())?)?;
+    fs::write(out.join("config.json"), serde_json::to_string_pretty(&obj.parts().meta)?)?;
     let mut metrics = fs::OpenOptions::new().create(true).append(true).open(&metrics_path)?;
 
     let (steps, bs) = (cfg.steps, cfg.batch_size);
@@ -138,41 +142,41 @@ pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outco
             .expect("valid template"),
     );
     bar.set_position(state.step as u64);
-    let (workers, prefetch) = obj.workers();
-    let mut loader = Loader::new(obj.loader(), Sampler::new(cfg.seed, obj.examples(), state.sampler), bs, workers, prefetch);
+    let p = obj.parts();
+    let mut loader = Loader::new(p.load.clone(), Sampler::new(cfg.seed, p.examples, state.sampler), bs, p.workers.0, p.workers.1);
     let mut window = (Instant::now(), 0usize);
     while state.step < steps {
         let (batch, sampler_state) = loader.next_batch()?;
         let loss = obj.loss(batch, &mut state.rng)?;
         let value = loss.to_dtype(candle_core::DType::F32)?.to_scalar::<f32>()?;
         let grads = loss.backward()?;
-        let (grad_norm, scale) = optim::clip_factor(obj.vars(), &grads, cfg.grad_clip)?;
+        let (grad_norm, scale) = optim::clip_factor(&obj.parts().vars, &grads, cfg.grad_clip)?;
         if !value.is_finite() || !grad_norm.is_finite() {
             bar.abandon();
             bail!(
                 "{} diverged at step {}: loss {value}, gradient norm {grad_norm}; stopped without saving. \
                  The last good checkpoint (if any) is in {}. Lower train.lr or raise train.warmup_steps.",
-                obj.what(),
+                obj.parts().what,
                 state.step + 1,
                 out.join("checkpoint").display()
             );
         }
         let lr = optim::lr_at(&cfg, state.step);
-        opt.step(obj.vars(), &grads, lr, scale)?;
+        opt.step(&obj.parts().vars, &grads, lr, scale)?;
         state.step += 1;
         obj.after_step(state.step, grad_norm, &mut state.rng)?;
         state.sampler = sampler_state;
         window.1 += bs;
         bar.inc(1);
         if state.step.is_multiple_of(cfg.log_every) || state.step == steps {
-            let (line, msg) = obj.metrics(state.step, lr, window.1 as f64 / window.0.elapsed().as_secs_f64())?;
+            let (line, msg) = obj.metrics(state.step, lr, grad_norm, window.1 as f64 / window.0.elapsed().as_secs_f64())?;
             writeln!(metrics, "{line}")?;
             bar.set_message(msg);
             window = (Instant::now(), 0);
         }
         let interrupted = opts.interrupt.load(Ordering::SeqCst);
         if state.step.is_multiple_of(cfg.checkpoint_every) || state.step == steps || interrupted {
-            checkpoint::save(out, obj.meta(), obj.vars(), &opt, &state)?;
+            checkpoint::save(out, &obj.parts().meta, &obj.parts().vars, &opt, &state)?;
         }
         if interrupted && state.step < steps {
             bar.abandon_with_message("interrupted");

@@ -7,4 +7,4 @@ pub mod engine;
 pub mod optim;
 
 pub use config::{Schedule, TrainConfig, device};
-pub use engine::{Objective, Outcome, RunOptions, fit};
+pub use engine::{Objective, Outcome, Parts, RunOptions, fit};

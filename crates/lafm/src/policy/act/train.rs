@@ -12,11 +12,11 @@ use serde::{Deserialize, Serialize};
 use super::{Act, ActConfig, ActLosses};
 use crate::config::{Checks, Preset};
 use crate::data::{self, Batch, DataConfig, Dataset, DatasetSpec, Sample, Split, loader};
-use crate::nn::{Ctx, VarStore};
+use crate::nn::Ctx;
 use crate::policy::Method;
 use crate::train::TrainConfig;
 use crate::train::checkpoint;
-use crate::train::engine::{self, Objective, Outcome, RunOptions};
+use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions};
 
 /// The `kind` of an ACT checkpoint's `config.json`.
 pub const KIND: &str = "lafm-act";
@@ -110,15 +110,13 @@ pub struct ActMetrics {
 }
 
 pub struct ActTrainer {
-    meta: ActMeta,
-    vs: VarStore,
+    parts: Parts<Vec<Sample>, ActMeta>,
     act: Act,
-    dataset: Arc<dyn Dataset>,
     /// ACT ignores the task text: a [tasks, 1] zero table for [`Batch::collate`].
     text_table: Tensor,
     device: Device,
-    /// The last step's loss terms (detached) and gradient norm.
-    last: Option<(ActLosses, f64)>,
+    /// The last step's loss terms (detached).
+    last: Option<ActLosses>,
 }
 
 impl ActTrainer {
@@ -132,7 +130,10 @@ impl ActTrainer {
         let text_table = Tensor::zeros((spec.tasks.len().max(1), 1), DType::F32, &device)?;
         let (vs, act) = super::build(act_cfg, &spec, &device, cfg.train.seed).with_context(|| format!("ACT on {}", cfg.dataset))?;
         let meta = ActMeta { kind: KIND.into(), config: cfg.clone(), spec };
-        Ok(Self { meta, vs, act, dataset, text_table, device, last: None })
+        let (examples, load) = (dataset.len(), loader::samples(dataset));
+        let workers = (cfg.data.workers, cfg.data.prefetch);
+        let parts = Parts { what: "ACT training", train: cfg.train.clone(), meta, vars: vs, examples, load, workers };
+        Ok(Self { parts, act, text_table, device, last: None })
     }
 }
 
@@ -146,73 +147,41 @@ impl Objective for ActTrainer {
     type Batch = Vec<Sample>;
     type Meta = ActMeta;
 
-    fn what(&self) -> &'static str {
-        "ACT training"
-    }
-
-    fn train_config(&self) -> &TrainConfig {
-        &self.meta.config.train
-    }
-
-    fn meta(&self) -> &ActMeta {
-        &self.meta
-    }
-
-    fn vars(&self) -> &VarStore {
-        &self.vs
+    fn parts(&self) -> &Parts<Vec<Sample>, ActMeta> {
+        &self.parts
     }
 
     fn check_resume(&self, dir: &Path) -> anyhow::Result<()> {
         let saved = read_meta(dir)?;
-        let cfg = &self.meta.config;
+        let cfg = &self.parts.meta.config;
         anyhow::ensure!(
-            saved.config.model == cfg.model && saved.config.dataset == cfg.dataset && saved.spec == self.meta.spec,
+            saved.config.model == cfg.model && saved.config.dataset == cfg.dataset && saved.spec == self.parts.meta.spec,
             "{}: the checkpoint's model or dataset differ from this run's configuration",
             dir.display()
         );
         Ok(())
     }
 
-    fn examples(&self) -> usize {
-        self.dataset.len()
-    }
-
-    fn loader(&self) -> loader::LoadFn<Vec<Sample>> {
-        loader::samples(self.dataset.clone())
-    }
-
-    fn workers(&self) -> (usize, usize) {
-        (self.meta.config.data.workers, self.meta.config.data.prefetch)
-    }
-
     fn init_fresh(&self) -> anyhow::Result<()> {
-        match &self.meta.config.model.act.pretrained_backbone_weights {
-            Some(path) => Act::load_backbone_weights(&self.vs, path),
+        match &self.parts.meta.config.model.act.pretrained_backbone_weights {
+            Some(path) => Act::load_backbone_weights(&self.parts.vars, path),
             None => Ok(()),
         }
     }
 
     fn loss(&mut self, samples: Vec<Sample>, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
-        let batch = Batch::collate(&samples, &self.meta.spec, &self.text_table, &self.device)?;
+        let batch = Batch::collate(&samples, &self.parts.meta.spec, &self.text_table, &self.device)?;
         let noise = self.act.draw_noise(rng, samples.len(), &self.device)?;
         let losses = self.act.loss(&batch, &noise, &mut Ctx { train: true, rng })?;
         let total = losses.total.clone();
-        self.last = Some((ActLosses { total: total.detach(), l1: losses.l1.detach(), kl: losses.kl.detach() }, 0.0));
+        self.last = Some(ActLosses { total: total.detach(), l1: losses.l1.detach(), kl: losses.kl.detach() });
         Ok(total)
     }
 
-    fn after_step(&mut self, _step: usize, grad_norm: f64, _rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
-        if let Some(last) = &mut self.last {
-            last.1 = grad_norm;
-        }
-        Ok(())
-    }
-
-    fn metrics(&mut self, step: usize, lr: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
-        let (l, grad_norm) = self.last.as_ref().context("metrics before the first step")?;
+    fn metrics(&mut self, step: usize, lr: f64, grad_norm: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
+        let l = self.last.as_ref().context("metrics before the first step")?;
         let loss = l.total.to_scalar::<f32>()?;
-        let m =
-            ActMetrics { step, loss, l1: l.l1.to_scalar::<f32>()?, kl: l.kl.to_scalar::<f32>()?, grad_norm: *grad_norm, lr, samples_per_s };
+        let m = ActMetrics { step, loss, l1: l.l1.to_scalar::<f32>()?, kl: l.kl.to_scalar::<f32>()?, grad_norm, lr, samples_per_s };
         Ok((serde_json::to_string(&m)?, format!("loss {loss:.4}")))
     }
 }
