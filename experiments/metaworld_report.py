@@ -241,26 +241,28 @@ def videos_folder(raw):
     return f"metaworld_{raw['plan']}_videos"
 
 
+MAIN_SEED, CONFIRM_SEED = 1000, 2000
+
+
+def protocol():
+    return ["## Protocol (fixed before the numbers below were looked at)", "",
+            "- Demonstrations: successful scripted-expert episodes drawn from benchmark seed 0 (`metaworld generate --seed 0`).",
+            f"- Evaluation start states: benchmark seed {MAIN_SEED} (confirmation runs: {CONFIRM_SEED}), variations 0..N-1 of each task; "
+            "every evaluation checks that none of its object/goal vectors (`rand_vec`) equals a demonstration's (`--disjoint-from`), "
+            "and records the variation, reset seed and `rand_vec` of each episode.",
+            "- Paired: every method is evaluated on the same start states. The policy seed (initialisation, data order, serving noise) "
+            "is separate from the benchmark seed.",
+            "- Main table: 5 policy seeds per method, 50 episodes per task per seed (MT50: at least 20).",
+            "- Test, named in advance: a paired hierarchical bootstrap of the difference in mean success (10 000 draws; policy seeds "
+            "resampled per method, start states resampled per task with the same draw for both methods). \"beats\" or \"loses to\" "
+            "only when its 95 % interval excludes zero; \"within noise\" otherwise.", ""]
+
+
 def render(raw):
+    """The main page: per-task success, the test of each method against FM, offline metrics."""
     plan, tasks = raw["plan"], task_list(raw)
-    main_seed = 1000
-    confirm_seed = 2000
-    lines = [f"# LAFM vs FM on MetaWorld {plan.upper()}", ""]
-    lines += ["## Protocol (fixed before the numbers below were looked at)", "",
-              "- Demonstrations: successful scripted-expert episodes drawn from benchmark seed 0 (`metaworld generate --seed 0`).",
-              f"- Evaluation start states: benchmark seed {main_seed} (confirmation runs: {confirm_seed}), variations 0..N-1 of each task; "
-              "every evaluation checks that none of its object/goal vectors (`rand_vec`) equals a demonstration's (`--disjoint-from`), "
-              "and records the variation, reset seed and `rand_vec` of each episode.",
-              "- Paired: every method is evaluated on the same start states. The policy seed (initialisation, data order, serving noise) "
-              "is separate from the benchmark seed.",
-              "- Main table: 5 policy seeds per method, 50 episodes per task per seed (MT50: at least 20).",
-              "- Test, named in advance: a paired hierarchical bootstrap of the difference in mean success (10 000 draws; policy seeds "
-              "resampled per method, start states resampled per task with the same draw for both methods). \"beats\" or \"loses to\" "
-              "only when its 95 % interval excludes zero; \"within noise\" otherwise.",
-              "- Ablation: each arm changes one thing from the main configuration (a change that applies to several methods is applied "
-              "to all of them), screened with 1 policy seed (seed 0) on the main evaluation seed; the best arms and the paper-faithful "
-              "arm are then confirmed with 5 new policy seeds (10..14) on a new evaluation benchmark seed. An arm is only called a win "
-              "after its confirmation.", ""]
+    main_seed = MAIN_SEED
+    lines = [f"# LAFM vs FM on MetaWorld {plan.upper()}", ""] + protocol()
     planned = raw.get("planned_evals", [])
     if planned:
         have = {f"{k}_s{seed}" for k, runs in raw["evals"].items() for seed in runs}
@@ -318,48 +320,8 @@ def render(raw):
     lines += ["", "## Offline (held-out episodes, mean ± std over seeds)", "", f"| method | {OFFLINE_HEAD} |", "|---|" + "---|" * 7]
     for m in methods:
         lines.append(f"| {m} | " + " | ".join(offline_row(raw, m, seeds_main)) + " |")
-    arms = raw.get("arms", [])
-    screen = [(a, m) for a in arms for m in a["methods"] if evals_at(raw, f"{m}_{a['name']}", main_seed)]
-    if screen:
-        lines += ["", "## Ablation screen (policy seed 0, evaluation seed 1000; one seed: a screen, not a result)", "",
-                  "Δ is the arm minus the main configuration's seed-0 run of the same method, same start states; its interval "
-                  "resamples start states only (one seed each), so it ignores seed-to-seed variation, which the main table shows "
-                  "is a few points.", "",
-                  f"| arm | method | what changes | success | Δ vs main (95 % interval) | {OFFLINE_HEAD} |", "|---|---|---|---|---|" + "---|" * 7]
-        for m in methods:
-            if "0" in main.get(m, {}):
-                lines.append(f"| main | {m} | – | {main[m]['0']['mean_success_rate']:.3f} | – | " + " | ".join(offline_row(raw, m, ["0"])) + " |")
-        for a, m in screen:
-            key = f"{m}_{a['name']}"
-            ev = evals_at(raw, key, main_seed)
-            ref = {s: e for s, e in main.get(m, {}).items() if s in ev}
-            delta = "missing"
-            if ref:
-                t = paired_bootstrap(list(successes(ev, tasks).values()), list(successes(ref, tasks).values()))
-                delta = f"{t['diff'] * 100:+.1f} ({t['lo'] * 100:+.1f}, {t['hi'] * 100:+.1f})"
-            lines.append(f"| {a['name']} | {m} | {a['note']} | {fmt([e['mean_success_rate'] for e in ev.values()])} | {delta} | "
-                         + " | ".join(offline_row(raw, key, sorted(ev))) + " |")
-    confirmed = [a for a in arms if any(evals_at(raw, f"{m}_{a['name']}", confirm_seed) for m in a["methods"])]
-    if confirmed:
-        lines += ["", f"## Confirmation (policy seeds 10..14, evaluation seed {confirm_seed})", "",
-                  "| arm | LAFM variant success | its FM success | test vs FM | test vs LAFM (main configuration) |", "|---|---|---|---|---|"]
-        for a in confirmed:
-            key = f"lafm_{a['name']}" if "lafm" in a["methods"] else None
-            fm_key = f"fm_{a['name']}" if "fm" in a["methods"] else "fm"
-            if key is None:
-                continue
-            ev, fev = evals_at(raw, key, confirm_seed), evals_at(raw, fm_key, confirm_seed)
-            t_fm, t_lafm = compare(raw, key, fm_key, confirm_seed, tasks), compare(raw, key, "lafm", confirm_seed, tasks)
-            cell = lambda t, b: f"{describe(t)}: {verdict(t, 'the arm', b)}" if t else "missing"
-            lines.append(f"| {a['name']} | {fmt([e['mean_success_rate'] for e in ev.values()])} | {fmt([e['mean_success_rate'] for e in fev.values()])} | "
-                         f"{cell(t_fm, 'FM')} | {cell(t_lafm, 'LAFM')} |")
-            if t_fm:
-                reading.append(f"confirmed on new seeds, the `{a['name']}` arm: {verdict(t_fm, 'it', 'FM')} ({describe(t_fm)})")
-    if raw.get("lam"):
-        lines += ["", "## LAMs and their labels", "", "| labels | codes used / C | T (frames) | perplexity | NMI(code, task) |", "|---|---|---|---|---|"]
-        for k, v in raw["lam"].items():
-            lines.append(f"| {k} | {v['used']} / {v['num_codes']} | {v['pair_offset']} | {v['perplexity']:.2f} | "
-                         f"{'missing' if v['nmi_task'] is None else format(v['nmi_task'], '.3f')} |")
+    if raw.get("arms"):
+        lines += ["", f"The ablation (screen and confirmation) is on its own page: [metaworld_{plan}_ablation.md](metaworld_{plan}_ablation.md)."]
     lines += ["", "## Reading", "", ("; ".join(reading) + ".") if reading else "No comparison is complete yet."]
     if raw.get("videos"):
         lines += ["", "## Rollout videos", "", f"Seed-0 policies on the first evaluation start states (benchmark seed {main_seed}); "
@@ -380,6 +342,84 @@ def render(raw):
                   f"{v.get('machine')}.", "", f"Reproduce: `experiments/metaworld_run.py {plan}` then "
                   f"`sim/.venv/bin/python experiments/metaworld_report.py collect {plan} runs/{plan}` and `render`."]
     return "\n".join(lines) + "\n"
+
+
+def ablation(raw):
+    """The ablation page (issue 19) and its rows as data: the screen (policy seed 0), the arms the
+    pre-registered rule sends to confirmation, the confirmation (5 new seeds, new start states)."""
+    sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+    import metaworld_run as driver  # noqa: E402
+
+    plan, tasks = raw["plan"], task_list(raw)
+    main = {m: evals_at(raw, m, MAIN_SEED) for m in ("lafm", "fm", "fm_lac", "act")}
+    lines = [f"# MetaWorld {plan.upper()} ablation: what limits LAFM", ""] + protocol()[:-1]
+    lines += ["- Ablation: each arm changes one thing from the main configuration (a change that applies to several methods is applied "
+              "to all of them), screened with 1 policy seed (seed 0) on the main evaluation start states. Confirmation, named in "
+              f"advance: the paper-faithful arm and the {driver.CONFIRM_BEST} arms whose LAFM screen success is highest above the main "
+              "LAFM seed-0 run, each with 5 new policy seeds (10..14) on a new evaluation benchmark seed, tested against FM and against "
+              "LAFM in the main configuration on those seeds. An arm is only called a win after its confirmation.", ""]
+    rows, reading = [], []
+    screen = [(a, m) for a in raw.get("arms", []) for m in a["methods"]]
+    lines += ["## Screen (policy seed 0, evaluation seed 1000; one seed: a screen, not a result)", "",
+              "Δ is the arm minus the main configuration's seed-0 run of the same method, same start states; its interval resamples "
+              "start states only (one seed each), so it ignores seed-to-seed variation, which the main table shows is a few points.", "",
+              f"| arm | method | what changes | success | Δ vs main (95 % interval) | {OFFLINE_HEAD} |", "|---|---|---|---|---|" + "---|" * 7]
+    for m, ev in main.items():
+        if "0" in ev:
+            lines.append(f"| main | {m} | – | {ev['0']['mean_success_rate']:.3f} | – | " + " | ".join(offline_row(raw, m, ["0"])) + " |")
+    deltas, missing = {}, []
+    for a, m in screen:
+        key = f"{m}_{a['name']}"
+        ev = evals_at(raw, key, MAIN_SEED)
+        ref = {s: e for s, e in main.get(m, {}).items() if s in ev}
+        row = {"arm": a["name"], "method": m, "note": a["note"], "success": None, "delta": None, "lo": None, "hi": None}
+        if ev and ref:
+            t = paired_bootstrap(list(successes(ev, tasks).values()), list(successes(ref, tasks).values()))
+            row.update(success=statistics.mean(e["mean_success_rate"] for e in ev.values()), delta=t["diff"], lo=t["lo"], hi=t["hi"])
+            if m == "lafm":
+                deltas[a["name"]] = t["diff"]
+        elif m == "lafm":
+            missing.append(a["name"])
+        rows.append(row)
+        delta = "missing" if row["delta"] is None else f"{row['delta'] * 100:+.1f} ({row['lo'] * 100:+.1f}, {row['hi'] * 100:+.1f})"
+        success = "missing" if row["success"] is None else f"{row['success']:.3f}"
+        lines.append(f"| {a['name']} | {m} | {a['note']} | {success} | {delta} | " + " | ".join(offline_row(raw, key, sorted(ev))) + " |")
+    done = [r for r in rows if r["delta"] is not None]
+    if done:
+        up = [f"{r['arm']} ({r['method']})" for r in done if r["lo"] > 0]
+        down = [f"{r['arm']} ({r['method']})" for r in done if r["hi"] < 0]
+        reading.append(f"screen, {len(done)} of {len(rows)} arm runs in: above their main run beyond the start-state interval: "
+                       f"{', '.join(up) or 'none'}; below it: {', '.join(down) or 'none'}; the rest within it")
+    pick = driver.confirm_pick(deltas) if not missing else None
+    lines += ["", "## Arms sent to confirmation", "",
+              f"By the rule above: {', '.join(pick)}." if pick else
+              f"Not yet decided: the LAFM screen runs of {', '.join(missing)} are missing."]
+    confirmed = [a for a in raw.get("arms", []) if any(evals_at(raw, f"{m}_{a['name']}", CONFIRM_SEED) for m in a["methods"])]
+    confirm_rows = []
+    if confirmed:
+        lines += ["", f"## Confirmation (policy seeds 10..14, evaluation seed {CONFIRM_SEED})", "",
+                  "| arm | LAFM variant success | its FM success | test vs FM | test vs LAFM (main configuration) |", "|---|---|---|---|---|"]
+        for a in confirmed:
+            if "lafm" not in a["methods"]:
+                continue
+            key, fm_key = f"lafm_{a['name']}", f"fm_{a['name']}" if "fm" in a["methods"] else "fm"
+            ev, fev = evals_at(raw, key, CONFIRM_SEED), evals_at(raw, fm_key, CONFIRM_SEED)
+            t_fm, t_lafm = compare(raw, key, fm_key, CONFIRM_SEED, tasks), compare(raw, key, "lafm", CONFIRM_SEED, tasks)
+            cell = lambda t, b: f"{describe(t)}: {verdict(t, 'the arm', b)}" if t else "missing"
+            lines.append(f"| {a['name']} | {fmt([e['mean_success_rate'] for e in ev.values()])} | {fmt([e['mean_success_rate'] for e in fev.values()])} | "
+                         f"{cell(t_fm, 'FM')} | {cell(t_lafm, 'LAFM')} |")
+            confirm_rows.append({"arm": a["name"], "vs_fm": t_fm, "vs_lafm": t_lafm})
+            if t_fm:
+                reading.append(f"confirmed on new seeds, the `{a['name']}` arm: {verdict(t_fm, 'it', 'FM')} ({describe(t_fm)})")
+            if t_lafm:
+                reading.append(f"against LAFM in the main configuration: {verdict(t_lafm, 'it', 'LAFM')} ({describe(t_lafm)})")
+    if raw.get("lam"):
+        lines += ["", "## LAMs and their labels", "", "| labels | codes used / C | T (frames) | perplexity | NMI(code, task) |", "|---|---|---|---|---|"]
+        for k, v in raw["lam"].items():
+            lines.append(f"| {k} | {v['used']} / {v['num_codes']} | {v['pair_offset']} | {v['perplexity']:.2f} | "
+                         f"{'missing' if v['nmi_task'] is None else format(v['nmi_task'], '.3f')} |")
+    lines += ["", "## Reading", "", ("; ".join(reading) + ".") if reading else "No arm is complete yet."]
+    return "\n".join(lines) + "\n", {"plan": plan, "screen": rows, "confirm_pick": pick, "confirmation": confirm_rows}
 
 
 def main():
@@ -404,11 +444,20 @@ def main():
     raw = load(a.json)
     md = render(raw)
     path = a.json[:-5] + ".md"
+    pages = [path, a.json]
     with open(path, "w") as f:
         f.write(md)
+    if raw.get("arms"):
+        ab_md, ab = ablation(raw)
+        ab_path = a.json[:-5] + "_ablation"
+        with open(ab_path + ".md", "w") as f:
+            f.write(ab_md)
+        with open(ab_path + ".json", "w") as f:
+            json.dump(ab, f, indent=1)
+        pages += [ab_path + ".md", ab_path + ".json"]
     if a.results:
         os.makedirs(a.results, exist_ok=True)
-        for p in (path, a.json):
+        for p in pages:
             shutil.copy(p, a.results)
         for name, vids in raw.get("videos", {}).items():  # the linked videos beside the page
             os.makedirs(os.path.join(a.results, videos_folder(raw), name), exist_ok=True)

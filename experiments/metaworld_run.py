@@ -177,6 +177,25 @@ LAMS = {"labelled": ((), "demos"), "labelled_c16": (("model.num_codes=16",), "de
         "labelled_ood": ((), "demos_ood")}
 
 
+CONFIRM_BEST = 2  # pre-registered: the paper-faithful arm and the 2 LAFM arms of highest positive screen Δ are confirmed
+
+
+def confirm_pick(deltas):
+    """The arms to confirm, from {arm: LAFM screen success − the main LAFM seed-0 run's}."""
+    best = sorted((a for a, d in deltas.items() if a != "paper" and d > 0), key=lambda a: -deltas[a])[:CONFIRM_BEST]
+    return ["paper"] + best
+
+
+def screen_deltas(out):
+    """{arm: LAFM screen success − main LAFM seed 0} from the evaluations in `out`; exits when any is missing."""
+    mean = lambda name: json.load(open(f"{out}/evals/{name}.json"))["mean_success_rate"]
+    names = [a.name for a in ARMS if "lafm" in a.methods]
+    missing = [n for n in ["lafm_s0"] + [f"lafm_{n}_s0" for n in names] if not os.path.exists(f"{out}/evals/{n}.json")]
+    if missing:
+        sys.exit(f"error: --confirm auto: the screen is not complete (missing in {out}/evals: {', '.join(missing)})")
+    return {n: mean(f"lafm_{n}_s0") - mean("lafm_s0") for n in names}
+
+
 def run_name(method, arm, seed):
     return f"{method}{'_' + arm if arm else ''}_s{seed}"
 
@@ -434,7 +453,8 @@ def main():
     ap.add_argument("--out")
     ap.add_argument("--jobs", type=int, default=2, help="jobs at a time")
     ap.add_argument("--threads", type=int, default=1, help="threads per job (e.g. --jobs 1 --threads 2 to finish one long run sooner)")
-    ap.add_argument("--confirm", default="", help="mt10: comma-separated arms to confirm with 5 new seeds on a new evaluation seed")
+    ap.add_argument("--confirm", default="", help="mt10: comma-separated arms to confirm with 5 new seeds on a new evaluation seed, "
+                    "or 'auto': the pre-registered pick from the screen (see confirm_pick)")
     ap.add_argument("--chosen", default="", help="mt50: the arm chosen on MT10 (default: the main-table configuration)")
     ap.add_argument("--dry-run", action="store_true", help="list the jobs and their commands")
     ap.add_argument("--archive", help="where the small final outputs are kept and restored from (default experiments/results/PLAN; 'none': nowhere)")
@@ -444,6 +464,9 @@ def main():
     name = a.plan[-1]
     out = os.path.abspath(a.out or f"runs/{name}{'_smoke' if a.smoke else ''}")
     confirm = [c for c in a.confirm.split(",") if c]
+    if confirm == ["auto"]:
+        confirm = confirm_pick(screen_deltas(out))
+        stamp(f"--confirm auto: {', '.join(confirm)}")
     if name == "mt10":
         jobs = mt10_plan(out, confirm, a.smoke)
     elif name == "mt50":

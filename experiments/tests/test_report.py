@@ -77,11 +77,25 @@ class Report(unittest.TestCase):
         r["offline"]["lafm_chunk"] = {"0": offline(None)}
         md = report.render(r)  # action_l1_code_miss is None everywhere, fm_lac and the confirmation are absent
         self.assertIn("missing", md)
-        self.assertIn("| chunk | lafm | chunk priors |", md)
         self.assertNotIn("fm_lac", md.split("## Offline")[0])
+        ab, rows = report.ablation(r)
+        self.assertIn("| chunk | lafm | chunk priors | 0.500 |", ab)
+        self.assertEqual(rows["confirm_pick"], ["paper"])  # chunk's delta is 0: nothing but the paper arm
+        r["arms"].append({"name": "sigma1", "methods": ["lafm", "fm_lac"], "note": "sigma 1"})
+        ab, rows = report.ablation(r)
+        self.assertIn("| sigma1 | lafm | sigma 1 | missing | missing |", ab)
+        self.assertIn("| sigma1 | fm_lac | sigma 1 | missing | missing |", ab)
+        self.assertIsNone(rows["confirm_pick"])
+        self.assertIn("Not yet decided: the LAFM screen runs of sigma1 are missing.", ab)
         del r["evals"]["fm"]
         md = report.render(r)
         self.assertIn("- lafm vs fm: missing.", md)
+
+    def test_confirmation_pick_follows_the_screen(self):
+        import metaworld_run as driver
+
+        self.assertEqual(driver.confirm_pick({"paper": -0.05, "a": 0.02, "b": 0.04, "c": 0.01, "d": -0.01}), ["paper", "b", "a"])
+        self.assertEqual(driver.confirm_pick({"paper": 0.1, "a": 0.0, "b": -0.02}), ["paper"])
 
     def test_mt50_groups_claim_only_on_large_groups(self):
         s = [[[1, 0] * 10, [0, 1] * 10]] * 2
