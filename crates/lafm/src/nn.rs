@@ -247,6 +247,11 @@ pub fn softmax(x: &Tensor) -> Result<Tensor> {
     e.broadcast_div(&e.sum_keepdim(D::Minus1)?)
 }
 
+/// Exact (erf) GELU, torch's `F.gelu` default (the fused kernel on CPU).
+pub fn gelu(x: &Tensor) -> Result<Tensor> {
+    if fused(x.device()) { kernels::gelu(x) } else { x.gelu_erf() }
+}
+
 /// log-softmax over the last dimension.
 pub fn log_softmax(x: &Tensor) -> Result<Tensor> {
     let shifted = x.broadcast_sub(&x.max_keepdim(D::Minus1)?.detach())?;
@@ -474,7 +479,7 @@ impl Mlp {
 
     pub fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
         let h = self.fc1.forward(x)?;
-        let h = if fused(h.device()) { kernels::gelu(&h)? } else { h.gelu_erf()? };
+        let h = gelu(&h)?;
         let h = dropout(&h, self.dropout, ctx)?;
         self.fc2.forward(&h)
     }

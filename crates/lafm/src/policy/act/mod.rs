@@ -203,8 +203,7 @@ impl FeedForward {
         let h = self.linear1.forward(x)?;
         let h = match self.activation {
             Activation::Relu => h.relu()?,
-            Activation::Gelu if nn::fused(h.device()) => nn::kernels::gelu(&h)?,
-            Activation::Gelu => h.gelu_erf()?,
+            Activation::Gelu => nn::gelu(&h)?,
         };
         self.linear2.forward(&dropout(&h, self.dropout, ctx)?)
     }

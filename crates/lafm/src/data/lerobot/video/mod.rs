@@ -137,7 +137,7 @@ impl Native {
             if t < ts - FORWARD_S - tol {
                 continue;
             }
-            out.push((t, pic.to_rgb()));
+            out.push((t, pic.to_rgb().with_context(|| self.track.path.display().to_string())?));
             if t >= ts - tol {
                 self.last = Some(t);
                 break;
@@ -225,7 +225,7 @@ pub fn decode_all(track: Track) -> anyhow::Result<Vec<(f64, Rgb)>> {
     let mut r = Native::new(track)?;
     let mut out = Vec::new();
     while let Some((t, pic)) = r.next_picture().with_context(|| path.display().to_string())? {
-        out.push((t, pic.to_rgb()));
+        out.push((t, pic.to_rgb().with_context(|| path.display().to_string())?));
     }
     Ok(out)
 }

@@ -24,47 +24,40 @@ pub struct Yuv {
 }
 
 impl Yuv {
-    /// Per-byte tables in 16.16 fixed point (the luma table carries the rounding half), so a pixel
-    /// is three table sums and shifts (128 px H.264 decodes 1.9x faster than with the float form).
-    pub fn to_rgb(&self) -> Rgb {
-        let (kr, kb) = match self.matrix {
-            Matrix::Bt601 => (0.299f64, 0.114f64),
-            Matrix::Bt709 => (0.2126, 0.0722),
+    /// RGB by `yuvutils-rs` (SIMD, chosen at run time): 4:2:0, 4:2:2, 4:4:4 or monochrome.
+    pub fn to_rgb(&self) -> anyhow::Result<Rgb> {
+        use yuvutils_rs as yu;
+        let range = if self.full_range { yu::YuvRange::Full } else { yu::YuvRange::Limited };
+        let matrix = match self.matrix {
+            Matrix::Bt601 => yu::YuvStandardMatrix::Bt601,
+            Matrix::Bt709 => yu::YuvStandardMatrix::Bt709,
         };
-        let kg = 1.0 - kr - kb;
-        let (ys, yo, cs) = if self.full_range { (1.0, 0.0, 1.0) } else { (255.0 / 219.0, 16.0, 255.0 / 224.0) };
-        let (rv, gu, gv, bu) =
-            (2.0 * (1.0 - kr) * cs, 2.0 * kb * (1.0 - kb) / kg * cs, 2.0 * kr * (1.0 - kr) / kg * cs, 2.0 * (1.0 - kb) * cs);
-        let table = |f: &dyn Fn(f64) -> f64| -> [i32; 256] { std::array::from_fn(|i| (f(i as f64) * 65536.0).round() as i32) };
-        let luma = table(&|y| (y - yo) * ys + 0.5);
-        let (rv, gu, gv, bu) =
-            (table(&|c| rv * (c - 128.0)), table(&|c| gu * (c - 128.0)), table(&|c| gv * (c - 128.0)), table(&|c| bu * (c - 128.0)));
-        // Sums stay within [-384, 640) levels: a clip table instead of two compares per channel.
-        let clip: [u8; 1024] = std::array::from_fn(|i| (i as i32 - 384).clamp(0, 255) as u8);
-        let px = |v: i32| clip[(((v >> 16) + 384) & 1023) as usize];
-        let (w, mono) = (self.width, self.planes[1].is_empty());
-        let mut data = vec![0u8; w * self.height * 3];
-        for (y, out) in data.chunks_exact_mut(w * 3).enumerate() {
-            let row = &self.planes[0][y * self.strides[0]..][..w];
-            if mono {
-                for (o, &l) in out.chunks_exact_mut(3).zip(row) {
-                    o.fill(px(luma[l as usize]));
-                }
-                continue;
+        let (w, h) = (self.width as u32, self.height as u32);
+        let mut data = vec![0u8; self.width * self.height * 3];
+        let stride = |p: usize| self.strides[p] as u32;
+        let done = if self.planes[1].is_empty() {
+            let gray = yu::YuvGrayImage { y_plane: &self.planes[0], y_stride: stride(0), width: w, height: h };
+            yu::yuv400_to_rgb(&gray, &mut data, w * 3, range, matrix)
+        } else {
+            let img = yu::YuvPlanarImage {
+                y_plane: &self.planes[0],
+                y_stride: stride(0),
+                u_plane: &self.planes[1],
+                u_stride: stride(1),
+                v_plane: &self.planes[2],
+                v_stride: stride(2),
+                width: w,
+                height: h,
+            };
+            match self.shift {
+                (1, 1) => yu::yuv420_to_rgb(&img, &mut data, w * 3, range, matrix),
+                (1, 0) => yu::yuv422_to_rgb(&img, &mut data, w * 3, range, matrix),
+                (0, 0) => yu::yuv444_to_rgb(&img, &mut data, w * 3, range, matrix),
+                other => anyhow::bail!("chroma subsampling {other:?} is not supported (4:2:0, 4:2:2, 4:4:4 and monochrome are)"),
             }
-            let cy = y >> self.shift.1;
-            let (us, vs) = (&self.planes[1][cy * self.strides[1]..], &self.planes[2][cy * self.strides[2]..]);
-            // One chroma sample per run of 2^shift.0 pixels: its three terms once per run.
-            let run = 1 << self.shift.0;
-            for ((o, l), (&u, &v)) in out.chunks_mut(3 * run).zip(row.chunks(run)).zip(us.iter().zip(vs)) {
-                let (r, g, b) = (rv[v as usize], -gu[u as usize] - gv[v as usize], bu[u as usize]);
-                for (o, &l) in o.chunks_exact_mut(3).zip(l) {
-                    let l = luma[l as usize];
-                    o.copy_from_slice(&[px(l + r), px(l + g), px(l + b)]);
-                }
-            }
-        }
-        Rgb { width: self.width, height: self.height, data }
+        };
+        done.map_err(|e| anyhow::anyhow!("converting a {w}x{h} picture to RGB: {e}"))?;
+        Ok(Rgb { width: self.width, height: self.height, data })
     }
 
     /// Checks that the planes hold `width` x `height` pixels at their strides.
