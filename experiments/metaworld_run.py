@@ -294,10 +294,15 @@ def mt50_plan(out, chosen, episodes=20, mt10_out="runs/mt10"):
         sys.exit(f"error: --chosen {chosen}: no such arm (arms: {', '.join(a.name for a in ARMS)})")
     frames = lambda d: json.load(open(f"{d}/meta/info.json"))["total_frames"]
     jobs = [Job("demos", "demos", {"tasks": "mt50", "episodes": 10, "out": f"{out}/demos"})]
-    if not os.path.exists(f"{out}/demos/meta/info.json") or not os.path.exists(f"{mt10_out}/demos/meta/info.json"):
-        steps = None  # known once both demo sets exist
+    mt10_summary = os.path.join(ROOT, "experiments", "results", "mt10", "summaries.json")  # MT10's demo count, archived
+    if os.path.exists(f"{mt10_out}/demos/meta/info.json"):
+        mt10_frames = frames(f"{mt10_out}/demos")
+    else:
+        mt10_frames = json.load(open(mt10_summary))["demos"]["frames"] if os.path.exists(mt10_summary) else None
+    if not os.path.exists(f"{out}/demos/meta/info.json") or mt10_frames is None:
+        steps = None  # known once the demos exist
     else:  # same epochs: steps_50 / frames_50 = steps_10 / frames_10
-        steps = round(arm.steps * frames(f"{out}/demos") / frames(f"{mt10_out}/demos"))
+        steps = round(arm.steps * frames(f"{out}/demos") / mt10_frames)
     jobs += label_jobs(out, arm.labels if arm.labels in LAMS and LAMS[arm.labels][1] == "demos" else "labelled")
     if steps is None:
         return jobs
@@ -476,6 +481,11 @@ def main():
     if not os.path.exists(lafm_bin()):
         sys.exit(f"error: {lafm_bin()} not found: cargo build --release (or set LAFM)")
     archive = None if a.smoke or a.archive == "none" else os.path.abspath(a.archive or os.path.join(ROOT, "experiments", "results", name))
+    if name == "mt50" and not status and not a.dry_run and not any(j.kind == "train" for j in jobs):
+        rc = run_plan(jobs, out, a.jobs, False, archive, a.threads)  # MT50's training length needs its demos: then plan again
+        if rc:
+            return rc
+        jobs = mt50_plan(out, a.chosen)
     return run_plan(jobs, out, a.jobs, a.dry_run or status, archive, a.threads)
 
 
