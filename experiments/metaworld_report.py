@@ -344,6 +344,53 @@ def render(raw):
     return "\n".join(lines) + "\n"
 
 
+ASSOC = [("action_l1", "offline action L1"), ("transport_cost", "transport cost"), ("ce_accuracy", "CE accuracy"),
+         ("trace_sigma", "trace Σ_k"), ("mean_norm", "‖μ_k‖")]
+
+
+def ranks(v):
+    """Ranks with ties averaged."""
+    v = np.asarray(v, float)
+    r = np.empty(len(v))
+    r[np.argsort(v, kind="stable")] = np.arange(len(v))
+    for x in np.unique(v):
+        r[v == x] = r[v == x].mean()
+    return r
+
+
+def spearman(x, y, iterations=B, seed=0):
+    """Spearman's rho of x and y and its two-sided permutation p-value."""
+    rx, ry = ranks(x), ranks(y)
+    if rx.std() == 0 or ry.std() == 0:
+        return None, None
+    rho = float(np.corrcoef(rx, ry)[0, 1])
+    rng = np.random.default_rng(seed)
+    perm = np.argsort(rng.random((iterations, len(ry))), axis=1)
+    yp = ry[perm] - ry.mean()
+    null = (yp @ (rx - rx.mean())) / (np.linalg.norm(yp, axis=1) * np.linalg.norm(rx - rx.mean()))
+    return rho, float(((np.abs(null) >= abs(rho) - 1e-12).sum() + 1) / (iterations + 1))
+
+
+def associations(raw):
+    """Across every LAFM run on the main start states (main seeds and screen arms): Spearman's rho of
+    mean success with each offline metric, with its permutation p-value."""
+    rows = []
+    for key, runs in raw["evals"].items():
+        if key != "lafm" and not key.startswith("lafm_"):
+            continue
+        for seed, ev in runs.items():
+            if ev.get("benchmark_seed") != MAIN_SEED:
+                continue
+            o, pr = raw["offline"].get(key, {}).get(seed) or {}, raw["priors"].get(key, {}).get(seed) or {}
+            rows.append({"run": f"{key}_s{seed}", "success": ev["mean_success_rate"]} | {m: o.get(m, pr.get(m)) for m, _ in ASSOC})
+    out = []
+    for m, label in ASSOC:
+        pts = [(r["success"], r[m]) for r in rows if r[m] is not None]
+        rho, p = spearman(*zip(*pts)) if len(pts) >= 5 else (None, None)
+        out.append({"metric": m, "label": label, "runs": len(pts), "rho": rho, "p": p})
+    return out
+
+
 def ablation(raw):
     """The ablation page (issue 19) and its rows as data: the screen (policy seed 0), the arms the
     pre-registered rule sends to confirmation, the confirmation (5 new seeds, new start states)."""
@@ -413,13 +460,31 @@ def ablation(raw):
                 reading.append(f"confirmed on new seeds, the `{a['name']}` arm: {verdict(t_fm, 'it', 'FM')} ({describe(t_fm)})")
             if t_lafm:
                 reading.append(f"against LAFM in the main configuration: {verdict(t_lafm, 'it', 'LAFM')} ({describe(t_lafm)})")
+    assoc = associations(raw)
+    alpha = ALPHA / len(ASSOC)
+    lines += ["", "## What goes with success across LAFM runs", "",
+              f"Every LAFM run on the main start states (the main table's seeds and the screen's arms): Spearman's ρ between mean "
+              f"success and each metric, with a permutation p-value ({B} permutations). A metric is called associated only below "
+              f"p = {alpha:.3f} (0.05 over the {len(ASSOC)} metrics, Bonferroni). An association across arms is a description, "
+              "not a cause: arms change several metrics at once.", "", "| metric | runs | ρ | p | reading |", "|---|---|---|---|---|"]
+    for a in assoc:
+        if a["rho"] is None:
+            lines.append(f"| {a['label']} | {a['runs']} | missing | missing | too few runs or no spread |")
+            continue
+        said = ("higher goes with more success" if a["rho"] > 0 else "lower goes with more success") if a["p"] < alpha else "no evidence"
+        lines.append(f"| {a['label']} | {a['runs']} | {a['rho']:+.2f} | {a['p']:.4f} | {said} |")
+        if a["p"] < alpha:
+            reading.append(f"across {a['runs']} LAFM runs, {a['label']} goes with success (ρ = {a['rho']:+.2f}, p = {a['p']:.4f})")
+    if assoc and not any(a["p"] is not None and a["p"] < alpha for a in assoc):
+        reading.append("no offline metric is associated with success across the LAFM runs at the corrected level")
     if raw.get("lam"):
         lines += ["", "## LAMs and their labels", "", "| labels | codes used / C | T (frames) | perplexity | NMI(code, task) |", "|---|---|---|---|---|"]
         for k, v in raw["lam"].items():
             lines.append(f"| {k} | {v['used']} / {v['num_codes']} | {v['pair_offset']} | {v['perplexity']:.2f} | "
                          f"{'missing' if v['nmi_task'] is None else format(v['nmi_task'], '.3f')} |")
     lines += ["", "## Reading", "", ("; ".join(reading) + ".") if reading else "No arm is complete yet."]
-    return "\n".join(lines) + "\n", {"plan": plan, "screen": rows, "confirm_pick": pick, "confirmation": confirm_rows}
+    return "\n".join(lines) + "\n", {"plan": plan, "screen": rows, "confirm_pick": pick, "confirmation": confirm_rows,
+                                     "associations": assoc}
 
 
 def main():

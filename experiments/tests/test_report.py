@@ -91,6 +91,14 @@ class Report(unittest.TestCase):
         md = report.render(r)
         self.assertIn("- lafm vs fm: missing.", md)
 
+    def test_spearman_sees_a_monotone_relation_and_not_noise(self):
+        rho, p = report.spearman([1, 2, 3, 4, 5, 6, 7, 8], [0.1, 0.3, 0.2, 0.5, 0.6, 0.8, 0.7, 0.9])
+        self.assertGreater(rho, 0.9)
+        self.assertLess(p, 0.01)
+        rho, p = report.spearman([1, 2, 3, 4, 5, 6, 7, 8], [0.5, 0.1, 0.9, 0.3, 0.3, 0.8, 0.2, 0.6])
+        self.assertGreater(p, 0.05)
+        self.assertEqual(report.spearman([1, 2, 3, 4, 5], [0.5] * 5), (None, None))  # no spread: no correlation
+
     def test_confirmation_pick_follows_the_screen(self):
         import metaworld_run as driver
 
