@@ -409,8 +409,13 @@ def ablation(raw):
     screen = [(a, m) for a in raw.get("arms", []) for m in a["methods"]]
     lines += ["## Screen (policy seed 0, evaluation seed 1000; one seed: a screen, not a result)", "",
               "Δ is the arm minus the main configuration's seed-0 run of the same method, same start states; its interval resamples "
-              "start states only (one seed each), so it ignores seed-to-seed variation, which the main table shows is a few points.", "",
-              f"| arm | method | what changes | success | Δ vs main (95 % interval) | {OFFLINE_HEAD} |", "|---|---|---|---|---|" + "---|" * 7]
+              "start states only (one seed each), so it ignores seed-to-seed variation, which the main table shows is a few points.", ""]
+    spread = {m: [e["mean_success_rate"] for e in ev.values()] for m, ev in main.items() if len(ev) > 1}
+    if spread:
+        lines += ["The main configuration's seeds, for scale (a screen run inside its method's range is not told apart from a change "
+                  "of seed): " + "; ".join(f"{m} {min(v):.3f} to {max(v):.3f} over {len(v)} seeds (seed 0: "
+                                           f"{main[m]['0']['mean_success_rate']:.3f})" for m, v in spread.items() if "0" in main[m]) + ".", ""]
+    lines += [f"| arm | method | what changes | success | Δ vs main (95 % interval) | {OFFLINE_HEAD} |", "|---|---|---|---|---|" + "---|" * 7]
     for m, ev in main.items():
         if "0" in ev:
             lines.append(f"| main | {m} | – | {ev['0']['mean_success_rate']:.3f} | – | " + " | ".join(offline_row(raw, m, ["0"])) + " |")
@@ -437,6 +442,8 @@ def ablation(raw):
         down = [f"{r['arm']} ({r['method']})" for r in done if r["hi"] < 0]
         reading.append(f"screen, {len(done)} of {len(rows)} arm runs in: above their main run beyond the start-state interval: "
                        f"{', '.join(up) or 'none'}; below it: {', '.join(down) or 'none'}; the rest within it")
+        outside = [f"{r['arm']} ({r['method']})" for r in done if r["method"] in spread and not min(spread[r["method"]]) <= r["success"] <= max(spread[r["method"]])]
+        reading.append(f"outside the range of their method's main seeds: {', '.join(outside) or 'none'}")
     pick = driver.confirm_pick(deltas) if not missing else None
     lines += ["", "## Arms sent to confirmation", "",
               f"By the rule above: {', '.join(pick)}." if pick else

@@ -264,9 +264,14 @@ def mt10_plan(out, confirm, smoke=False):
     for method in ("lafm", "fm", "fm_lac"):  # rollout videos of the main table's seed-0 policies
         jobs += video_jobs(out, method, 0, EVAL_SEED)
     smoke_arms = ("paper", "teacher", "sample", "muinit", "sigma1", "drop", "c16", "steps3x")
-    for arm in [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS:  # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference)
-        for method in arm.methods:
-            jobs += policy_jobs(out, method, arm, 0, EVAL_SEED, episodes)
+    arms = [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS
+    # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference); every LAFM arm first,
+    # since the confirmation's pick needs them only
+    for first in (True, False):
+        for arm in arms:
+            for method in arm.methods:
+                if (method == "lafm") == first:
+                    jobs += policy_jobs(out, method, arm, 0, EVAL_SEED, episodes)
     for name in confirm:  # 3. confirmation: new policy seeds, new evaluation benchmark seed
         arm = next((a for a in ARMS if a.name == name), None)
         if arm is None:
