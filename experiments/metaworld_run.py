@@ -186,13 +186,14 @@ def confirm_pick(deltas):
     return ["paper"] + best
 
 
-def screen_deltas(out):
-    """{arm: LAFM screen success − main LAFM seed 0} from the evaluations in `out`; exits when any is missing."""
-    mean = lambda name: json.load(open(f"{out}/evals/{name}.json"))["mean_success_rate"]
+def screen_deltas(*dirs):
+    """{arm: LAFM screen success − main LAFM seed 0} from the evaluations in the first of `dirs` holding each;
+    None while any is missing."""
+    path = lambda name: next((p for p in (f"{d}/evals/{name}.json" for d in dirs) if os.path.exists(p)), None)
     names = [a.name for a in ARMS if "lafm" in a.methods]
-    missing = [n for n in ["lafm_s0"] + [f"lafm_{n}_s0" for n in names] if not os.path.exists(f"{out}/evals/{n}.json")]
-    if missing:
-        sys.exit(f"error: --confirm auto: the screen is not complete (missing in {out}/evals: {', '.join(missing)})")
+    if any(path(n) is None for n in ["lafm_s0"] + [f"lafm_{n}_s0" for n in names]):
+        return None
+    mean = lambda name: json.load(open(path(name)))["mean_success_rate"]
     return {n: mean(f"lafm_{n}_s0") - mean("lafm_s0") for n in names}
 
 
@@ -248,7 +249,9 @@ def video_jobs(out, method, seed, eval_seed):
     return [Job(f"video {name}", "video", ev, [f"train {name}"])]
 
 
-def mt10_plan(out, confirm, smoke=False):
+def mt10_plan(out, confirm, smoke=False, lafm_screen_only=False):
+    """Main table, ACT, the screen's LAFM arms, the confirmation of `confirm`, the screen's FM/FM+LAC arms, in that
+    order (jobs start in plan order); `lafm_screen_only` stops after the LAFM arms (what the pick needs)."""
     seeds, episodes, demos = (range(2), 2, 2) if smoke else (range(5), 50, 20)
     lam_steps = 30 if smoke else LAM_STEPS
     jobs = [Job("demos", "demos", {"tasks": "mt10", "episodes": demos, "out": f"{out}/demos"})]
@@ -267,11 +270,10 @@ def mt10_plan(out, confirm, smoke=False):
     arms = [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS
     # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference); every LAFM arm first,
     # since the confirmation's pick needs them only
-    for first in (True, False):
-        for arm in arms:
-            for method in arm.methods:
-                if (method == "lafm") == first:
-                    jobs += policy_jobs(out, method, arm, 0, EVAL_SEED, episodes)
+    screen = lambda lafm: [j for arm in arms for m in arm.methods if (m == "lafm") == lafm for j in policy_jobs(out, m, arm, 0, EVAL_SEED, episodes)]
+    jobs += screen(True)
+    if lafm_screen_only:
+        return dedupe(jobs)
     for name in confirm:  # 3. confirmation: new policy seeds, new evaluation benchmark seed
         arm = next((a for a in ARMS if a.name == name), None)
         if arm is None:
@@ -283,6 +285,7 @@ def mt10_plan(out, confirm, smoke=False):
         for seed in range(10, 15):
             for method in ("fm", "lafm"):
                 jobs += policy_jobs(out, method, None, seed, CONFIRM_EVAL_SEED, episodes)
+    jobs += screen(False)
     if smoke:
         for j in jobs:
             if j.kind == "train":
@@ -474,8 +477,20 @@ def main():
     name = a.plan[-1]
     out = os.path.abspath(a.out or f"runs/{name}{'_smoke' if a.smoke else ''}")
     confirm = [c for c in a.confirm.split(",") if c]
-    if confirm == ["auto"]:
-        confirm = confirm_pick(screen_deltas(out))
+    archive = None if a.smoke or a.archive == "none" else os.path.abspath(a.archive or os.path.join(ROOT, "experiments", "results", name))
+    if not os.path.exists(lafm_bin()):
+        sys.exit(f"error: {lafm_bin()} not found: cargo build --release (or set LAFM)")
+    if name == "mt10" and confirm == ["auto"]:
+        deltas = screen_deltas(out, *([archive] if archive else []))
+        if deltas is None:
+            if status or a.dry_run:
+                sys.exit("error: --confirm auto: the LAFM arms of the screen are not all evaluated yet")
+            stamp("--confirm auto: the LAFM arms of the screen first, then the pick")
+            rc = run_plan(mt10_plan(out, [], a.smoke, lafm_screen_only=True), out, a.jobs, False, archive, a.threads)
+            if rc:
+                return rc
+            deltas = screen_deltas(out)
+        confirm = confirm_pick(deltas)
         stamp(f"--confirm auto: {', '.join(confirm)}")
     if name == "mt10":
         jobs = mt10_plan(out, confirm, a.smoke)
@@ -483,9 +498,6 @@ def main():
         jobs = mt50_plan(out, a.chosen)
     else:
         sys.exit(f"error: unknown plan {name} (mt10, mt50)")
-    if not os.path.exists(lafm_bin()):
-        sys.exit(f"error: {lafm_bin()} not found: cargo build --release (or set LAFM)")
-    archive = None if a.smoke or a.archive == "none" else os.path.abspath(a.archive or os.path.join(ROOT, "experiments", "results", name))
     if name == "mt50" and not status and not a.dry_run and not any(j.kind == "train" for j in jobs):
         rc = run_plan(jobs, out, a.jobs, False, archive, a.threads)  # MT50's training length needs its demos: then plan again
         if rc:

@@ -42,5 +42,31 @@ class Resume(unittest.TestCase):
             self.assertIn("train lafm_s0", todo)  # the video job and the inference-only arm need it
             self.assertIn("demos", todo)
 
+
+class Order(unittest.TestCase):
+    def test_confirmation_runs_before_the_fm_arms_of_the_screen(self):
+        names = [j.name for j in driver.mt10_plan("/tmp/x", ["paper"])]
+        lafm_screen = max(i for i, n in enumerate(names) if n.startswith("eval lafm_") and n.endswith("_s0") and n != "eval lafm_s0")
+        confirm = [i for i, n in enumerate(names) if n.endswith("_s10")]
+        fm_screen = [i for i, n in enumerate(names) if n.startswith(("train fm_lac_", "train fm_")) and n.endswith("_s0")
+                     and n not in ("train fm_s0", "train fm_lac_s0")]
+        self.assertTrue(confirm and fm_screen)
+        self.assertLess(lafm_screen, min(confirm))
+        self.assertLess(max(confirm), min(fm_screen))
+
+    def test_the_pick_waits_for_every_lafm_arm_and_reads_the_archive(self):
+        first = [j.name for j in driver.mt10_plan("/tmp/x", [], lafm_screen_only=True)]
+        self.assertFalse([n for n in first if n.startswith("train fm_lac_") and n.endswith("_s0") and n != "train fm_lac_s0"])
+        with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as archive:
+            os.makedirs(f"{out}/evals")
+            os.makedirs(f"{archive}/evals")
+            names = ["lafm_s0"] + [f"lafm_{a.name}_s0" for a in driver.ARMS if "lafm" in a.methods]
+            for i, n in enumerate(names):
+                json.dump({"mean_success_rate": 0.5 + 0.01 * i}, open(f"{(out, archive)[i % 2]}/evals/{n}.json", "w"))
+            self.assertIsNone(driver.screen_deltas(out))
+            deltas = driver.screen_deltas(out, archive)
+            self.assertAlmostEqual(deltas[names[-1][len("lafm_"):-len("_s0")]], 0.01 * (len(names) - 1))
+
+
 if __name__ == "__main__":
     unittest.main()
