@@ -403,7 +403,7 @@ def ablation(raw):
     lines += ["- Ablation: each arm changes one thing from the main configuration (a change that applies to several methods is applied "
               "to all of them), screened with 1 policy seed (seed 0) on the main evaluation start states. Confirmation, named in "
               f"advance: the paper-faithful arm and the {driver.CONFIRM_BEST} arms whose LAFM screen success is highest above the main "
-              "LAFM seed-0 run, each with 5 new policy seeds (10..14) on a new evaluation benchmark seed, tested against FM and against "
+              "LAFM seed-0 run (a tie, the same episode count, goes to the arm listed first), each with 5 new policy seeds (10..14) on a new evaluation benchmark seed, tested against FM and against "
               "LAFM in the main configuration on those seeds. An arm is only called a win after its confirmation.", ""]
     rows, reading = [], []
     screen = [(a, m) for a in raw.get("arms", []) for m in a["methods"]]

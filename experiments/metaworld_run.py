@@ -181,8 +181,9 @@ CONFIRM_BEST = 2  # pre-registered: the paper-faithful arm and the 2 LAFM arms o
 
 
 def confirm_pick(deltas):
-    """The arms to confirm, from {arm: LAFM screen success − the main LAFM seed-0 run's}."""
-    best = sorted((a for a, d in deltas.items() if a != "paper" and d > 0), key=lambda a: -deltas[a])[:CONFIRM_BEST]
+    """The arms to confirm, from {arm: LAFM screen success − the main LAFM seed-0 run's}; equal Δs (to 1e-9: the
+    same episode count) keep the order of `deltas` (ARMS)."""
+    best = sorted((a for a, d in deltas.items() if a != "paper" and d > 1e-9), key=lambda a: -round(deltas[a], 9))[:CONFIRM_BEST]
     return ["paper"] + best
 
 

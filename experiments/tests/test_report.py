@@ -104,6 +104,9 @@ class Report(unittest.TestCase):
 
         self.assertEqual(driver.confirm_pick({"paper": -0.05, "a": 0.02, "b": 0.04, "c": 0.01, "d": -0.01}), ["paper", "b", "a"])
         self.assertEqual(driver.confirm_pick({"paper": 0.1, "a": 0.0, "b": -0.02}), ["paper"])
+        # 435/500 episodes both: a float difference in the last bit is no ranking
+        self.assertEqual(driver.confirm_pick({"paper": 0.0, "a": 0.8699999999999999 - 0.824, "b": 0.87 - 0.824, "c": 0.01}), ["paper", "a", "b"])
+        self.assertEqual(driver.confirm_pick({"paper": 0.0, "b": 0.87 - 0.824, "a": 0.8699999999999999 - 0.824}), ["paper", "b", "a"])
 
     def test_mt50_groups_claim_only_on_large_groups(self):
         s = [[[1, 0] * 10, [0, 1] * 10]] * 2
