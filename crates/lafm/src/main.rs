@@ -341,6 +341,13 @@ struct BenchPreset {
     json: bool,
 }
 
+/// `lafm bench data --decoder`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum Decoder {
+    BuiltIn,
+    Ffmpeg,
+}
+
 #[derive(Subcommand)]
 enum BenchCmd {
     /// Training steps/s (forward + backward + AdamW) at the preset's batch size.
@@ -392,6 +399,9 @@ enum BenchCmd {
         /// Decoded-frame cache, MiB (0: decode every frame).
         #[arg(long, default_value_t = 0)]
         cache_mb: usize,
+        /// Who decodes AV1 and H.264: the built-in decoders, or ffmpeg (builds with `--features ffmpeg`).
+        #[arg(long, value_enum, default_value = "built-in")]
+        decoder: Decoder,
         #[arg(long)]
         json: bool,
     },
@@ -595,8 +605,8 @@ fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
         BenchCmd::Lam { preset, iterations, label_batch } => {
             emit(&bench::lam::lam(&LamConfig::resolve(&preset.preset, None, &preset.overrides())?, iterations, label_batch)?, preset.json)
         }
-        BenchCmd::Data { path, size, workers, batch_size, batches, cache_mb, json } => {
-            emit(&bench::data::data(&path, size, workers, batch_size, batches, cache_mb)?, json)
+        BenchCmd::Data { path, size, workers, batch_size, batches, cache_mb, decoder, json } => {
+            emit(&bench::data::data(&path, size, workers, batch_size, batches, cache_mb, decoder == Decoder::Ffmpeg)?, json)
         }
         BenchCmd::Serve { preset, method, iterations, request_size } => {
             emit(&bench::serve::serve(&preset.policy(method)?, iterations, request_size)?, preset.json)

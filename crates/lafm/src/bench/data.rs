@@ -21,12 +21,28 @@ pub struct DataReport {
     pub batch_size: usize,
     pub batches: usize,
     pub cache_mb: usize,
+    /// Who decoded AV1 and H.264: "built-in" or "ffmpeg".
+    pub decoder: &'static str,
     pub seconds: f64,
     pub samples_per_s: f64,
 }
 
-pub fn data(path: &Path, size: usize, workers: usize, batch_size: usize, batches: usize, cache_mb: usize) -> anyhow::Result<DataReport> {
+/// `ffmpeg`: decode AV1 and H.264 with ffmpeg instead of the built-in decoders (feature `ffmpeg`).
+pub fn data(
+    path: &Path,
+    size: usize,
+    workers: usize,
+    batch_size: usize,
+    batches: usize,
+    cache_mb: usize,
+    ffmpeg: bool,
+) -> anyhow::Result<DataReport> {
     anyhow::ensure!(batches > 0 && batch_size > 0, "--batches and --batch-size must be >= 1");
+    #[cfg(feature = "ffmpeg")]
+    crate::data::lerobot::video::FFMPEG_FOR_ALL.store(ffmpeg, std::sync::atomic::Ordering::Relaxed);
+    #[cfg(not(feature = "ffmpeg"))]
+    anyhow::ensure!(!ffmpeg, "--decoder ffmpeg: this build has no ffmpeg; rebuild with `--features ffmpeg`");
+    let decoder = if ffmpeg { "ffmpeg" } else { "built-in" };
     let cfg = DataConfig { val_fraction: 0.0, workers, cache_mb, ..Default::default() };
     let name = path.to_str().with_context(|| format!("{}: not a UTF-8 path", path.display()))?;
     anyhow::ensure!(path.is_dir(), "{}: not a dataset folder", path.display());
@@ -38,7 +54,18 @@ pub fn data(path: &Path, size: usize, workers: usize, batch_size: usize, batches
         (0..batches).try_for_each(|_| loader.next_batch().map(|_| ()))
     })?;
     let samples_per_s = (batches * batch_size) as f64 / seconds;
-    Ok(DataReport { path: path.to_path_buf(), image_size: size, cameras, workers, batch_size, batches, cache_mb, seconds, samples_per_s })
+    Ok(DataReport {
+        path: path.to_path_buf(),
+        image_size: size,
+        cameras,
+        workers,
+        batch_size,
+        batches,
+        cache_mb,
+        decoder,
+        seconds,
+        samples_per_s,
+    })
 }
 
 impl fmt::Display for DataReport {
@@ -46,12 +73,13 @@ impl fmt::Display for DataReport {
         let s = self.image_size;
         write!(
             f,
-            "bench data {} {s}x{s} cameras {} workers {} batch {} cache {} MiB: {:.1} samples/s ({} batches in {:.2} s)",
+            "bench data {} {s}x{s} cameras {} workers {} batch {} cache {} MiB decoder {}: {:.1} samples/s ({} batches in {:.2} s)",
             self.path.display(),
             self.cameras,
             self.workers,
             self.batch_size,
             self.cache_mb,
+            self.decoder,
             self.samples_per_s,
             self.batches,
             self.seconds

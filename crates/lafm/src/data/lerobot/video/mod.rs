@@ -147,6 +147,10 @@ impl Native {
     }
 }
 
+/// Decode the built-in codecs with ffmpeg too (`lafm bench data --decoder ffmpeg`, to compare them).
+#[cfg(feature = "ffmpeg")]
+pub static FFMPEG_FOR_ALL: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// An open video file: the built-in decoders, or ffmpeg for the codecs they lack (feature `ffmpeg`).
 enum Reader {
     Native(Box<Native>),
@@ -158,7 +162,7 @@ impl Reader {
     fn open(path: &Path) -> anyhow::Result<Self> {
         let track = Track::open(path)?;
         #[cfg(feature = "ffmpeg")]
-        if matches!(track.codec, Codec::Other(_)) {
+        if matches!(track.codec, Codec::Other(_)) || FFMPEG_FOR_ALL.load(std::sync::atomic::Ordering::Relaxed) {
             return Ok(Reader::Ffmpeg(ffmpeg::Reader::open(path)?));
         }
         Ok(Reader::Native(Box::new(Native::new(track)?)))
