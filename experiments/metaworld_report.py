@@ -442,8 +442,13 @@ def ablation(raw):
         down = [f"{r['arm']} ({r['method']})" for r in done if r["hi"] < 0]
         reading.append(f"screen, {len(done)} of {len(rows)} arm runs in: above their main run beyond the start-state interval: "
                        f"{', '.join(up) or 'none'}; below it: {', '.join(down) or 'none'}; the rest within it")
-        outside = [f"{r['arm']} ({r['method']})" for r in done if r["method"] in spread and not min(spread[r["method"]]) <= r["success"] <= max(spread[r["method"]])]
-        reading.append(f"outside the range of their method's main seeds: {', '.join(outside) or 'none'}")
+        side = lambda cmp: ", ".join(f"{r['arm']} ({r['method']})" for r in done if r["method"] in spread and cmp(r["success"], spread[r["method"]])) or "none"
+        reading.append(f"above the range of their method's main seeds: {side(lambda x, v: x > max(v))}; below it: {side(lambda x, v: x < min(v))}")
+        for m in sorted({r["method"] for r in done} & {m for m in spread if "0" in main[m]}):
+            s0, v = main[m]["0"]["mean_success_rate"], spread[m]
+            if s0 in (min(v), max(v)) and min(v) < max(v):
+                reading.append(f"{m}'s seed 0, the screen's reference, is the {'lowest' if s0 == min(v) else 'highest'} of its {len(v)} main "
+                               f"seeds, so its arms' Δs lean {'positive' if s0 == min(v) else 'negative'} (the confirmation's new seeds do not)")
     pick = driver.confirm_pick(deltas) if not missing else None
     lines += ["", "## Arms sent to confirmation", "",
               f"By the rule above: {', '.join(pick)}." if pick else

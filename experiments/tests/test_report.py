@@ -91,6 +91,18 @@ class Report(unittest.TestCase):
         md = report.render(r)
         self.assertIn("- lafm vs fm: missing.", md)
 
+    def test_the_reading_says_where_the_screens_reference_seed_lies(self):
+        r = raw([[[1, 0] * 10, [0, 1] * 10]] * 2, [[[1, 0] * 10, [0, 1] * 10]] * 2)
+        r["evals"]["lafm"]["1"] = evaluation([[1] * 20, [1] * 20])  # seed 0 (0.5) is the lowest of lafm's seeds
+        r["arms"] = [{"name": "chunk", "methods": ["lafm"], "note": "chunk priors"}]
+        r["evals"]["lafm_chunk"] = {"0": evaluation([[1] * 20, [1] * 20])}
+        ab, _ = report.ablation(r)
+        self.assertIn("lafm's seed 0, the screen's reference, is the lowest of its 2 main seeds, so its arms' Δs lean positive", ab)
+        self.assertIn("above the range of their method's main seeds: none; below it: none", ab)
+        r["evals"]["lafm_chunk"] = {"0": evaluation([[0] * 20, [0] * 20])}
+        ab, _ = report.ablation(r)
+        self.assertIn("below it: chunk (lafm)", ab)
+
     def test_spearman_sees_a_monotone_relation_and_not_noise(self):
         rho, p = report.spearman([1, 2, 3, 4, 5, 6, 7, 8], [0.1, 0.3, 0.2, 0.5, 0.6, 0.8, 0.7, 0.9])
         self.assertGreater(rho, 0.9)
