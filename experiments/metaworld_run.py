@@ -187,11 +187,14 @@ def confirm_pick(deltas):
     return ["paper"] + best
 
 
-def screen_deltas(*dirs):
+SMOKE_ARMS = ("paper", "teacher", "sample", "muinit", "sigma1", "drop", "c16", "steps3x")
+
+
+def screen_deltas(*dirs, smoke=False):
     """{arm: LAFM screen success − main LAFM seed 0} from the evaluations in the first of `dirs` holding each;
     None while any is missing."""
     path = lambda name: next((p for p in (f"{d}/evals/{name}.json" for d in dirs) if os.path.exists(p)), None)
-    names = [a.name for a in ARMS if "lafm" in a.methods]
+    names = [a.name for a in ARMS if "lafm" in a.methods and (not smoke or a.name in SMOKE_ARMS)]
     if any(path(n) is None for n in ["lafm_s0"] + [f"lafm_{n}_s0" for n in names]):
         return None
     mean = lambda name: json.load(open(path(name)))["mean_success_rate"]
@@ -267,26 +270,23 @@ def mt10_plan(out, confirm, smoke=False, lafm_screen_only=False):
             jobs += label_jobs(out, labels, lam_steps)
     for method in ("lafm", "fm", "fm_lac"):  # rollout videos of the main table's seed-0 policies
         jobs += video_jobs(out, method, 0, EVAL_SEED)
-    smoke_arms = ("paper", "teacher", "sample", "muinit", "sigma1", "drop", "c16", "steps3x")
-    arms = [a for a in ARMS if a.name in smoke_arms] if smoke else ARMS
+    arms = [a for a in ARMS if a.name in SMOKE_ARMS] if smoke else ARMS
     # 2. screen: seed 0, same evaluation seed (the main table's seed-0 runs are its reference); every LAFM arm first,
     # since the confirmation's pick needs them only
     screen = lambda lafm: [j for arm in arms for m in arm.methods if (m == "lafm") == lafm for j in policy_jobs(out, m, arm, 0, EVAL_SEED, episodes)]
     jobs += screen(True)
-    if lafm_screen_only:
-        return dedupe(jobs)
-    for name in confirm:  # 3. confirmation: new policy seeds, new evaluation benchmark seed
+    for name in [] if lafm_screen_only else confirm:  # 3. confirmation: new policy seeds, new evaluation benchmark seed
         arm = next((a for a in ARMS if a.name == name), None)
         if arm is None:
             sys.exit(f"error: --confirm {name}: no such arm (arms: {', '.join(a.name for a in ARMS)})")
         for seed in range(10, 15):
             for method in arm.methods:
                 jobs += policy_jobs(out, method, arm, seed, CONFIRM_EVAL_SEED, episodes)
-    if confirm:
+    if confirm and not lafm_screen_only:
         for seed in range(10, 15):
             for method in ("fm", "lafm"):
                 jobs += policy_jobs(out, method, None, seed, CONFIRM_EVAL_SEED, episodes)
-    jobs += screen(False)
+    jobs += [] if lafm_screen_only else screen(False)
     if smoke:
         for j in jobs:
             if j.kind == "train":
@@ -482,7 +482,7 @@ def main():
     if not os.path.exists(lafm_bin()):
         sys.exit(f"error: {lafm_bin()} not found: cargo build --release (or set LAFM)")
     if name == "mt10" and confirm == ["auto"]:
-        deltas = screen_deltas(out, *([archive] if archive else []))
+        deltas = screen_deltas(out, *([archive] if archive else []), smoke=a.smoke)
         if deltas is None:
             if status or a.dry_run:
                 sys.exit("error: --confirm auto: the LAFM arms of the screen are not all evaluated yet")
@@ -490,7 +490,9 @@ def main():
             rc = run_plan(mt10_plan(out, [], a.smoke, lafm_screen_only=True), out, a.jobs, False, archive, a.threads)
             if rc:
                 return rc
-            deltas = screen_deltas(out)
+            deltas = screen_deltas(out, smoke=a.smoke)
+            if deltas is None:
+                sys.exit(f"error: --confirm auto: LAFM screen evaluations missing in {out}/evals after the screen ran")
         confirm = confirm_pick(deltas)
         stamp(f"--confirm auto: {', '.join(confirm)}")
     if name == "mt10":
