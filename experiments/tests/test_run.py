@@ -55,6 +55,8 @@ class Order(unittest.TestCase):
         self.assertLess(max(confirm), min(fm_screen))
 
     def test_the_pick_waits_for_every_lafm_arm_and_reads_the_archive(self):
+        smoke = driver.mt10_plan("/tmp/x", [], smoke=True, lafm_screen_only=True)
+        self.assertLessEqual(max(j.args["steps"] for j in smoke if j.kind == "train"), 90)  # toy size in the first phase too
         first = [j.name for j in driver.mt10_plan("/tmp/x", [], lafm_screen_only=True)]
         self.assertFalse([n for n in first if n.startswith("train fm_lac_") and n.endswith("_s0") and n != "train fm_lac_s0"])
         with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as archive:
