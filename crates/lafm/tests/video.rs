@@ -97,7 +97,8 @@ fn seeking_returns_the_same_frames_as_decoding_in_order() {
         for i in (1..order.len()).rev() {
             order.swap(i, rng.random_range(0..=i));
         }
-        // random order (seeks), then in order (decoding forward), then backwards
+        // random order (seeks), then in order (decoding forward), then backwards; H.264 without
+        // B-frames keeps its decoder across seeks, with them it opens a fresh one
         for &i in order.iter().chain(&(0..times.len()).collect::<Vec<_>>()).chain(&(0..times.len()).rev().collect::<Vec<_>>()) {
             let out = pool.decode_at(&file, times[i], 1e-4).unwrap();
             let (t, img) = out.last().unwrap();
@@ -105,6 +106,13 @@ fn seeking_returns_the_same_frames_as_decoding_in_order() {
             assert_eq!(img.data, all[i].1.data, "{}: frame {i} differs after a seek", file.display());
         }
     }
+}
+
+#[test]
+fn b_frames_are_told_from_the_sample_times() {
+    let reorders = |f: &str| Track::open(&fixtures().join(f)).unwrap().reorders();
+    assert!(reorders("video/h264_bframes.mp4"));
+    assert!(!reorders("v21_video/videos/chunk-000/observation.images.top/episode_000000.mp4"));
 }
 
 #[test]

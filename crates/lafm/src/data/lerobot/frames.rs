@@ -49,6 +49,17 @@ impl Rgb {
     /// Bilinear resample of the crop (x0, y0, w, h) to `size` x `size`, as CHW f32 in [0, 1]
     /// (pixel centres aligned, like `align_corners=False`).
     pub fn to_chw(&self, size: usize, crop: Option<(f32, f32, f32, f32)>) -> Vec<f32> {
+        let plane = size * size;
+        if crop.is_none() && (self.width, self.height) == (size, size) {
+            // Already the model's size: the bilinear weights are 0, a plain HWC → CHW conversion.
+            let mut out = vec![0f32; 3 * plane];
+            for (i, px) in self.data.chunks_exact(3).enumerate() {
+                for (c, &v) in px.iter().enumerate() {
+                    out[c * plane + i] = v as f32 / 255.0;
+                }
+            }
+            return out;
+        }
         let (x0, y0, cw, ch) = crop.unwrap_or((0.0, 0.0, self.width as f32, self.height as f32));
         let (sx, sy) = (cw / size as f32, ch / size as f32);
         let mut out = vec![0f32; 3 * size * size];
@@ -58,7 +69,6 @@ impl Rgb {
             (i, (i + 1).min(n - 1), p - i as f32)
         };
         let xs: Vec<_> = (0..size).map(|x| axis(x, sx, x0, self.width)).collect();
-        let plane = size * size;
         for y in 0..size {
             let (y0i, y1i, fy) = axis(y, sy, y0, self.height);
             let (r0, r1) = (y0i * self.width * 3, y1i * self.width * 3);
@@ -287,5 +297,19 @@ impl LeRobotDataset {
         std::fs::write(&sheet, Rgb::sheet(&frames, cols).to_png()?).with_context(|| format!("{}: cannot write", sheet.display()))?;
         let (width, height) = frames.first().map_or((0, 0), |f| (f.width, f.height));
         Ok(FramesExport { files, sheet, width, height })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Rgb;
+
+    #[test]
+    fn an_image_at_the_model_size_converts_as_the_bilinear_path_does() {
+        let (w, h) = (5, 5);
+        let img = Rgb { width: w, height: h, data: (0..w * h * 3).map(|i| (i * 37 % 256) as u8).collect() };
+        let full = Some((0.0, 0.0, w as f32, h as f32));
+        assert_eq!(img.to_chw(5, None), img.to_chw(5, full));
+        assert_eq!(img.to_chw(5, None)[w * h + 1], img.data[4] as f32 / 255.0);
     }
 }

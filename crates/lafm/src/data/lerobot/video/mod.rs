@@ -42,6 +42,10 @@ struct Native {
     drained: bool,
     /// Time of the last frame handed out (the decoder continues after it).
     last: Option<f64>,
+    /// Pictures from before the last seek still inside the decoder: the next ones out, dropped.
+    stale: usize,
+    /// The track has B-frames (see [`Track::reorders`]).
+    reorders: bool,
 }
 
 impl Native {
@@ -57,14 +61,25 @@ impl Native {
                  (needs the system ffmpeg libraries) to decode it"
             ),
         };
-        Ok(Self { track, dec, next: 0, pending: Vec::new(), ready: Default::default(), drained: false, last: None })
+        let reorders = track.reorders();
+        Ok(Self { track, dec, next: 0, pending: Vec::new(), ready: Default::default(), drained: false, last: None, stale: 0, reorders })
     }
 
-    /// Restarts decoding at sample `i` (a keyframe).
+    /// Restarts decoding at sample `i` (a keyframe). An H.264 decoder without B-frames is kept, as
+    /// opening one costs more than decoding a 128 px frame: the IDR clears every reference (H.264
+    /// §8.2.5.1) and the pictures still inside come out first (OpenH264 releases them in decode
+    /// order), to be dropped. After a drain, or with B-frames, a fresh decoder.
     fn seek(&mut self, i: usize) -> anyhow::Result<()> {
         match &mut self.dec {
+            Decoder::H264(_) if !self.drained && !self.reorders => {
+                self.stale += self.pending.len();
+                Ok(())
+            }
+            Decoder::H264(d) => {
+                self.stale = 0;
+                d.reset()
+            }
             Decoder::Av1(d) => d.reset(),
-            Decoder::H264(d) => d.reset(),
         }
         .with_context(|| self.track.path.display().to_string())?;
         (self.next, self.drained, self.last) = (i, false, None);
@@ -96,6 +111,11 @@ impl Native {
                 }
                 .with_context(|| path.clone())?;
                 self.drained = true;
+            }
+            let stale = self.stale.min(out.len());
+            out.drain(..stale);
+            self.stale -= stale;
+            if self.drained {
                 anyhow::ensure!(
                     out.len() >= self.pending.len(),
                     "{path}: the decoder returned {} pictures fewer than the file has samples",

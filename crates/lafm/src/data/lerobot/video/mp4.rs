@@ -167,6 +167,11 @@ impl Track {
         Ok(Self { path: path.to_path_buf(), codec, width, height, samples, source, size })
     }
 
+    /// Whether some sample is shown before one decoded ahead of it (B-frames).
+    pub fn reorders(&self) -> bool {
+        self.samples.windows(2).any(|w| w[1].time < w[0].time)
+    }
+
     /// The bytes of sample `i`.
     pub fn sample(&mut self, i: usize) -> anyhow::Result<Vec<u8>> {
         let s = self.samples[i];
