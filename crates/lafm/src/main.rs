@@ -594,6 +594,9 @@ fn serve(a: ServeArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
+    if let Some(w) = lafm::train::engine::busy_warning() {
+        eprintln!("warning: {w}");
+    }
     use lafm::bench;
     match cmd {
         BenchCmd::Train(a) => {

@@ -302,10 +302,11 @@ pub fn linear(x: &Tensor, w: &Tensor, b: Option<&Tensor>) -> Result<Tensor> {
     let dims = x.dims().to_vec();
     let inp = *dims.last().expect("linear input has no dims");
     let rows = x.elem_count() / inp;
-    let y = kernels::matmul_t(&x.reshape((rows, inp))?, w)?;
+    let x2 = x.reshape((rows, inp))?;
     let y = match b {
-        Some(b) => badd(&y, b)?,
-        None => y,
+        Some(b) if fused(x.device()) => kernels::linear(&x2, w, b)?,
+        Some(b) => badd(&kernels::matmul_t(&x2, w)?, b)?,
+        None => kernels::matmul_t(&x2, w)?,
     };
     let mut out = dims;
     *out.last_mut().unwrap() = w.dim(0)?;

@@ -377,6 +377,13 @@ fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
         let want = x.as_tensor().matmul(&w.as_tensor().t().unwrap()).unwrap();
         assert!(max_diff(&kernels::matmul_t(x.as_tensor(), w.as_tensor()).unwrap(), &want) < 1e-12);
         check(&format!("matmul_t rows {rows}"), &[x.clone(), w.clone()], || kernels::matmul_t(x.as_tensor(), w.as_tensor()));
+        // The fused linear (gemm on strides, from the bias rows), both orientations.
+        let b = rand_var(&mut rng, &[4]);
+        let want = want.broadcast_add(b.as_tensor()).unwrap();
+        assert!(max_diff(&kernels::linear(x.as_tensor(), w.as_tensor(), b.as_tensor()).unwrap(), &want) < 1e-12, "linear rows {rows}");
+        check(&format!("linear rows {rows}"), &[x.clone(), w.clone(), b.clone()], || {
+            kernels::linear(x.as_tensor(), w.as_tensor(), b.as_tensor())
+        });
     }
     // Convolutions: odd sizes, strides 1-2, padding 0-3, 1x1 and 7x7 kernels, with and without bias.
     for (c, o, h, w, k, stride, pad, bias) in

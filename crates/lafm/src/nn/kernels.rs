@@ -6,7 +6,7 @@
 //! primitive-op compositions instead.
 
 use candle_core::backend::BackendStorage;
-use candle_core::{CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor, bail};
+use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, Layout, Result, Shape, Tensor, bail};
 use rayon::prelude::*;
 
 /// The float types the kernels run on (f32 for models, f64 for the gradient checks).
@@ -243,6 +243,77 @@ pub fn sum_to(x: &Tensor, shape: &[usize]) -> Result<Tensor> {
 /// operand instead of transposing the whole weight (2x faster at the DiT's 10 tokens, issue 9).
 pub fn matmul_t(x: &Tensor, w: &Tensor) -> Result<Tensor> {
     if super::fused(x.device()) && x.dim(0)? <= 256 { w.matmul(&x.t()?)?.t()?.contiguous() } else { x.matmul(&w.t()?) }
+}
+
+/// `x [rows, in] @ w [out, in]ᵀ + b` in one op: gemm reads `w` through its strides (no transposed
+/// copy) and starts from the bias rows. Backward: dx = g w, dw = gᵀ x, db = Σ_rows g.
+struct LinearOp;
+
+fn linear_impl<T: Real>(
+    xs: &CpuStorage,
+    xl: &Layout,
+    ws: &CpuStorage,
+    wl: &Layout,
+    bs: &CpuStorage,
+    bl: &Layout,
+) -> Result<(CpuStorage, Shape)> {
+    let (x, w, b) = (data::<T>(xs, xl, "linear")?, data::<T>(ws, wl, "linear")?, data::<T>(bs, bl, "linear")?);
+    let ((rows, inp), (out, win)) = (xl.shape().dims2()?, wl.shape().dims2()?);
+    if win != inp || b.len() != out {
+        bail!("linear: x {:?}, w {:?}, b {:?} do not match", xl.dims(), wl.dims(), bl.dims());
+    }
+    let mut y: Vec<T> = Vec::with_capacity(rows * out);
+    for _ in 0..rows {
+        y.extend_from_slice(b);
+    }
+    let threads = candle_core::utils::get_num_threads();
+    let par = if threads > 1 { gemm::Parallelism::Rayon(threads) } else { gemm::Parallelism::None };
+    let (one, inp_s, out_s) = (T::f(1.0), inp as isize, out as isize);
+    // (m, n, dst col/row strides, lhs, its strides, rhs, its strides) of dst = lhs · rhs.
+    let (m, n, dcs, drs, l, lcs, lrs, r, rcs, rrs) = if rows <= 256 {
+        // yᵀ [out, rows] = w [out, in] · xᵀ [in, rows]: gemm packs the small operand (issue 9).
+        (out, rows, out_s, 1, w, 1, inp_s, x, inp_s, 1)
+    } else {
+        (rows, out, 1, out_s, x, 1, inp_s, w, inp_s, 1)
+    };
+    // SAFETY: the m x k, k x n and m x n extents at these strides lie inside x, w and y.
+    #[rustfmt::skip]
+    unsafe { gemm::gemm(m, n, inp, y.as_mut_ptr(), dcs, drs, true, l.as_ptr(), lcs, lrs, r.as_ptr(), rcs, rrs, one, one, false, false, false, par) };
+    Ok((T::store(y), Shape::from((rows, out))))
+}
+
+impl CustomOp3 for LinearOp {
+    fn name(&self) -> &'static str {
+        "lafm-linear"
+    }
+
+    fn cpu_fwd(
+        &self,
+        s1: &CpuStorage,
+        l1: &Layout,
+        s2: &CpuStorage,
+        l2: &Layout,
+        s3: &CpuStorage,
+        l3: &Layout,
+    ) -> Result<(CpuStorage, Shape)> {
+        dispatch!(s1, "linear", linear_impl(s1, l1, s2, l2, s3, l3))
+    }
+
+    fn bwd(
+        &self,
+        x: &Tensor,
+        w: &Tensor,
+        _b: &Tensor,
+        _res: &Tensor,
+        g: &Tensor,
+    ) -> Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        Ok((Some(g.matmul(w)?), Some(g.t()?.matmul(x)?), Some(sum_to(g, &[w.dim(0)?])?)))
+    }
+}
+
+/// `x [rows, in] @ w [out, in]ᵀ + b [out]` (CPU tensors; see [`crate::nn::linear`]).
+pub fn linear(x: &Tensor, w: &Tensor, b: &Tensor) -> Result<Tensor> {
+    x.contiguous()?.apply_op3(&w.contiguous()?, &b.contiguous()?, LinearOp)
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -109,10 +109,33 @@ pub fn check_out(out: &Path, resume: bool) -> anyhow::Result<()> {
     }
 }
 
+/// A warning when other processes keep the cores busy: candle's CPU thread pool spin-waits at
+/// every op, so with N > 1 threads on a loaded machine each op waits for a descheduled worker
+/// (tiny training 5x slower with 2 threads than with 1 beside two busy processes, issue 18).
+pub fn busy_warning() -> Option<String> {
+    let threads = candle_core::utils::get_num_threads();
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let load: f64 = fs::read_to_string("/proc/loadavg").ok()?.split_whitespace().next()?.parse().ok()?;
+    busy(threads, cores, load).then(|| {
+        format!(
+            "the machine is busy (load {load:.1} on {cores} cores) and candle's {threads} threads spin-wait for each other: \
+             this can run several times slower than RAYON_NUM_THREADS=1 (or the number of idle cores)"
+        )
+    })
+}
+
+/// Whether a 1-minute load average leaves fewer idle cores than `threads` (half a core of slack).
+fn busy(threads: usize, cores: usize, load: f64) -> bool {
+    threads > 1 && load > (cores - threads.min(cores)) as f64 + 0.5
+}
+
 /// Trains `obj` into `opts.out`, or continues the run there when `opts.resume`.
 pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outcome> {
     let out = &opts.out;
     check_out(out, opts.resume)?;
+    if let Some(w) = busy_warning() {
+        eprintln!("warning: {w}");
+    }
     let ckpt_dir = if opts.resume { Some(checkpoint::locate(out)?) } else { None };
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let cfg = obj.parts().train.clone();
@@ -185,4 +208,13 @@ pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outco
     }
     bar.finish_with_message("done");
     Ok(Outcome::Finished { step: state.step })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn busy_means_fewer_idle_cores_than_threads() {
+        assert!(super::busy(2, 2, 2.1) && super::busy(4, 8, 5.0));
+        assert!(!super::busy(2, 2, 0.3) && !super::busy(1, 2, 9.0) && !super::busy(4, 8, 4.2));
+    }
 }
