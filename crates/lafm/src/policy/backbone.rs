@@ -40,7 +40,7 @@ impl ImageBackbone for ConvStem {
     fn forward(&self, images: &Tensor, _ctx: &mut Ctx) -> Result<Tensor> {
         let mut x = (images - 0.5)?;
         for c in &self.convs {
-            x = c.forward(&x)?.gelu_erf()?;
+            x = crate::nn::gelu(&c.forward(&x)?)?;
         }
         Ok(x)
     }
