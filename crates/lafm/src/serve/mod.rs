@@ -21,6 +21,7 @@ use serde::{Deserialize, Serialize};
 pub use protocol::{ControlAck, RawImage, Request};
 pub use server::{ServerOptions, serve, spawn};
 
+use crate::data::lerobot::frames::Rgb;
 use crate::data::{DatasetSpec, Observation};
 use crate::policy::act::{Act, LoadedAct, TemporalEnsembler};
 use crate::policy::{Checkpoint, CodeInfer, Method, Policy};
@@ -308,29 +309,19 @@ impl Model {
         protocol::str_map(entries)
     }
 
-    /// HWC uint8 → optional 180° rotation → bilinear resize to `image_size` → CHW f32 in [0, 1].
+    /// HWC uint8 → optional 180° rotation → CHW f32 in [0, 1] at `image_size`, resized as training
+    /// resizes dataset frames ([`Rgb::to_chw`]).
     fn image(&self, im: &RawImage) -> anyhow::Result<Vec<f32>> {
         let s = self.spec().image_size;
+        ensure!(im.data.len() == im.height * im.width * 3, "image of {}x{} holds {} bytes", im.height, im.width, im.data.len());
+        if (im.height, im.width) != (s, s) && !self.serve.resize {
+            bail!("image is {}x{}, the model takes {s}x{s} and the serve config has resize = false", im.height, im.width);
+        }
         let mut data = im.data.clone();
         if self.serve.rotate_180 {
-            let rev: Vec<u8> = data.chunks_exact(3).rev().flatten().copied().collect();
-            data = rev;
+            data = data.chunks_exact(3).rev().flatten().copied().collect();
         }
-        if (im.height, im.width) != (s, s) {
-            if !self.serve.resize {
-                bail!("image is {}x{}, the model takes {s}x{s} and the serve config has resize = false", im.height, im.width);
-            }
-            let buf = image::RgbImage::from_raw(im.width as u32, im.height as u32, data).context("image buffer size")?;
-            data = image::imageops::resize(&buf, s as u32, s as u32, image::imageops::FilterType::Triangle).into_raw();
-        }
-        let plane = s * s;
-        let mut chw = vec![0f32; 3 * plane];
-        for (p, px) in data.chunks_exact(3).enumerate() {
-            for c in 0..3 {
-                chw[c * plane + p] = px[c] as f32 / 255.0;
-            }
-        }
-        Ok(chw)
+        Ok(Rgb { width: im.width, height: im.height, data }.to_chw(s, None))
     }
 
     /// The actions [action_horizon * A] in the dataset's units for a decoded request.
