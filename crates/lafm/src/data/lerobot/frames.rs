@@ -62,7 +62,7 @@ impl Rgb {
         }
         let (x0, y0, cw, ch) = crop.unwrap_or((0.0, 0.0, self.width as f32, self.height as f32));
         let (sx, sy) = (cw / size as f32, ch / size as f32);
-        let mut out = vec![0f32; 3 * size * size];
+        let mut out = vec![0f32; 3 * plane];
         let axis = |o: usize, s: f32, start: f32, n: usize| {
             let p = (start + (o as f32 + 0.5) * s - 0.5).clamp(0.0, (n - 1) as f32);
             let i = p.floor() as usize;
