@@ -23,7 +23,13 @@ fn decoder() -> anyhow::Result<Decoder> {
 const START: [u8; 4] = [0, 0, 0, 1];
 
 impl H264 {
-    pub fn new(parameter_sets: Vec<Vec<u8>>, length_size: usize) -> anyhow::Result<Self> {
+    /// `immediate` (a track without B-frames): the High-profile SPS is given to OpenH264 as
+    /// Scalable Baseline (83, the same SPS syntax; CABAC and 8x8 transforms still follow the PPS),
+    /// since OpenH264 holds back one picture per stream outside Baseline, costing a decode per seek.
+    pub fn new(mut parameter_sets: Vec<Vec<u8>>, length_size: usize, immediate: bool) -> anyhow::Result<Self> {
+        for ps in parameter_sets.iter_mut().filter(|ps| immediate && ps.len() > 1 && ps[0] & 0x1f == 7 && ps[1] == 100) {
+            ps[1] = 83;
+        }
         Ok(Self { dec: decoder()?, parameter_sets, length_size })
     }
 

@@ -55,7 +55,9 @@ impl Native {
             Codec::Av1 { config_obus } => {
                 Decoder::Av1(av1::Av1::new(config_obus.clone(), track.width * track.height).with_context(|| path.clone())?)
             }
-            Codec::H264 { parameter_sets, length_size } => Decoder::H264(h264::H264::new(parameter_sets.clone(), *length_size)?),
+            Codec::H264 { parameter_sets, length_size } => {
+                Decoder::H264(h264::H264::new(parameter_sets.clone(), *length_size, !track.reorders())?)
+            }
             Codec::Other(name) => anyhow::bail!(
                 "{path}: video codec '{name}' is not decodable by this build (built in: av1, h264); rebuild with `--features ffmpeg` \
                  (needs the system ffmpeg libraries) to decode it"
