@@ -112,7 +112,7 @@ fn seeking_returns_the_same_frames_as_decoding_in_order() {
 fn b_frames_are_told_from_the_sample_times() {
     let reorders = |f: &str| Track::open(&fixtures().join(f)).unwrap().reorders();
     assert!(reorders("video/h264_bframes.mp4"));
-    assert!(!reorders("v21_video/videos/chunk-000/observation.images.top/episode_000000.mp4"));
+    assert!(!reorders("v21_video/videos/chunk-000/observation.images.wrist/episode_000000.mp4"));
 }
 
 #[test]
