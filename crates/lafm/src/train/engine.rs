@@ -112,21 +112,35 @@ pub fn check_out(out: &Path, resume: bool) -> anyhow::Result<()> {
 /// A warning when other processes keep the cores busy: candle's CPU thread pool spin-waits at
 /// every op, so with N > 1 threads on a loaded machine each op waits for a descheduled worker
 /// (tiny training 5x slower with 2 threads than with 1 beside two busy processes, issue 18).
+/// Idle cores are measured from /proc/stat over 200 ms.
 pub fn busy_warning() -> Option<String> {
     let threads = candle_core::utils::get_num_threads();
+    if threads < 2 {
+        return None;
+    }
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let load: f64 = fs::read_to_string("/proc/loadavg").ok()?.split_whitespace().next()?.parse().ok()?;
-    busy(threads, cores, load).then(|| {
+    let (idle0, total0) = cpu_times()?;
+    std::thread::sleep(std::time::Duration::from_millis(200));
+    let (idle1, total1) = cpu_times()?;
+    let idle = cores as f64 * (idle1 - idle0) / (total1 - total0).max(1.0);
+    busy(threads, idle).then(|| {
         format!(
-            "the machine is busy (load {load:.1} on {cores} cores) and candle's {threads} threads spin-wait for each other: \
-             this can run several times slower than RAYON_NUM_THREADS=1 (or the number of idle cores)"
+            "other processes keep the cores busy ({idle:.1} of {cores} idle) and candle's {threads} threads spin-wait for each \
+             other: this can run several times slower than RAYON_NUM_THREADS=1 (or the number of idle cores)"
         )
     })
 }
 
-/// Whether a 1-minute load average leaves fewer idle cores than `threads` (half a core of slack).
-fn busy(threads: usize, cores: usize, load: f64) -> bool {
-    threads > 1 && load > (cores - threads.min(cores)) as f64 + 0.5
+/// (idle + iowait, user..steal) jiffies of all CPUs from /proc/stat's first line.
+fn cpu_times() -> Option<(f64, f64)> {
+    let stat = fs::read_to_string("/proc/stat").ok()?;
+    let v: Vec<f64> = stat.lines().next()?.split_whitespace().skip(1).take(8).filter_map(|x| x.parse().ok()).collect();
+    Some((v.get(3)? + v.get(4)?, v.iter().sum()))
+}
+
+/// Whether fewer cores are idle than `threads` want (half a core of slack).
+fn busy(threads: usize, idle_cores: f64) -> bool {
+    threads > 1 && idle_cores < threads as f64 - 0.5
 }
 
 /// Trains `obj` into `opts.out`, or continues the run there when `opts.resume`.
@@ -214,7 +228,7 @@ pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outco
 mod tests {
     #[test]
     fn busy_means_fewer_idle_cores_than_threads() {
-        assert!(super::busy(2, 2, 2.1) && super::busy(4, 8, 5.0));
-        assert!(!super::busy(2, 2, 0.3) && !super::busy(1, 2, 9.0) && !super::busy(4, 8, 4.2));
+        assert!(super::busy(2, 0.2) && super::busy(4, 3.4));
+        assert!(!super::busy(2, 1.9) && !super::busy(1, 0.0) && !super::busy(4, 3.6));
     }
 }
