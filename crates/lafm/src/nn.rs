@@ -231,10 +231,14 @@ pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
     if !ctx.train || p == 0.0 {
         return Ok(x.clone());
     }
-    let keep = 1.0 / (1.0 - p);
-    let mask: Vec<f32> = (0..x.elem_count()).map(|_| if ctx.rng.random::<f64>() < p { 0.0 } else { keep as f32 }).collect();
-    let mask = Tensor::from_vec(mask, x.dims(), x.device())?.to_dtype(x.dtype())?;
+    let mask = Tensor::from_vec(dropout_mask(x.elem_count(), p, ctx), x.dims(), x.device())?.to_dtype(x.dtype())?;
     x.mul(&mask)
+}
+
+/// `n` inverted-dropout multipliers (0 with probability `p`, else 1 / (1 - p)) from our RNG.
+fn dropout_mask(n: usize, p: f64, ctx: &mut Ctx) -> Vec<f32> {
+    let keep = (1.0 / (1.0 - p)) as f32;
+    (0..n).map(|_| if ctx.rng.random::<f64>() < p { 0.0 } else { keep }).collect()
 }
 
 /// Softmax over the last dimension from exp/sum (the max shift is detached; softmax is shift-invariant).
@@ -357,6 +361,16 @@ pub struct KeysValues {
     v: Tensor,
 }
 
+/// The keys a query may not see in [`MultiheadAttention`].
+#[derive(Clone, Copy)]
+pub enum Mask<'a> {
+    None,
+    /// torch's `key_padding_mask` [B, Nk]: 1.0 where a key is padding.
+    Padding(&'a Tensor),
+    /// Query i sees keys 0..=i.
+    Causal,
+}
+
 /// Multi-head attention with PyTorch `nn.MultiheadAttention` parameters (packed `in_proj_weight`).
 #[derive(Clone)]
 pub struct MultiheadAttention {
@@ -379,19 +393,17 @@ impl MultiheadAttention {
         Ok(Self { in_proj_weight, in_proj_bias, out_proj, heads, dropout })
     }
 
-    fn split_heads(&self, x: &Tensor) -> Result<Tensor> {
-        let (b, n, d) = x.dims3()?;
-        x.reshape((b, n, self.heads, d / self.heads))?.transpose(1, 2)?.contiguous()
+    /// Projection `i` (0: q, 1: k, 2: v) of `x`, or of `n` of them at once.
+    fn proj(&self, x: &Tensor, i: usize, n: usize) -> Result<Tensor> {
+        let d = x.dim(D::Minus1)?;
+        linear(x, &self.in_proj_weight.narrow(0, i * d, n * d)?, Some(&self.in_proj_bias.narrow(0, i * d, n * d)?))
     }
 
     /// Self-attention: one matmul for q, k and v.
-    pub fn self_attn(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
+    pub fn self_attn(&self, x: &Tensor, mask: Mask, ctx: &mut Ctx) -> Result<Tensor> {
         let d = x.dim(D::Minus1)?;
-        let qkv = linear(x, &self.in_proj_weight, Some(&self.in_proj_bias))?;
-        let q = qkv.narrow(D::Minus1, 0, d)?;
-        let k = qkv.narrow(D::Minus1, d, d)?;
-        let v = qkv.narrow(D::Minus1, 2 * d, d)?;
-        self.attend(&q, &k, &v, None, ctx)
+        let qkv = self.proj(x, 0, 3)?;
+        self.attend(&qkv.narrow(D::Minus1, 0, d)?, &qkv.narrow(D::Minus1, d, d)?, &qkv.narrow(D::Minus1, 2 * d, d)?, mask, ctx)
     }
 
     /// Cross-attention: queries from `x`, keys and values from `memory`.
@@ -399,63 +411,57 @@ impl MultiheadAttention {
         self.cross_attn_kv(x, &self.memory_kv(memory)?, ctx)
     }
 
-    /// The keys and values of `memory`, split into heads: the part of cross-attention that sampling
-    /// computes once per chunk (they do not depend on the flow time).
+    /// The keys and values of `memory`: the part of cross-attention that sampling computes once
+    /// per chunk (they do not depend on the flow time).
     pub fn memory_kv(&self, memory: &Tensor) -> Result<KeysValues> {
         let d = memory.dim(D::Minus1)?;
-        let (w, bias) = (&self.in_proj_weight, &self.in_proj_bias);
-        let kv = linear(memory, &w.narrow(0, d, 2 * d)?, Some(&bias.narrow(0, d, 2 * d)?))?;
-        Ok(KeysValues { k: self.split_heads(&kv.narrow(D::Minus1, 0, d)?)?, v: self.split_heads(&kv.narrow(D::Minus1, d, d)?)? })
+        let kv = self.proj(memory, 1, 2)?;
+        Ok(KeysValues { k: kv.narrow(D::Minus1, 0, d)?, v: kv.narrow(D::Minus1, d, d)? })
     }
 
     /// Cross-attention to keys and values from [`Self::memory_kv`].
     pub fn cross_attn_kv(&self, x: &Tensor, kv: &KeysValues, ctx: &mut Ctx) -> Result<Tensor> {
-        let d = x.dim(D::Minus1)?;
-        let q = linear(x, &self.in_proj_weight.narrow(0, 0, d)?, Some(&self.in_proj_bias.narrow(0, 0, d)?))?;
-        self.attend_heads(&self.split_heads(&q)?, &kv.k, &kv.v, None, ctx)
+        self.attend(&self.proj(x, 0, 1)?, &kv.k, &kv.v, Mask::None, ctx)
     }
 
     /// torch's general `forward(query, key, value, key_padding_mask)`: separate inputs for the q, k
-    /// and v projections (ACT adds positions to queries and keys, not values). `key_padding_mask`
-    /// [B, Nk] is 1.0 where a key is padding; those keys get zero attention weight.
-    pub fn forward(
-        &self,
-        query: &Tensor,
-        key: &Tensor,
-        value: &Tensor,
-        key_padding_mask: Option<&Tensor>,
-        ctx: &mut Ctx,
-    ) -> Result<Tensor> {
-        let d = query.dim(D::Minus1)?;
-        let (w, bias) = (&self.in_proj_weight, &self.in_proj_bias);
-        let proj = |x: &Tensor, i: usize| linear(x, &w.narrow(0, i * d, d)?, Some(&bias.narrow(0, i * d, d)?));
-        let mask = match key_padding_mask {
-            Some(m) => {
-                let (b, nk) = m.dims2()?;
-                let neg = Tensor::full(f32::NEG_INFINITY, (b, nk), m.device())?.to_dtype(query.dtype())?;
-                let zero = neg.zeros_like()?;
-                Some(m.ne(0.0)?.where_cond(&neg, &zero)?.reshape((b, 1, 1, nk))?)
+    /// and v projections (ACT adds positions to queries and keys, not values).
+    pub fn forward(&self, query: &Tensor, key: &Tensor, value: &Tensor, mask: Mask, ctx: &mut Ctx) -> Result<Tensor> {
+        self.attend(&self.proj(query, 0, 1)?, &self.proj(key, 1, 1)?, &self.proj(value, 2, 1)?, mask, ctx)
+    }
+
+    /// Scaled dot-product attention of projected q [B, Nq, D] to k, v [B, Nk, D], then `out_proj`:
+    /// on CPU the fused [`kernels::attention`], elsewhere primitive ops on [B, heads, N, D / heads].
+    fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, mask: Mask, ctx: &mut Ctx) -> Result<Tensor> {
+        let ((b, nq, d), nk, h) = (q.dims3()?, k.dim(1)?, self.heads);
+        let drop = (ctx.train && self.dropout > 0.0).then(|| dropout_mask(b * h * nq * nk, self.dropout, ctx));
+        let o = if fused(q.device()) {
+            let mask = match mask {
+                Mask::None => kernels::KeyMask::None,
+                Mask::Padding(m) => {
+                    kernels::KeyMask::Padding(m.flatten_all()?.to_dtype(DType::F32)?.to_vec1::<f32>()?.iter().map(|&x| x != 0.0).collect())
+                }
+                Mask::Causal => kernels::KeyMask::Causal,
+            };
+            kernels::attention(q, k, v, h, mask, drop)?
+        } else {
+            let split = |x: &Tensor| x.reshape((b, x.dim(1)?, h, d / h))?.transpose(1, 2)?.contiguous();
+            let mut scores = (split(q)?.matmul(&split(k)?.t()?)? * (1.0 / ((d / h) as f64).sqrt()))?;
+            let hidden = match mask {
+                Mask::None => None,
+                Mask::Padding(m) => Some(m.ne(0.0)?.reshape((b, 1, 1, nk))?),
+                Mask::Causal => Some(Tensor::from_vec((0..nq * nk).map(|i| u8::from(i % nk > i / nk)).collect(), (nq, nk), q.device())?),
+            };
+            if let Some(hidden) = hidden {
+                let neg = Tensor::full(f32::NEG_INFINITY, (), q.device())?.to_dtype(q.dtype())?.broadcast_as(scores.shape())?;
+                scores = hidden.broadcast_as(scores.shape())?.where_cond(&neg, &scores)?;
             }
-            None => None,
+            let mut p = softmax(&scores)?;
+            if let Some(m) = drop {
+                p = p.mul(&Tensor::from_vec(m, p.dims(), p.device())?.to_dtype(p.dtype())?)?;
+            }
+            p.matmul(&split(v)?)?.transpose(1, 2)?.reshape((b, nq, d))?
         };
-        self.attend(&proj(query, 0)?, &proj(key, 1)?, &proj(value, 2)?, mask.as_ref(), ctx)
-    }
-
-    /// Scaled dot-product attention; `mask` is added to the scores [B, heads, Nq, Nk] (broadcast).
-    fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, mask: Option<&Tensor>, ctx: &mut Ctx) -> Result<Tensor> {
-        self.attend_heads(&self.split_heads(q)?, &self.split_heads(k)?, &self.split_heads(v)?, mask, ctx)
-    }
-
-    /// [`Self::attend`] on inputs already split into heads [B, heads, N, d / heads].
-    fn attend_heads(&self, q: &Tensor, k: &Tensor, v: &Tensor, mask: Option<&Tensor>, ctx: &mut Ctx) -> Result<Tensor> {
-        let (b, _, n, dh) = q.dims4()?;
-        let (d, scale) = (dh * self.heads, 1.0 / (dh as f64).sqrt());
-        let mut scores = (q.matmul(&k.t()?)? * scale)?;
-        if let Some(m) = mask {
-            scores = badd(&scores, m)?;
-        }
-        let p = dropout(&softmax(&scores)?, self.dropout, ctx)?;
-        let o = p.matmul(v)?.transpose(1, 2)?.reshape((b, n, d))?;
         self.out_proj.forward(&o)
     }
 }
@@ -509,7 +515,7 @@ impl EncoderLayer {
     }
 
     pub fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
-        let a = self.self_attn.self_attn(&self.norm1.forward(x)?, ctx)?;
+        let a = self.self_attn.self_attn(&self.norm1.forward(x)?, Mask::None, ctx)?;
         let x = (x + dropout(&a, self.dropout, ctx)?)?;
         let m = self.mlp.forward(&self.norm2.forward(&x)?, ctx)?;
         &x + dropout(&m, self.dropout, ctx)?

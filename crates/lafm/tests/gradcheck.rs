@@ -119,7 +119,7 @@ fn multihead_self_and_cross_attention() {
     let m = rand_var(&mut rng, &[2, 3, 8]);
     let (attn, mut vars) = builder_run(4, |b| MultiheadAttention::new(b, 8, 2, 0.0));
     vars.push(x.clone());
-    check("self_attn", &vars, || eval_ctx(|c| attn.self_attn(x.as_tensor(), c)));
+    check("self_attn", &vars, || eval_ctx(|c| attn.self_attn(x.as_tensor(), Mask::None, c)));
     vars.push(m.clone());
     check("cross_attn", &vars, || eval_ctx(|c| attn.cross_attn(x.as_tensor(), m.as_tensor(), c)));
 }
@@ -132,18 +132,31 @@ fn multihead_attention_separate_inputs_and_key_padding_mask() {
     let mask = Tensor::new(&[[0f64, 0., 0., 1., 1.], [0., 1., 0., 0., 0.]], &Device::Cpu).unwrap();
     let (attn, mut vars) = builder_run(11, |b| MultiheadAttention::new(b, 8, 2, 0.0));
     vars.extend([q.clone(), k.clone(), v.clone()]);
-    let run = |k: &Tensor, v: &Tensor| eval_ctx(|c| attn.forward(q.as_tensor(), k, v, Some(&mask), c));
+    let run = |k: &Tensor, v: &Tensor| eval_ctx(|c| attn.forward(q.as_tensor(), k, v, Mask::Padding(&mask), c));
     check("attention(q, k, v, key_padding_mask)", &vars, || run(k.as_tensor(), v.as_tensor()));
     // Same inputs everywhere and no mask is self-attention.
     let x = q.as_tensor();
-    let a = eval_ctx(|c| attn.forward(x, x, x, None, c)).unwrap();
-    assert!(max_diff(&a, &eval_ctx(|c| attn.self_attn(x, c)).unwrap()) < 1e-12);
+    let a = eval_ctx(|c| attn.forward(x, x, x, Mask::None, c)).unwrap();
+    assert!(max_diff(&a, &eval_ctx(|c| attn.self_attn(x, Mask::None, c)).unwrap()) < 1e-12);
     // Padded keys and values do not change the output.
     let bump = Tensor::new(&[[0f64], [0.], [0.], [3.], [3.]], &Device::Cpu).unwrap().unsqueeze(0).unwrap();
     let zero = bump.zeros_like().unwrap();
     let bump = Tensor::cat(&[bump, zero], 0).unwrap().broadcast_as((2, 5, 8)).unwrap();
     let moved = run(&(k.as_tensor() + &bump).unwrap(), &(v.as_tensor() + &bump).unwrap()).unwrap();
     assert!(max_diff(&moved, &run(k.as_tensor(), v.as_tensor()).unwrap()) < 1e-12, "a padded key changed the output");
+}
+
+#[test]
+fn attention_causal_mask_and_dropout() {
+    let mut rng = ChaCha8Rng::seed_from_u64(12);
+    let x = rand_var(&mut rng, &[2, 4, 8]);
+    let (attn, mut vars) = builder_run(12, |b| MultiheadAttention::new(b, 8, 2, 0.3));
+    vars.push(x.clone());
+    // The same dropout mask each call: reseed the dropout RNG inside the closure.
+    check("self_attn(causal, dropout)", &vars, || {
+        let mut r = ChaCha8Rng::seed_from_u64(9);
+        attn.self_attn(x.as_tensor(), Mask::Causal, &mut Ctx { train: true, rng: &mut r })
+    });
 }
 
 #[test]

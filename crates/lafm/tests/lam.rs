@@ -14,7 +14,7 @@ use lafm::data::moving::{self, Moving};
 use lafm::lam::nsvq::Nsvq;
 use lafm::lam::train::{load_batch, pairs};
 use lafm::lam::{self, Lam, LamConfig, Source};
-use lafm::nn::{Builder, Ctx, VarStore, read_safetensors};
+use lafm::nn::{Builder, Ctx, Mask, VarStore, read_safetensors};
 use lafm::train::{Outcome, RunOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -196,8 +196,8 @@ fn temporal_attention_is_causal() {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let a = Tensor::randn(0f32, 1.0, (3, 2, 32), &Device::Cpu).unwrap();
     let b = Tensor::cat(&[a.narrow(1, 0, 1).unwrap(), Tensor::randn(0f32, 1.0, (3, 1, 32), &Device::Cpu).unwrap()], 1).unwrap();
-    let ya = lam::model::causal_self_attn(&blk, &a, &mut Ctx { train: false, rng: &mut rng }).unwrap();
-    let yb = lam::model::causal_self_attn(&blk, &b, &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let ya = blk.self_attn(&a, Mask::Causal, &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let yb = blk.self_attn(&b, Mask::Causal, &mut Ctx { train: false, rng: &mut rng }).unwrap();
     let first = |y: &Tensor| y.narrow(1, 0, 1).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
     assert_eq!(first(&ya), first(&yb));
     assert_ne!(

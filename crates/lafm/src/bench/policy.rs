@@ -53,6 +53,8 @@ pub struct TrainReport {
     pub samples_per_s: f64,
     /// Median seconds of forward, backward, clipping + AdamW.
     pub phases_s: [f64; 3],
+    /// Tensors in the loss's autograd graph (what the backward walks).
+    pub graph_nodes: usize,
 }
 
 #[derive(Serialize)]
@@ -125,6 +127,8 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     })?;
     let total = Stats::new(runs.iter().map(|r| r[0]).collect());
     let phase = |i: usize| Stats::new(runs.iter().map(|r| r[i]).collect()).median();
+    let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, device)?;
+    let graph_nodes = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?.total.sorted_nodes().len();
     Ok(TrainReport {
         setup: describe(cfg, &policy, &vs, bs, iterations),
         median_s: total.median(),
@@ -132,6 +136,7 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
         steps_per_s: 1.0 / total.median(),
         samples_per_s: bs as f64 / total.median(),
         phases_s: [phase(1), phase(2), phase(3)],
+        graph_nodes,
     })
 }
 
@@ -166,7 +171,7 @@ impl fmt::Display for TrainReport {
         let s = &self.setup;
         write!(
             f,
-            "bench train {s} batch={} device={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s)",
+            "bench train {s} batch={} device={} threads={}: {:.3} steps/s, {:.1} samples/s (median of {}, best {:.3} s; forward {:.3} s, backward {:.3} s, clip+AdamW {:.3} s; {} graph nodes)",
             s.batch_size,
             s.device,
             s.threads,
@@ -176,7 +181,8 @@ impl fmt::Display for TrainReport {
             self.min_s,
             self.phases_s[0],
             self.phases_s[1],
-            self.phases_s[2]
+            self.phases_s[2],
+            self.graph_nodes
         )
     }
 }

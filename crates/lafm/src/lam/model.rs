@@ -1,13 +1,13 @@
 //! The LAM network (App. B): ST-transformer encoder (Genie) → pooled latent → NSVQ → transformer
 //! decoder over o_t's patches conditioned on the quantised latent → pixels of o_{t+T}.
 
-use candle_core::{D, DType, Device, Result, Tensor, Var};
+use candle_core::{DType, Device, Result, Tensor, Var};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::LamModelConfig;
 use super::nsvq::Nsvq;
-use crate::nn::{Builder, Ctx, EncoderLayer, Init, LayerNorm, Linear, Mlp, MultiheadAttention, VarStore, dropout, linear, softmax};
+use crate::nn::{Builder, Ctx, EncoderLayer, Init, LayerNorm, Linear, Mask, Mlp, MultiheadAttention, VarStore, dropout};
 
 /// Frames [N, 3, S, S] (flattened CHW rows) → patches [N, P, p·p·3], patch-major, channel last.
 pub fn patchify(chw: &[f32], size: usize, patch: usize) -> Vec<f32> {
@@ -47,22 +47,6 @@ pub fn unpatchify(patches: &[f32], size: usize, patch: usize) -> Vec<f32> {
     out
 }
 
-/// Self-attention over the sequence with a causal mask (position i sees 0..=i), using the packed
-/// parameters of `m`.
-pub fn causal_self_attn(m: &MultiheadAttention, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
-    let (b, n, d) = x.dims3()?;
-    let hd = d / m.heads;
-    let qkv = linear(x, &m.in_proj_weight, Some(&m.in_proj_bias))?;
-    let heads = |i: usize| qkv.narrow(D::Minus1, i * d, d)?.reshape((b, n, m.heads, hd))?.transpose(1, 2)?.contiguous();
-    let (q, k, v) = (heads(0)?, heads(1)?, heads(2)?);
-    let mask: Vec<f32> = (0..n * n).map(|i| if i % n > i / n { -1e9 } else { 0.0 }).collect();
-    let mask = Tensor::from_vec(mask, (n, n), x.device())?.to_dtype(x.dtype())?;
-    let scores = (q.matmul(&k.t()?)? * (1.0 / (hd as f64).sqrt()))?.broadcast_add(&mask)?;
-    let p = dropout(&softmax(&scores)?, m.dropout, ctx)?;
-    let o = p.matmul(&v)?.transpose(1, 2)?.reshape((b, n, d))?;
-    m.out_proj.forward(&o)
-}
-
 /// Spatial attention within each frame, causal temporal attention across frames at each patch
 /// position, MLP; pre-norm residuals.
 pub struct StBlock {
@@ -93,10 +77,10 @@ impl StBlock {
     fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
         let (b, t, p, d) = x.dims4()?;
         let h = self.norm1.forward(x)?.reshape((b * t, p, d))?;
-        let a = self.spatial_attn.self_attn(&h, ctx)?.reshape((b, t, p, d))?;
+        let a = self.spatial_attn.self_attn(&h, Mask::None, ctx)?.reshape((b, t, p, d))?;
         let x = (x + dropout(&a, self.dropout, ctx)?)?;
         let h = self.norm2.forward(&x)?.transpose(1, 2)?.contiguous()?.reshape((b * p, t, d))?;
-        let a = causal_self_attn(&self.temporal_attn, &h, ctx)?.reshape((b, p, t, d))?.transpose(1, 2)?.contiguous()?;
+        let a = self.temporal_attn.self_attn(&h, Mask::Causal, ctx)?.reshape((b, p, t, d))?.transpose(1, 2)?.contiguous()?;
         let x = (x + dropout(&a, self.dropout, ctx)?)?;
         let m = self.mlp.forward(&self.norm3.forward(&x)?, ctx)?;
         &x + dropout(&m, self.dropout, ctx)?

@@ -1,7 +1,8 @@
 //! Fused CPU kernels with their own backward (candle `CustomOp`s), for the ops whose composition
 //! from primitive ops dominated the training profile (issue 9): broadcasts (candle reduces their
 //! gradient over non-last dims with two divisions per element), im2col convolution (candle's conv
-//! backward is a direct transposed convolution), softmax, layer norm and GELU. Each op has a
+//! backward is a direct transposed convolution), softmax, layer norm, GELU, linear layers and
+//! attention (issues 9, 18). Each op has a
 //! finite-difference test in `tests/gradcheck.rs`. On other devices the callers in `nn` use the
 //! primitive-op compositions instead.
 
@@ -591,3 +592,6 @@ op2!(GeluBwd, "gelu-bwd", |s1, l1, s2, l2, _| gelu_bwd_impl(s1, l1, s2, l2));
 pub fn gelu(x: &Tensor) -> Result<Tensor> {
     x.contiguous()?.apply_op1(Gelu)
 }
+
+mod attention;
+pub use attention::{KeyMask, attention};

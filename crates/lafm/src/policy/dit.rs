@@ -4,7 +4,7 @@
 
 use candle_core::{D, Result, Tensor};
 
-use crate::nn::{Builder, Ctx, Init, KeysValues, LayerNorm, Linear, Mlp, MultiheadAttention, modulate, timestep_embedding};
+use crate::nn::{Builder, Ctx, Init, KeysValues, LayerNorm, Linear, Mask, Mlp, MultiheadAttention, modulate, timestep_embedding};
 use crate::policy::ModelConfig;
 
 /// tau in [0, 1] is scaled to DiT's timestep range before the sinusoidal features.
@@ -37,7 +37,7 @@ impl DitBlock {
     fn forward(&self, x: &Tensor, c: &Tensor, memory: &KeysValues, ctx: &mut Ctx) -> Result<Tensor> {
         let m = self.ada.forward(&c.silu()?)?.chunk(9, D::Minus1)?;
         let gate = |g: &Tensor, y: Tensor| y.broadcast_mul(&g.unsqueeze(1)?);
-        let h = self.attn.self_attn(&modulate(&self.norm.forward(x)?, &m[0], &m[1])?, ctx)?;
+        let h = self.attn.self_attn(&modulate(&self.norm.forward(x)?, &m[0], &m[1])?, Mask::None, ctx)?;
         let x = (x + gate(&m[2], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;
         let h = self.cross_attn.cross_attn_kv(&modulate(&self.norm.forward(&x)?, &m[3], &m[4])?, memory, ctx)?;
         let x = (&x + gate(&m[5], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;

@@ -33,7 +33,7 @@ pub use train::{ActRunConfig, ActTrainer};
 
 use super::resnet::{BnKind, IMAGENET_MEAN, IMAGENET_STD, ResNet18};
 use crate::data::{Batch, DatasetSpec, Observation};
-use crate::nn::{self, Builder, Ctx, Init, LayerNorm, Linear, MultiheadAttention, VarStore, dropout, read_state_dict};
+use crate::nn::{self, Builder, Ctx, Init, LayerNorm, Linear, Mask, MultiheadAttention, VarStore, dropout, read_state_dict};
 
 /// Feed-forward activation (LeRobot `feedforward_activation`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -238,11 +238,11 @@ impl EncoderLayer {
         })
     }
 
-    fn forward(&self, x: &Tensor, pos: &Tensor, key_padding_mask: Option<&Tensor>, ctx: &mut Ctx) -> Result<Tensor> {
+    fn forward(&self, x: &Tensor, pos: &Tensor, mask: Mask, ctx: &mut Ctx) -> Result<Tensor> {
         let skip = x.clone();
         let x = if self.pre_norm { self.norm1.forward(x)? } else { x.clone() };
         let qk = add_pos(&x, pos)?;
-        let a = self.self_attn.forward(&qk, &qk, &x, key_padding_mask, ctx)?;
+        let a = self.self_attn.forward(&qk, &qk, &x, mask, ctx)?;
         let x = (skip + dropout(&a, self.dropout, ctx)?)?;
         let (skip, x) = if self.pre_norm {
             (x.clone(), self.norm2.forward(&x)?)
@@ -268,10 +268,10 @@ impl Encoder {
         Ok(Self { layers, norm })
     }
 
-    fn forward(&self, x: &Tensor, pos: &Tensor, key_padding_mask: Option<&Tensor>, ctx: &mut Ctx) -> Result<Tensor> {
+    fn forward(&self, x: &Tensor, pos: &Tensor, mask: Mask, ctx: &mut Ctx) -> Result<Tensor> {
         let mut x = x.clone();
         for layer in &self.layers {
-            x = layer.forward(&x, pos, key_padding_mask, ctx)?;
+            x = layer.forward(&x, pos, mask, ctx)?;
         }
         match &self.norm {
             Some(n) => n.forward(&x),
@@ -313,14 +313,14 @@ impl DecoderLayer {
         // Post-norm applies `norm` to the sum; pre-norm to the branch input.
         let (skip, x) = if self.pre_norm { (x.clone(), self.norm1.forward(x)?) } else { (x.clone(), x.clone()) };
         let qk = add_pos(&x, query_pos)?;
-        let x = (skip + dropout(&self.self_attn.forward(&qk, &qk, &x, None, ctx)?, p, ctx)?)?;
+        let x = (skip + dropout(&self.self_attn.forward(&qk, &qk, &x, Mask::None, ctx)?, p, ctx)?)?;
         let (skip, x) = if self.pre_norm {
             (x.clone(), self.norm2.forward(&x)?)
         } else {
             let n = self.norm1.forward(&x)?;
             (n.clone(), n)
         };
-        let a = self.multihead_attn.forward(&add_pos(&x, query_pos)?, &add_pos(memory, memory_pos)?, memory, None, ctx)?;
+        let a = self.multihead_attn.forward(&add_pos(&x, query_pos)?, &add_pos(memory, memory_pos)?, memory, Mask::None, ctx)?;
         let x = (skip + dropout(&a, p, ctx)?)?;
         let (skip, x) = if self.pre_norm {
             (x.clone(), self.norm3.forward(&x)?)
@@ -520,7 +520,7 @@ impl Act {
         let pad = batch.action_is_pad.to_dtype(x.dtype())?;
         let mask = Tensor::cat(&[Tensor::zeros((bsz, 2), pad.dtype(), pad.device())?, pad], 1)?;
         let pos = vae.pos_enc.as_tensor().detach();
-        let out = vae.encoder.forward(&x, &pos, Some(&mask), ctx)?;
+        let out = vae.encoder.forward(&x, &pos, Mask::Padding(&mask), ctx)?;
         let params = vae.latent_output_proj.forward(&out.narrow(1, 0, 1)?.squeeze(1)?)?;
         let mu = params.narrow(1, 0, l)?;
         let log_sigma_x2 = params.narrow(1, l, l)?;
@@ -579,7 +579,7 @@ impl Act {
         }
         let x = Tensor::cat(&tokens, 1)?;
         let pos = Tensor::cat(&pos, 1)?;
-        let memory = self.encoder.forward(&x, &pos, None, ctx)?;
+        let memory = self.encoder.forward(&x, &pos, Mask::None, ctx)?;
         let query_pos = self.decoder_pos_embed.unsqueeze(0)?;
         let mut y = Tensor::zeros((bsz, self.cfg.chunk_size, d), x.dtype(), x.device())?;
         for layer in &self.decoder {
