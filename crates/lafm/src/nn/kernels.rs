@@ -2,9 +2,8 @@
 //! from primitive ops dominated the training profile (issue 9): broadcasts (candle reduces their
 //! gradient over non-last dims with two divisions per element), im2col convolution (candle's conv
 //! backward is a direct transposed convolution), softmax, layer norm, GELU, linear layers and
-//! attention (issues 9, 18). Each op has a
-//! finite-difference test in `tests/gradcheck.rs`. On other devices the callers in `nn` use the
-//! primitive-op compositions instead.
+//! attention (issues 9, 18). Each op has a finite-difference test in `tests/gradcheck.rs`. On
+//! other devices the callers in `nn` use the primitive-op compositions instead.
 
 use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, Layout, Result, Shape, Tensor, bail};
