@@ -335,6 +335,15 @@ impl LayerNorm {
         Self { weight: None, bias: None, eps }
     }
 
+    /// adaLN: this norm of x [B, N, D], then [`modulate`] by per-item shift and scale [B, D]; one
+    /// fused op on CPU for a plain norm.
+    pub fn modulated(&self, x: &Tensor, shift: &Tensor, scale: &Tensor) -> Result<Tensor> {
+        if fused(x.device()) && self.weight.is_none() && self.bias.is_none() && x.elem_count() > 0 {
+            return kernels::adaln(x, shift, scale, self.eps);
+        }
+        modulate(&self.forward(x)?, shift, scale)
+    }
+
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
         let y = if fused(x.device()) && x.elem_count() > 0 {
             kernels::normalize_last_dim(x, self.eps)?

@@ -160,6 +160,16 @@ fn attention_causal_mask_and_dropout() {
 }
 
 #[test]
+fn adaln_modulated_layer_norm() {
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let (x, m) = (rand_var(&mut rng, &[2, 3, 6]), rand_var(&mut rng, &[2, 12]));
+    // shift and scale as chunks of one [B, 2D] tensor, as DiT's adaLN linear gives them.
+    check("layer_norm(plain).modulated", &[x.clone(), m.clone()], || {
+        LayerNorm::plain(1e-6).modulated(x.as_tensor(), &m.as_tensor().narrow(1, 0, 6)?, &m.as_tensor().narrow(1, 6, 6)?)
+    });
+}
+
+#[test]
 fn gelu_mlp_and_encoder_layer() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let x = rand_var(&mut rng, &[2, 4, 8]);

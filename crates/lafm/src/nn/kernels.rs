@@ -1,9 +1,9 @@
 //! Fused CPU kernels with their own backward (candle `CustomOp`s), for the ops whose composition
 //! from primitive ops dominated the training profile (issue 9): broadcasts (candle reduces their
 //! gradient over non-last dims with two divisions per element), im2col convolution (candle's conv
-//! backward is a direct transposed convolution), softmax, layer norm, GELU, linear layers and
-//! attention (issues 9, 18). Each op has a finite-difference test in `tests/gradcheck.rs`. On
-//! other devices the callers in `nn` use the primitive-op compositions instead.
+//! backward is a direct transposed convolution), softmax, layer norm, GELU, linear layers,
+//! attention and adaLN (issues 9, 18). Each op has a finite-difference test in
+//! `tests/gradcheck.rs`. On other devices the callers in `nn` use the primitive-op compositions.
 
 use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, CustomOp1, CustomOp2, CustomOp3, Layout, Result, Shape, Tensor, bail};
@@ -592,5 +592,7 @@ pub fn gelu(x: &Tensor) -> Result<Tensor> {
     x.contiguous()?.apply_op1(Gelu)
 }
 
+mod adaln;
 mod attention;
+pub use adaln::adaln;
 pub use attention::{KeyMask, attention};

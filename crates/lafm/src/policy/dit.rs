@@ -4,7 +4,7 @@
 
 use candle_core::{D, Result, Tensor};
 
-use crate::nn::{Builder, Ctx, Init, KeysValues, LayerNorm, Linear, Mask, Mlp, MultiheadAttention, modulate, timestep_embedding};
+use crate::nn::{Builder, Ctx, Init, KeysValues, LayerNorm, Linear, Mask, Mlp, MultiheadAttention, timestep_embedding};
 use crate::policy::ModelConfig;
 
 /// tau in [0, 1] is scaled to DiT's timestep range before the sinusoidal features.
@@ -37,11 +37,11 @@ impl DitBlock {
     fn forward(&self, x: &Tensor, c: &Tensor, memory: &KeysValues, ctx: &mut Ctx) -> Result<Tensor> {
         let m = self.ada.forward(&c.silu()?)?.chunk(9, D::Minus1)?;
         let gate = |g: &Tensor, y: Tensor| y.broadcast_mul(&g.unsqueeze(1)?);
-        let h = self.attn.self_attn(&modulate(&self.norm.forward(x)?, &m[0], &m[1])?, Mask::None, ctx)?;
+        let h = self.attn.self_attn(&self.norm.modulated(x, &m[0], &m[1])?, Mask::None, ctx)?;
         let x = (x + gate(&m[2], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;
-        let h = self.cross_attn.cross_attn_kv(&modulate(&self.norm.forward(&x)?, &m[3], &m[4])?, memory, ctx)?;
+        let h = self.cross_attn.cross_attn_kv(&self.norm.modulated(&x, &m[3], &m[4])?, memory, ctx)?;
         let x = (&x + gate(&m[5], crate::nn::dropout(&h, self.dropout, ctx)?)?)?;
-        let h = self.mlp.forward(&modulate(&self.norm.forward(&x)?, &m[6], &m[7])?, ctx)?;
+        let h = self.mlp.forward(&self.norm.modulated(&x, &m[6], &m[7])?, ctx)?;
         &x + gate(&m[8], crate::nn::dropout(&h, self.dropout, ctx)?)?
     }
 }
@@ -102,6 +102,6 @@ impl Dit {
             h = block.forward(&h, &c, kv, ctx)?;
         }
         let m = self.final_ada.forward(&c.silu()?)?.chunk(2, D::Minus1)?;
-        self.final_linear.forward(&modulate(&self.final_norm.forward(&h)?, &m[0], &m[1])?)
+        self.final_linear.forward(&self.final_norm.modulated(&h, &m[0], &m[1])?)
     }
 }
