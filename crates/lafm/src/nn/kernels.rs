@@ -121,6 +121,27 @@ macro_rules! op2 {
     };
 }
 
+/// The `name` and dtype-dispatched `cpu_fwd` of an `impl CustomOp3`, from `(self, storages, layouts)`.
+macro_rules! op3_fwd {
+    ($name:literal, |$op:tt, $s1:ident, $l1:ident, $s2:ident, $l2:ident, $s3:ident, $l3:ident| $f:ident($($a:expr),*)) => {
+        fn name(&self) -> &'static str {
+            concat!("lafm-", $name)
+        }
+        fn cpu_fwd(
+            &self,
+            $s1: &CpuStorage,
+            $l1: &Layout,
+            $s2: &CpuStorage,
+            $l2: &Layout,
+            $s3: &CpuStorage,
+            $l3: &Layout,
+        ) -> Result<(CpuStorage, Shape)> {
+            let $op = self;
+            dispatch!($s1, $name, $f($($a),*))
+        }
+    };
+}
+
 // ---------------------------------------------------------------------------------------------
 // Broadcast (expand) and its adjoint (sum to a shape).
 
@@ -283,21 +304,7 @@ fn linear_impl<T: Real>(
 }
 
 impl CustomOp3 for LinearOp {
-    fn name(&self) -> &'static str {
-        "lafm-linear"
-    }
-
-    fn cpu_fwd(
-        &self,
-        s1: &CpuStorage,
-        l1: &Layout,
-        s2: &CpuStorage,
-        l2: &Layout,
-        s3: &CpuStorage,
-        l3: &Layout,
-    ) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "linear", linear_impl(s1, l1, s2, l2, s3, l3))
-    }
+    op3_fwd!("linear", |_, s1, l1, s2, l2, s3, l3| linear_impl(s1, l1, s2, l2, s3, l3));
 
     fn bwd(
         &self,

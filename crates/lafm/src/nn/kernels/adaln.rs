@@ -98,21 +98,7 @@ fn adaln_bwd_impl<T: Real>(
 }
 
 impl CustomOp3 for AdaLn {
-    fn name(&self) -> &'static str {
-        "lafm-adaln"
-    }
-
-    fn cpu_fwd(
-        &self,
-        s1: &CpuStorage,
-        l1: &Layout,
-        s2: &CpuStorage,
-        l2: &Layout,
-        s3: &CpuStorage,
-        l3: &Layout,
-    ) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "adaln", adaln_impl(self, s1, l1, s2, l2, s3, l3))
-    }
+    op3_fwd!("adaln", |op, s1, l1, s2, l2, s3, l3| adaln_impl(op, s1, l1, s2, l2, s3, l3));
 
     fn bwd(
         &self,
@@ -130,21 +116,7 @@ impl CustomOp3 for AdaLn {
 }
 
 impl CustomOp3 for AdaLnBwd {
-    fn name(&self) -> &'static str {
-        "lafm-adaln-bwd"
-    }
-
-    fn cpu_fwd(
-        &self,
-        s1: &CpuStorage,
-        l1: &Layout,
-        s2: &CpuStorage,
-        l2: &Layout,
-        s3: &CpuStorage,
-        l3: &Layout,
-    ) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "adaln bwd", adaln_bwd_impl(self, s1, l1, s2, l2, s3, l3))
-    }
+    op3_fwd!("adaln-bwd", |op, s1, l1, s2, l2, s3, l3| adaln_bwd_impl(op, s1, l1, s2, l2, s3, l3));
 }
 
 /// `(x − mean) / sqrt(var + eps) ⊙ (1 + scale) + shift` over the last dim of x [B, N, D], shift

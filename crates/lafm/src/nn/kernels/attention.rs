@@ -246,21 +246,7 @@ fn attention_bwd_impl<T: Real>(
 }
 
 impl CustomOp3 for Attention {
-    fn name(&self) -> &'static str {
-        "lafm-attention"
-    }
-
-    fn cpu_fwd(
-        &self,
-        s1: &CpuStorage,
-        l1: &Layout,
-        s2: &CpuStorage,
-        l2: &Layout,
-        s3: &CpuStorage,
-        l3: &Layout,
-    ) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "attention", attention_impl(self, s1, l1, s2, l2, s3, l3))
-    }
+    op3_fwd!("attention", |op, s1, l1, s2, l2, s3, l3| attention_impl(op, s1, l1, s2, l2, s3, l3));
 
     fn bwd(
         &self,
@@ -278,21 +264,7 @@ impl CustomOp3 for Attention {
 }
 
 impl CustomOp3 for AttentionBwd {
-    fn name(&self) -> &'static str {
-        "lafm-attention-bwd"
-    }
-
-    fn cpu_fwd(
-        &self,
-        s1: &CpuStorage,
-        l1: &Layout,
-        s2: &CpuStorage,
-        l2: &Layout,
-        s3: &CpuStorage,
-        l3: &Layout,
-    ) -> Result<(CpuStorage, Shape)> {
-        dispatch!(s1, "attention bwd", attention_bwd_impl(self, s1, l1, s2, l2, s3, l3))
-    }
+    op3_fwd!("attention-bwd", |op, s1, l1, s2, l2, s3, l3| attention_bwd_impl(op, s1, l1, s2, l2, s3, l3));
 }
 
 /// Attention of queries `q` [B, Nq, D] to keys `k` and values `v` [B, Nk, D] in `heads` groups of
