@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Side-by-side benchmark: `lafm bench train|infer` vs the same network in PyTorch eager, interleaved.
-#   bench/run.sh [--lafm BIN] [side_by_side.py args: --what train|infer --preset tiny|paper --threads N ...]
+# Side-by-side benchmark: `lafm bench train|infer|gemm` vs the same work in PyTorch eager, interleaved.
+#   bench/run.sh [--lafm BIN] [side_by_side.py args: --what train|infer|gemm --preset tiny|paper --threads N ...]
 # PyTorch comes from $LAFM_BENCH_PYTHON if set, else a venv at $LAFM_BENCH_VENV
 # (default ~/.cache/lafm/venv-bench) that this script creates from bench/requirements.txt (~4 GB).
 set -euo pipefail

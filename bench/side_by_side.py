@@ -28,7 +28,7 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--lafm", required=True, help="lafm binary")
     ap.add_argument("--python", required=True, help="Python with torch")
-    ap.add_argument("--what", choices=["train", "infer"], required=True)
+    ap.add_argument("--what", choices=["train", "infer", "gemm"], required=True)
     ap.add_argument("--preset", default="tiny")
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=3)
@@ -42,10 +42,16 @@ def main():
                MKL_NUM_THREADS=str(args.threads))
     lafm = [args.lafm, "bench", args.what, "--preset", args.preset, "--json", "--device", args.device,
             "--iterations", str(args.iterations)]
-    if args.batch_size and args.what == "train":
+    if args.batch_size and args.what in ("train", "gemm"):
         lafm += ["--batch-size", str(args.batch_size)]
     for s in args.set:
         lafm += ["--set", s]
+    if args.what == "gemm":  # one process each: the product list, then torch on the same list
+        lafm.remove("--device")
+        lafm.remove(args.device)
+        subprocess.run([args.python, str(HERE / "torch_gemm.py"), "--threads", str(args.threads), "--iterations",
+                        str(args.iterations)], input=json.dumps(run_json(lafm, env)), text=True, env=env, check=True)
+        return
     ratios, rows = [], []
     with tempfile.TemporaryDirectory() as tmp:
         cfg = pathlib.Path(tmp) / "report.json"

@@ -384,6 +384,13 @@ enum BenchCmd {
         #[arg(long)]
         request_size: Option<usize>,
     },
+    /// GFLOP/s of the matrix products of one training step (convolutions, linears) on our gemm.
+    Gemm {
+        #[command(flatten)]
+        preset: BenchPreset,
+        #[arg(long, default_value_t = 5)]
+        iterations: usize,
+    },
     /// Loader samples/s on a LeRobot folder: decoding + preprocessing, batches of 64, threaded.
     Data {
         path: PathBuf,
@@ -607,6 +614,10 @@ fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
         }
         BenchCmd::Lam { preset, iterations, label_batch } => {
             emit(&bench::lam::lam(&LamConfig::resolve(&preset.preset, None, &preset.overrides())?, iterations, label_batch)?, preset.json)
+        }
+        BenchCmd::Gemm { preset, iterations } => {
+            let cfg = preset.policy(Method::Lafm)?;
+            emit(&bench::gemm::gemm(&cfg, cfg.train.batch_size, iterations)?, preset.json)
         }
         BenchCmd::Data { path, size, workers, batch_size, batches, cache_mb, decoder, json } => {
             emit(&bench::data::data(&path, size, workers, batch_size, batches, cache_mb, decoder == Decoder::Ffmpeg)?, json)

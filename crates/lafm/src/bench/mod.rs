@@ -4,6 +4,7 @@
 
 pub mod act;
 pub mod data;
+pub mod gemm;
 pub mod lam;
 pub mod policy;
 pub mod resnet;

@@ -1,6 +1,6 @@
 //! Fused CPU kernels with their own backward (candle `CustomOp`s), for the ops whose composition
 //! from primitive ops dominated the training profile (issue 9): broadcasts (candle reduces their
-//! gradient over non-last dims with two divisions per element), im2col convolution (candle's conv
+//! gradient over non-last dims with two divisions per element), convolution (candle's conv
 //! backward is a direct transposed convolution), softmax, layer norm, GELU, linear layers,
 //! attention and adaLN (issues 9, 18). Each op has a finite-difference test in
 //! `tests/gradcheck.rs`. On other devices the callers in `nn` use the primitive-op compositions.
@@ -106,17 +106,24 @@ macro_rules! op1 {
     };
 }
 
+/// The `name` and dtype-dispatched `cpu_fwd` of an `impl CustomOp2`, from `(self, storages, layouts)`.
+macro_rules! op2_fwd {
+    ($name:literal, |$op:tt, $s1:ident, $l1:ident, $s2:ident, $l2:ident| $f:ident($($a:expr),*)) => {
+        fn name(&self) -> &'static str {
+            concat!("lafm-", $name)
+        }
+        fn cpu_fwd(&self, $s1: &CpuStorage, $l1: &Layout, $s2: &CpuStorage, $l2: &Layout) -> Result<(CpuStorage, Shape)> {
+            let $op = self;
+            dispatch!($s1, $name, $f($($a),*))
+        }
+    };
+}
+
 /// `impl CustomOp2` for a gradient op (no gradient of its own): name and dtype-dispatched forward.
 macro_rules! op2 {
     ($ty:ident, $name:literal, |$s1:ident, $l1:ident, $s2:ident, $l2:ident, $op:tt| $f:ident($($a:expr),*)) => {
         impl CustomOp2 for $ty {
-            fn name(&self) -> &'static str {
-                concat!("lafm-", $name)
-            }
-            fn cpu_fwd(&self, $s1: &CpuStorage, $l1: &Layout, $s2: &CpuStorage, $l2: &Layout) -> Result<(CpuStorage, Shape)> {
-                let $op = self;
-                dispatch!($s1, $name, $f($($a),*))
-            }
+            op2_fwd!($name, |$op, $s1, $l1, $s2, $l2| $f($($a),*));
         }
     };
 }
@@ -324,119 +331,6 @@ pub fn linear(x: &Tensor, w: &Tensor, b: &Tensor) -> Result<Tensor> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// im2col convolution.
-
-/// Geometry of a square-kernel convolution on [B, C, H, W].
-#[derive(Clone, Copy)]
-struct Geom {
-    b: usize,
-    c: usize,
-    h: usize,
-    w: usize,
-    k: usize,
-    stride: usize,
-    pad: usize,
-    ho: usize,
-    wo: usize,
-}
-
-impl Geom {
-    fn cols(&self) -> usize {
-        self.c * self.k * self.k
-    }
-}
-
-/// [B, C, H, W] → [B·Ho·Wo, C·k·k]: row (b, oy, ox), column (c, ky, kx), zero outside the image.
-struct Im2Col(Geom);
-/// The adjoint of [`Im2Col`]: scatters-adds columns back into [B, C, H, W].
-struct Col2Im(Geom);
-
-fn im2col_impl<T: Real>(s: &CpuStorage, l: &Layout, g: Geom) -> Result<(CpuStorage, Shape)> {
-    let x = data::<T>(s, l, "im2col")?;
-    let ncol = g.cols();
-    let mut dst = vec![T::default(); g.b * g.ho * g.wo * ncol];
-    dst.par_chunks_mut(g.wo * ncol).enumerate().for_each(|(row, out)| {
-        let (bi, oy) = (row / g.ho, row % g.ho);
-        for ox in 0..g.wo {
-            let o = &mut out[ox * ncol..(ox + 1) * ncol];
-            for c in 0..g.c {
-                let plane = &x[(bi * g.c + c) * g.h * g.w..(bi * g.c + c + 1) * g.h * g.w];
-                for ky in 0..g.k {
-                    let iy = (oy * g.stride + ky) as isize - g.pad as isize;
-                    if iy < 0 || iy >= g.h as isize {
-                        continue;
-                    }
-                    let line = &plane[iy as usize * g.w..(iy as usize + 1) * g.w];
-                    let base = (c * g.k + ky) * g.k;
-                    for kx in 0..g.k {
-                        let ix = (ox * g.stride + kx) as isize - g.pad as isize;
-                        if ix >= 0 && ix < g.w as isize {
-                            o[base + kx] = line[ix as usize];
-                        }
-                    }
-                }
-            }
-        }
-    });
-    Ok((T::store(dst), Shape::from((g.b * g.ho * g.wo, ncol))))
-}
-
-fn col2im_impl<T: Real>(s: &CpuStorage, l: &Layout, g: Geom) -> Result<(CpuStorage, Shape)> {
-    let cols = data::<T>(s, l, "col2im")?;
-    let ncol = g.cols();
-    let mut dst = vec![T::default(); g.b * g.c * g.h * g.w];
-    dst.par_chunks_mut(g.c * g.h * g.w).enumerate().for_each(|(bi, img)| {
-        for oy in 0..g.ho {
-            for ox in 0..g.wo {
-                let row = &cols[((bi * g.ho + oy) * g.wo + ox) * ncol..][..ncol];
-                for c in 0..g.c {
-                    let plane = &mut img[c * g.h * g.w..(c + 1) * g.h * g.w];
-                    for ky in 0..g.k {
-                        let iy = (oy * g.stride + ky) as isize - g.pad as isize;
-                        if iy < 0 || iy >= g.h as isize {
-                            continue;
-                        }
-                        let base = (c * g.k + ky) * g.k;
-                        for kx in 0..g.k {
-                            let ix = (ox * g.stride + kx) as isize - g.pad as isize;
-                            if ix >= 0 && ix < g.w as isize {
-                                plane[iy as usize * g.w + ix as usize] += row[base + kx];
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    });
-    Ok((T::store(dst), Shape::from((g.b, g.c, g.h, g.w))))
-}
-
-op1!(Im2Col, "im2col", |s, l, op| im2col_impl(s, l, op.0), |_arg, _res, grad, op| grad.contiguous()?.apply_op1(Col2Im(op.0))?);
-
-op1!(Col2Im, "col2im", |s, l, op| col2im_impl(s, l, op.0), |_arg, _res, grad, op| grad.contiguous()?.apply_op1(Im2Col(op.0))?);
-
-/// 2-D convolution (dilation 1, groups 1) as im2col + one matmul: the weight gradient is a matmul
-/// and the input gradient a matmul + col2im. `bias` is added per output channel.
-pub fn conv2d(x: &Tensor, w: &Tensor, bias: Option<&Tensor>, stride: usize, pad: usize) -> Result<Tensor> {
-    let (b, c, h, wd) = x.dims4()?;
-    let (o, wc, k, k2) = w.dims4()?;
-    if wc != c || k != k2 {
-        bail!("conv2d: weight {:?} does not fit input {:?}", w.dims(), x.dims());
-    }
-    if h + 2 * pad < k || wd + 2 * pad < k {
-        bail!("conv2d: kernel {k} larger than padded input {:?}", x.dims());
-    }
-    let g = Geom { b, c, h, w: wd, k, stride, pad, ho: (h + 2 * pad - k) / stride + 1, wo: (wd + 2 * pad - k) / stride + 1 };
-    let cols = x.contiguous()?.apply_op1(Im2Col(g))?;
-    let y = matmul_t(&cols, &w.reshape((o, g.cols()))?)?;
-    let y = match bias {
-        Some(bias) => (&y + expand(bias, y.dims())?)?,
-        None => y,
-    };
-    y.reshape((b, g.ho, g.wo, o))?.permute((0, 3, 1, 2))?.contiguous()
-}
-
-// ---------------------------------------------------------------------------------------------
 // Row-wise softmax and layer norm over the last dimension, and GELU.
 
 fn rows_of(l: &Layout) -> (usize, usize) {
@@ -599,7 +493,72 @@ pub fn gelu(x: &Tensor) -> Result<Tensor> {
     x.contiguous()?.apply_op1(Gelu)
 }
 
+// ---------------------------------------------------------------------------------------------
+// Strided matrix products on slices, for the ops that run gemm themselves.
+
+/// A strided matrix inside a slice: offset, row stride, column stride.
+#[derive(Clone, Copy)]
+struct View {
+    off: usize,
+    rs: usize,
+    cs: usize,
+}
+
+impl View {
+    /// Row-major with rows of `n`, or its transpose.
+    const fn dense(n: usize, transposed: bool) -> Self {
+        if transposed { View { off: 0, rs: 1, cs: n } } else { View { off: 0, rs: n, cs: 1 } }
+    }
+
+    fn fits(self, r: usize, c: usize, len: usize) -> bool {
+        r == 0 || c == 0 || self.off + (r - 1) * self.rs + (c - 1) * self.cs < len
+    }
+}
+
+/// dst [m, n] = beta · lhs [m, k] · rhs [k, n] on views of slices (single-threaded gemm).
+#[allow(clippy::too_many_arguments)]
+fn mm<T: Real>(m: usize, n: usize, k: usize, dst: &mut [T], dv: View, lhs: &[T], lv: View, rhs: &[T], rv: View, beta: f64) {
+    gemm_views(m, n, k, dst, dv, lhs, lv, rhs, rv, beta, gemm::Parallelism::None);
+}
+
+/// dst [m, n] = lhs [m, k] · rhs [k, n] on views of slices, gemm on candle's thread count.
+#[allow(clippy::too_many_arguments)]
+fn mm_par<T: Real>(m: usize, n: usize, k: usize, dst: &mut [T], dv: View, lhs: &[T], lv: View, rhs: &[T], rv: View) {
+    let threads = candle_core::utils::get_num_threads();
+    let par = if threads > 1 { gemm::Parallelism::Rayon(threads) } else { gemm::Parallelism::None };
+    gemm_views(m, n, k, dst, dv, lhs, lv, rhs, rv, 1.0, par);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn gemm_views<T: Real>(
+    m: usize,
+    n: usize,
+    k: usize,
+    dst: &mut [T],
+    dv: View,
+    lhs: &[T],
+    lv: View,
+    rhs: &[T],
+    rv: View,
+    beta: f64,
+    par: gemm::Parallelism,
+) {
+    assert!(dv.fits(m, n, dst.len()) && lv.fits(m, k, lhs.len()) && rv.fits(k, n, rhs.len()), "gemm: a view outside its buffer");
+    if m == 0 || n == 0 {
+        return;
+    }
+    let (one, s) = (T::f(1.0), |x: usize| x as isize);
+    // SAFETY: `fits` keeps every element of the m x n, m x k and k x n views inside dst, lhs and rhs.
+    #[rustfmt::skip]
+    unsafe {
+        gemm::gemm(m, n, k, dst.as_mut_ptr().add(dv.off), s(dv.cs), s(dv.rs), false, lhs.as_ptr().add(lv.off), s(lv.cs), s(lv.rs),
+            rhs.as_ptr().add(rv.off), s(rv.cs), s(rv.rs), one, T::f(beta), false, false, false, par)
+    };
+}
+
 mod adaln;
 mod attention;
+mod conv;
 pub use adaln::adaln;
 pub use attention::{KeyMask, attention};
+pub use conv::conv2d;

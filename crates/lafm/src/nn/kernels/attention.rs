@@ -9,7 +9,7 @@ use candle_core::backend::BackendStorage;
 use candle_core::{CpuStorage, CustomOp3, Layout, Result, Shape, Storage, Tensor, bail};
 use rayon::prelude::*;
 
-use super::Real;
+use super::{Real, View, mm};
 
 /// The keys a query may not see.
 #[derive(Clone, Debug)]
@@ -71,41 +71,6 @@ impl<'a, T: Real> Rows<'a, T> {
         let off = self.start + b * self.sb + h * dh;
         if transposed { View { off, rs: 1, cs: self.sn } } else { View { off, rs: self.sn, cs: 1 } }
     }
-}
-
-/// A strided matrix inside a slice: offset, row stride, column stride.
-#[derive(Clone, Copy)]
-struct View {
-    off: usize,
-    rs: usize,
-    cs: usize,
-}
-
-impl View {
-    /// Row-major with rows of `n`, or its transpose.
-    const fn dense(n: usize, transposed: bool) -> Self {
-        if transposed { View { off: 0, rs: 1, cs: n } } else { View { off: 0, rs: n, cs: 1 } }
-    }
-
-    fn fits(self, r: usize, c: usize, len: usize) -> bool {
-        r == 0 || c == 0 || self.off + (r - 1) * self.rs + (c - 1) * self.cs < len
-    }
-}
-
-/// dst [m, n] = beta · lhs [m, k] · rhs [k, n] on views of slices (single-threaded gemm).
-#[allow(clippy::too_many_arguments)]
-fn mm<T: Real>(m: usize, n: usize, k: usize, dst: &mut [T], dv: View, lhs: &[T], lv: View, rhs: &[T], rv: View, beta: f64) {
-    assert!(dv.fits(m, n, dst.len()) && lv.fits(m, k, lhs.len()) && rv.fits(k, n, rhs.len()), "attention: a view outside its buffer");
-    if m == 0 || n == 0 {
-        return;
-    }
-    let (one, s) = (T::f(1.0), |x: usize| x as isize);
-    // SAFETY: `fits` keeps every element of the m x n, m x k and k x n views inside dst, lhs and rhs.
-    #[rustfmt::skip]
-    unsafe {
-        gemm::gemm(m, n, k, dst.as_mut_ptr().add(dv.off), s(dv.cs), s(dv.rs), false, lhs.as_ptr().add(lv.off), s(lv.cs), s(lv.rs),
-            rhs.as_ptr().add(rv.off), s(rv.cs), s(rv.rs), one, T::f(beta), false, false, false, gemm::Parallelism::None)
-    };
 }
 
 impl Attention {
