@@ -658,10 +658,13 @@ impl BatchNorm2d {
     }
 }
 
-/// `nn.MaxPool2d(k, stride s, padding p)` from shifted strided views (candle's `max_pool2d`
-/// backward is wrong, SPEC §6). Padding is -inf; the gradient goes to the first maximum of each
+/// `nn.MaxPool2d(k, stride s, padding p)`: one op on the CPU, elsewhere from shifted strided views
+/// (candle's `max_pool2d` backward is wrong, SPEC §6). Padding is -inf; the gradient goes to the first maximum of each
 /// window in row-major order, as in torch.
 pub fn max_pool2d(x: &Tensor, k: usize, s: usize, p: usize) -> Result<Tensor> {
+    if fused(x.device()) {
+        return kernels::max_pool2d(x, k, s, p);
+    }
     // Separable: columns first, then rows, keeps torch's row-major tie-break.
     max_pool_dim(&max_pool_dim(x, 3, k, s, p)?, 2, k, s, p)
 }

@@ -357,14 +357,17 @@ fn max_pool2d_gradients_and_torch_tie_break() {
     }
     // Ties (ReLU zeros): the whole gradient goes to the first maximum in row-major order.
     let z = Var::from_tensor(&Tensor::zeros((1, 1, 4, 4), DType::F64, &Device::Cpu).unwrap()).unwrap();
-    let g = max_pool2d(z.as_tensor(), 3, 2, 1).unwrap().sum_all().unwrap().backward().unwrap();
-    let g = g.get(z.as_tensor()).unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap();
+    let tie_grad = || {
+        let g = max_pool2d(z.as_tensor(), 3, 2, 1).unwrap().sum_all().unwrap().backward().unwrap();
+        g.get(z.as_tensor()).unwrap().flatten_all().unwrap().to_vec1::<f64>().unwrap()
+    };
     let mut want = vec![0.0; 16];
     // Windows start at rows/cols -1 and 1: first valid cells (0,0), (0,1), (1,0), (1,1).
     for idx in [0, 1, 4, 5] {
         want[idx] = 1.0;
     }
-    assert_eq!(g, want);
+    assert_eq!(tie_grad(), want, "CPU kernel");
+    assert_eq!(primitive_ops(tie_grad), want, "primitive ops");
 }
 
 /// Max |a - b| of two same-shape tensors.

@@ -559,6 +559,8 @@ fn gemm_views<T: Real>(
 mod adaln;
 mod attention;
 mod conv;
+mod pool;
 pub use adaln::adaln;
 pub use attention::{KeyMask, attention};
 pub use conv::conv2d;
+pub use pool::max_pool2d;
