@@ -626,28 +626,18 @@ impl BatchNorm2d {
     pub fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
         let c = x.dim(1)?;
         let per_channel = |t: &Tensor| t.reshape((1, c, 1, 1));
-        let cpu = fused(x.device());
+        let n = (x.elem_count() / c) as f64;
         let (xc, var) = if ctx.train && !self.frozen {
-            let n = (x.elem_count() / c) as f64;
-            let (mean, xc, var) = if cpu {
-                let mean = (kernels::sum_to(x, &[1, c, 1, 1])? / n)?;
-                let xc = (x - kernels::expand(&mean, x.dims())?)?;
-                let var = (kernels::sum_to(&xc.sqr()?, &[1, c, 1, 1])? / n)?;
-                (mean, xc, var)
-            } else {
-                let mean = x.mean_keepdim((0, 2, 3))?;
-                let xc = x.broadcast_sub(&mean)?;
-                let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
-                (mean, xc, var)
-            };
-            let m = self.momentum;
-            let rm = ((self.running_mean.as_tensor() * (1.0 - m))? + (mean.detach().flatten_all()? * m)?)?;
-            let unbiased = (var.detach().flatten_all()? * (n / (n - 1.0).max(1.0)))?;
-            let rv = ((self.running_var.as_tensor() * (1.0 - m))? + (unbiased * m)?)?;
-            self.running_mean.set(&rm)?;
-            self.running_var.set(&rv)?;
-            let count = self.num_batches_tracked.as_tensor().to_scalar::<i64>()?;
-            self.num_batches_tracked.set(&Tensor::new(count + 1, x.device())?)?;
+            if fused(x.device()) {
+                let (y, mean, var) = kernels::batch_norm_train(x, &self.weight, &self.bias, self.eps)?;
+                let stat = |v: Vec<f64>| Tensor::new(v, x.device())?.to_dtype(x.dtype());
+                self.track(&stat(mean)?, &stat(var)?, n)?;
+                return Ok(y);
+            }
+            let mean = x.mean_keepdim((0, 2, 3))?;
+            let xc = x.broadcast_sub(&mean)?;
+            let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
+            self.track(&mean.detach().flatten_all()?, &var.detach().flatten_all()?, n)?;
             (xc, var)
         } else {
             let rm = per_channel(&self.running_mean.as_tensor().detach())?;
@@ -655,6 +645,18 @@ impl BatchNorm2d {
         };
         let scale = (per_channel(&self.weight)?.broadcast_div(&(var + self.eps)?.sqrt()?))?;
         badd(&bmul(&xc, &scale)?, &per_channel(&self.bias)?)
+    }
+
+    /// Running statistics after a training batch of `n` values per channel with these batch
+    /// mean and biased variance (torch keeps the unbiased variance).
+    fn track(&self, mean: &Tensor, var: &Tensor, n: f64) -> Result<()> {
+        let m = self.momentum;
+        let rm = ((self.running_mean.as_tensor() * (1.0 - m))? + (mean * m)?)?;
+        let rv = ((self.running_var.as_tensor() * (1.0 - m))? + ((var * (n / (n - 1.0).max(1.0)))? * m)?)?;
+        self.running_mean.set(&rm)?;
+        self.running_var.set(&rv)?;
+        let count = self.num_batches_tracked.as_tensor().to_scalar::<i64>()?;
+        self.num_batches_tracked.set(&Tensor::new(count + 1, self.num_batches_tracked.device())?)
     }
 }
 

@@ -312,21 +312,25 @@ fn batch_norm_train_eval_and_frozen() {
 fn batch_norm_running_statistics_follow_torch() {
     // torch: running = 0.9 running + 0.1 batch, with the unbiased batch variance.
     let x = Tensor::from_vec((0..16).map(|i| ((i * 7) % 5) as f64).collect::<Vec<_>>(), (2, 2, 2, 2), &Device::Cpu).unwrap();
-    let mut vs = VarStore::default();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let bn = BatchNorm2d::new(&mut Builder::new(&mut vs, &mut rng, Device::Cpu, DType::F64), 2, false).unwrap();
-    bn.forward(&x, &Ctx { train: true, rng: &mut rng }).unwrap();
-    let xs = x.permute((1, 0, 2, 3)).unwrap().flatten_from(1).unwrap().to_vec2::<f64>().unwrap();
-    let rm = bn.running_mean.as_tensor().to_vec1::<f64>().unwrap();
-    let rv = bn.running_var.as_tensor().to_vec1::<f64>().unwrap();
-    for c in 0..2 {
-        let mean = xs[c].iter().sum::<f64>() / 8.0;
-        let var = xs[c].iter().map(|a| (a - mean).powi(2)).sum::<f64>() / 7.0;
-        assert!((rm[c] - 0.1 * mean).abs() < 1e-12 && (rv[c] - (0.9 + 0.1 * var)).abs() < 1e-12, "channel {c}");
-    }
-    assert_eq!(bn.num_batches_tracked.as_tensor().to_scalar::<i64>().unwrap(), 1);
-    assert_eq!(vs.len(), 2, "weight and bias are the only trainable tensors");
-    assert_eq!(vs.buffers().count(), 3);
+    let follow = || {
+        let mut vs = VarStore::default();
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let bn = BatchNorm2d::new(&mut Builder::new(&mut vs, &mut rng, Device::Cpu, DType::F64), 2, false).unwrap();
+        bn.forward(&x, &Ctx { train: true, rng: &mut rng }).unwrap();
+        let xs = x.permute((1, 0, 2, 3)).unwrap().flatten_from(1).unwrap().to_vec2::<f64>().unwrap();
+        let rm = bn.running_mean.as_tensor().to_vec1::<f64>().unwrap();
+        let rv = bn.running_var.as_tensor().to_vec1::<f64>().unwrap();
+        for c in 0..2 {
+            let mean = xs[c].iter().sum::<f64>() / 8.0;
+            let var = xs[c].iter().map(|a| (a - mean).powi(2)).sum::<f64>() / 7.0;
+            assert!((rm[c] - 0.1 * mean).abs() < 1e-12 && (rv[c] - (0.9 + 0.1 * var)).abs() < 1e-12, "channel {c}");
+        }
+        assert_eq!(bn.num_batches_tracked.as_tensor().to_scalar::<i64>().unwrap(), 1);
+        assert_eq!(vs.len(), 2, "weight and bias are the only trainable tensors");
+        assert_eq!(vs.buffers().count(), 3);
+    };
+    follow();
+    primitive_ops(follow);
 }
 
 #[test]

@@ -558,9 +558,11 @@ fn gemm_views<T: Real>(
 
 mod adaln;
 mod attention;
+mod batchnorm;
 mod conv;
 mod pool;
 pub use adaln::adaln;
 pub use attention::{KeyMask, attention};
+pub use batchnorm::batch_norm_train;
 pub use conv::conv2d;
 pub use pool::max_pool2d;
