@@ -172,9 +172,19 @@ fn xavier_attention(b: &mut Builder, d: usize, heads: usize, p: f64) -> Result<M
     Ok(MultiheadAttention { in_proj_weight, in_proj_bias, out_proj, heads, dropout: p })
 }
 
-/// `x + pos` with `pos` [1, N, d] broadcast over the batch.
-fn add_pos(x: &Tensor, pos: &Tensor) -> Result<Tensor> {
-    nn::badd(x, pos)
+/// One residual sub-block `x + dropout(f(norm(x)))` with `pre_norm`, else post-norm
+/// `norm(x + dropout(f(x)))`.
+fn residual(
+    x: &Tensor,
+    norm: &LayerNorm,
+    pre_norm: bool,
+    p: f64,
+    ctx: &mut Ctx,
+    f: impl FnOnce(&Tensor, &mut Ctx) -> Result<Tensor>,
+) -> Result<Tensor> {
+    let y = f(&if pre_norm { norm.forward(x)? } else { x.clone() }, ctx)?;
+    let x = (x + dropout(&y, p, ctx)?)?;
+    if pre_norm { Ok(x) } else { norm.forward(&x) }
 }
 
 /// The feed-forward part shared by encoder and decoder layers: `linear2(dropout(act(linear1(x))))`.
@@ -239,19 +249,12 @@ impl EncoderLayer {
     }
 
     fn forward(&self, x: &Tensor, pos: &Tensor, mask: Mask, ctx: &mut Ctx) -> Result<Tensor> {
-        let skip = x.clone();
-        let x = if self.pre_norm { self.norm1.forward(x)? } else { x.clone() };
-        let qk = add_pos(&x, pos)?;
-        let a = self.self_attn.forward(&qk, &qk, &x, mask, ctx)?;
-        let x = (skip + dropout(&a, self.dropout, ctx)?)?;
-        let (skip, x) = if self.pre_norm {
-            (x.clone(), self.norm2.forward(&x)?)
-        } else {
-            let n = self.norm1.forward(&x)?;
-            (n.clone(), n)
-        };
-        let x = (skip + dropout(&self.ff.forward(&x, ctx)?, self.dropout, ctx)?)?;
-        if self.pre_norm { Ok(x) } else { self.norm2.forward(&x) }
+        let (pre, p) = (self.pre_norm, self.dropout);
+        let x = residual(x, &self.norm1, pre, p, ctx, |x, ctx| {
+            let qk = nn::badd(x, pos)?;
+            self.self_attn.forward(&qk, &qk, x, mask, ctx)
+        })?;
+        residual(&x, &self.norm2, pre, p, ctx, |x, ctx| self.ff.forward(x, ctx))
     }
 }
 
@@ -309,27 +312,15 @@ impl DecoderLayer {
     }
 
     fn forward(&self, x: &Tensor, memory: &Tensor, query_pos: &Tensor, memory_pos: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
-        let p = self.dropout;
-        // Post-norm applies `norm` to the sum; pre-norm to the branch input.
-        let (skip, x) = if self.pre_norm { (x.clone(), self.norm1.forward(x)?) } else { (x.clone(), x.clone()) };
-        let qk = add_pos(&x, query_pos)?;
-        let x = (skip + dropout(&self.self_attn.forward(&qk, &qk, &x, Mask::None, ctx)?, p, ctx)?)?;
-        let (skip, x) = if self.pre_norm {
-            (x.clone(), self.norm2.forward(&x)?)
-        } else {
-            let n = self.norm1.forward(&x)?;
-            (n.clone(), n)
-        };
-        let a = self.multihead_attn.forward(&add_pos(&x, query_pos)?, &add_pos(memory, memory_pos)?, memory, Mask::None, ctx)?;
-        let x = (skip + dropout(&a, p, ctx)?)?;
-        let (skip, x) = if self.pre_norm {
-            (x.clone(), self.norm3.forward(&x)?)
-        } else {
-            let n = self.norm2.forward(&x)?;
-            (n.clone(), n)
-        };
-        let x = (skip + dropout(&self.ff.forward(&x, ctx)?, p, ctx)?)?;
-        if self.pre_norm { Ok(x) } else { self.norm3.forward(&x) }
+        let (pre, p) = (self.pre_norm, self.dropout);
+        let x = residual(x, &self.norm1, pre, p, ctx, |x, ctx| {
+            let qk = nn::badd(x, query_pos)?;
+            self.self_attn.forward(&qk, &qk, x, Mask::None, ctx)
+        })?;
+        let x = residual(&x, &self.norm2, pre, p, ctx, |x, ctx| {
+            self.multihead_attn.forward(&nn::badd(x, query_pos)?, &nn::badd(memory, memory_pos)?, memory, Mask::None, ctx)
+        })?;
+        residual(&x, &self.norm3, pre, p, ctx, |x, ctx| self.ff.forward(x, ctx))
     }
 }
 
