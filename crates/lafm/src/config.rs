@@ -54,7 +54,12 @@ impl Checks {
     }
 
     pub fn finish(self, what: &str) -> anyhow::Result<()> {
-        if self.0.is_empty() { Ok(()) } else { bail!("invalid {what} configuration: {}", self.0.join("; ")) }
+        self.finish_with(&format!("invalid {what} configuration"))
+    }
+
+    /// Fails with `context: ` and every message, when a check failed.
+    pub fn finish_with(self, context: &str) -> anyhow::Result<()> {
+        if self.0.is_empty() { Ok(()) } else { bail!("{context}: {}", self.0.join("; ")) }
     }
 }
 

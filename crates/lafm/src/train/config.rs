@@ -52,18 +52,17 @@ impl TrainConfig {
     /// Records a message naming each field the trainer cannot run with.
     pub fn check(&self, c: &mut crate::config::Checks) {
         let t = self;
-        let mut check = |ok: bool, msg: String| c.check(ok, msg);
-        check(device_name_ok(&t.device), format!("train.device must be cpu, cuda or cuda:N, got {:?}", t.device));
-        check(t.steps > 0, "train.steps must be > 0".into());
-        check(t.batch_size > 0, "train.batch_size must be > 0".into());
-        check(t.lr > 0.0 && t.lr.is_finite(), format!("train.lr must be a positive number, got {}", t.lr));
-        check(t.weight_decay >= 0.0, "train.weight_decay must be >= 0".into());
-        check(t.betas.iter().all(|b| (0.0..1.0).contains(b)), "train.betas must be in [0, 1)".into());
-        check(t.eps > 0.0, "train.eps must be > 0".into());
-        check(t.grad_clip >= 0.0, "train.grad_clip must be >= 0".into());
-        check(t.prior_lr_scale > 0.0 && t.prior_lr_scale.is_finite(), "train.prior_lr_scale must be > 0".into());
-        check(t.log_every > 0, "train.log_every must be > 0".into());
-        check(t.checkpoint_every > 0, "train.checkpoint_every must be > 0".into());
+        c.check(device_name_ok(&t.device), format!("train.device must be cpu, cuda or cuda:N, got {:?}", t.device));
+        c.check(t.steps > 0, "train.steps must be > 0");
+        c.check(t.batch_size > 0, "train.batch_size must be > 0");
+        c.check(t.lr > 0.0 && t.lr.is_finite(), format!("train.lr must be a positive number, got {}", t.lr));
+        c.check(t.weight_decay >= 0.0, "train.weight_decay must be >= 0");
+        c.check(t.betas.iter().all(|b| (0.0..1.0).contains(b)), "train.betas must be in [0, 1)");
+        c.check(t.eps > 0.0, "train.eps must be > 0");
+        c.check(t.grad_clip >= 0.0, "train.grad_clip must be >= 0");
+        c.check(t.prior_lr_scale > 0.0 && t.prior_lr_scale.is_finite(), "train.prior_lr_scale must be > 0");
+        c.check(t.log_every > 0, "train.log_every must be > 0");
+        c.check(t.checkpoint_every > 0, "train.checkpoint_every must be > 0");
     }
 }
 

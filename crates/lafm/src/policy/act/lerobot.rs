@@ -191,23 +191,18 @@ pub fn load_lerobot(dir: &Path, device: &Device) -> anyhow::Result<LoadedAct> {
     let lr: LeRobotActConfig =
         serde_json::from_value(raw).with_context(|| format!("{}: not a LeRobot ACTConfig", config_path.display()))?;
 
-    let mut problems = Vec::new();
-    let mut unsupported = |ok: bool, what: String| {
-        if !ok {
-            problems.push(what);
-        }
-    };
-    unsupported(lr.n_obs_steps == 1, format!("n_obs_steps {} (ACT takes 1)", lr.n_obs_steps));
-    unsupported(lr.vision_backbone == "resnet18", format!("vision_backbone '{}' (lafm has resnet18)", lr.vision_backbone));
+    let mut unsupported = crate::config::Checks::default();
+    unsupported.check(lr.n_obs_steps == 1, format!("n_obs_steps {} (ACT takes 1)", lr.n_obs_steps));
+    unsupported.check(lr.vision_backbone == "resnet18", format!("vision_backbone '{}' (lafm has resnet18)", lr.vision_backbone));
     let dilation = matches!(&lr.replace_final_stride_with_dilation, serde_json::Value::Bool(true))
         || lr.replace_final_stride_with_dilation.as_i64().is_some_and(|v| v != 0);
-    unsupported(!dilation, "replace_final_stride_with_dilation (not implemented)".into());
-    unsupported(lr.n_action_steps <= lr.chunk_size, format!("n_action_steps {} > chunk_size {}", lr.n_action_steps, lr.chunk_size));
+    unsupported.check(!dilation, "replace_final_stride_with_dilation (not implemented)");
+    unsupported.check(lr.n_action_steps <= lr.chunk_size, format!("n_action_steps {} > chunk_size {}", lr.n_action_steps, lr.chunk_size));
     let activation = match lr.feedforward_activation.as_str() {
         "relu" => Activation::Relu,
         "gelu" => Activation::Gelu,
         other => {
-            unsupported(false, format!("feedforward_activation '{other}' (lafm has relu, gelu)"));
+            unsupported.check(false, format!("feedforward_activation '{other}' (lafm has relu, gelu)"));
             Activation::Relu
         }
     };
@@ -219,28 +214,28 @@ pub fn load_lerobot(dir: &Path, device: &Device) -> anyhow::Result<LoadedAct> {
             ("VISUAL", _) => {
                 cameras.push(name.clone());
                 match (f.shape.as_slice(), image_shape) {
-                    ([3, h, w], _) if h != w => unsupported(false, format!("camera {name} is {h}x{w}: lafm's data path has square images")),
+                    ([3, h, w], _) if h != w => {
+                        unsupported.check(false, format!("camera {name} is {h}x{w}: lafm's data path has square images"))
+                    }
                     ([3, h, _], None) => image_shape = Some(*h),
                     ([3, h, _], Some(s)) if *h != s => {
-                        unsupported(false, format!("camera {name} is {h}x{h}, another is {s}x{s} (ACT needs one size)"))
+                        unsupported.check(false, format!("camera {name} is {h}x{h}, another is {s}x{s} (ACT needs one size)"))
                     }
                     ([3, _, _], Some(_)) => {}
-                    (s, _) => unsupported(false, format!("camera {name} has shape {s:?}, not [3, H, W]")),
+                    (s, _) => unsupported.check(false, format!("camera {name} has shape {s:?}, not [3, H, W]")),
                 }
             }
             ("STATE", "observation.state") => state_dim = Some(f.shape.iter().product::<usize>()),
-            ("ENV", _) => unsupported(false, format!("input feature {name} (environment state): not implemented")),
+            ("ENV", _) => unsupported.check(false, format!("input feature {name} (environment state): not implemented")),
             _ => {}
         }
     }
-    unsupported(!cameras.is_empty(), "no VISUAL input feature (lafm's ACT needs a camera)".into());
-    unsupported(state_dim.is_some(), "no observation.state STATE input feature (lafm's ACT needs the robot state)".into());
+    unsupported.check(!cameras.is_empty(), "no VISUAL input feature (lafm's ACT needs a camera)");
+    unsupported.check(state_dim.is_some(), "no observation.state STATE input feature (lafm's ACT needs the robot state)");
     let action_dim =
         lr.output_features.0.iter().find(|(n, f)| n == "action" && f.kind == "ACTION").map(|(_, f)| f.shape.iter().product::<usize>());
-    unsupported(action_dim.is_some(), "no 'action' ACTION output feature".into());
-    if !problems.is_empty() {
-        bail!("{}: unsupported ACT checkpoint: {}", config_path.display(), problems.join("; "));
-    }
+    unsupported.check(action_dim.is_some(), "no 'action' ACTION output feature");
+    unsupported.finish_with(&format!("{}: unsupported ACT checkpoint", config_path.display()))?;
     let (state_dim, action_dim) = (state_dim.unwrap_or(0), action_dim.unwrap_or(0));
 
     let pre = processor_step(dir, "policy_preprocessor.json", "normalizer_processor")?;

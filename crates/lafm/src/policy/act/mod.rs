@@ -111,38 +111,30 @@ impl ActConfig {
 
     /// Every inconsistency, as one error naming the fields.
     pub fn validate(&self) -> anyhow::Result<()> {
-        let mut bad = Vec::new();
-        let mut check = |ok: bool, msg: String| {
-            if !ok {
-                bad.push(msg);
-            }
-        };
-        check(self.chunk_size > 0, "chunk_size must be > 0".into());
-        check(self.latent_dim > 0, "latent_dim must be > 0".into());
-        check(
+        let mut c = crate::config::Checks::default();
+        c.check(self.chunk_size > 0, "chunk_size must be > 0");
+        c.check(self.latent_dim > 0, "latent_dim must be > 0");
+        c.check(
             self.n_heads > 0 && self.dim_model.is_multiple_of(self.n_heads),
             format!("dim_model ({}) must be a multiple of n_heads ({})", self.dim_model, self.n_heads),
         );
-        check(
+        c.check(
             self.dim_model > 0 && self.dim_model.is_multiple_of(4),
             format!("dim_model ({}) must be a multiple of 4 (2-D sine positions)", self.dim_model),
         );
-        check(self.dim_feedforward > 0, "dim_feedforward must be > 0".into());
-        check(self.n_encoder_layers > 0, "n_encoder_layers must be > 0".into());
-        check(self.n_decoder_layers > 0, "n_decoder_layers must be > 0".into());
-        check(!self.use_vae || self.n_vae_encoder_layers > 0, "n_vae_encoder_layers must be > 0 with use_vae".into());
-        check((0.0..1.0).contains(&self.dropout), format!("dropout ({}) must be in [0, 1)", self.dropout));
-        check(self.kl_weight >= 0.0 && self.kl_weight.is_finite(), format!("kl_weight ({}) must be finite and >= 0", self.kl_weight));
-        if let Some(c) = self.temporal_ensemble_coeff {
-            check(c.is_finite(), format!("temporal_ensemble_coeff ({c}) must be finite"));
+        c.check(self.dim_feedforward > 0, "dim_feedforward must be > 0");
+        c.check(self.n_encoder_layers > 0, "n_encoder_layers must be > 0");
+        c.check(self.n_decoder_layers > 0, "n_decoder_layers must be > 0");
+        c.check(!self.use_vae || self.n_vae_encoder_layers > 0, "n_vae_encoder_layers must be > 0 with use_vae");
+        c.check((0.0..1.0).contains(&self.dropout), format!("dropout ({}) must be in [0, 1)", self.dropout));
+        c.check(self.kl_weight >= 0.0 && self.kl_weight.is_finite(), format!("kl_weight ({}) must be finite and >= 0", self.kl_weight));
+        if let Some(t) = self.temporal_ensemble_coeff {
+            c.check(t.is_finite(), format!("temporal_ensemble_coeff ({t}) must be finite"));
         }
         for (cam, s) in &self.image_stats {
-            check(s.std.iter().all(|&v| v > 0.0), format!("image_stats.{cam}.std must be > 0"));
+            c.check(s.std.iter().all(|&v| v > 0.0), format!("image_stats.{cam}.std must be > 0"));
         }
-        if !bad.is_empty() {
-            bail!("ACT config: {}", bad.join("; "));
-        }
-        Ok(())
+        c.finish_with("ACT config")
     }
 
     fn image_stats_of(&self, camera: &str) -> ImageStats {
