@@ -42,6 +42,11 @@ pub fn resolve<T: Preset>(name: &str, file: Option<&std::path::Path>, overrides:
     Ok(cfg)
 }
 
+/// `#[serde(default = "crate::config::yes")]`: a flag that is on unless the file turns it off.
+pub(crate) fn yes() -> bool {
+    true
+}
+
 /// Collects the messages of failed checks and fails with all of them at once.
 #[derive(Default)]
 pub struct Checks(Vec<String>);

@@ -137,7 +137,7 @@ pub struct ModelConfig {
     pub num_codes: usize,
     pub prior_shape: PriorShape,
     /// Learn sigma_k (paper) or keep it at 1 and learn mu_k only.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::config::yes")]
     pub learn_sigma: bool,
     #[serde(default)]
     pub prior_init: PriorInit,
@@ -166,10 +166,6 @@ pub struct Config {
     pub train: TrainConfig,
     #[serde(default)]
     pub data: DataConfig,
-}
-
-fn yes() -> bool {
-    true
 }
 
 impl Preset for Config {

@@ -39,12 +39,8 @@ pub struct ServeConfig {
     #[serde(default)]
     pub rotate_180: bool,
     /// Resize images of any size to the model's `image_size` (bilinear); false: other sizes are an error.
-    #[serde(default = "yes")]
+    #[serde(default = "crate::config::yes")]
     pub resize: bool,
-}
-
-fn yes() -> bool {
-    true
 }
 
 /// Built-in request-key layouts.
