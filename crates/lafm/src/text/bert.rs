@@ -70,19 +70,19 @@ impl Bert {
         let word = Embedding { weight: w.get("embeddings.word_embeddings.weight", &[cfg.vocab_size, h]) };
         let position = Embedding { weight: w.get("embeddings.position_embeddings.weight", &[cfg.max_position_embeddings, h]) };
         let token_type = Embedding { weight: w.get("embeddings.token_type_embeddings.weight", &[cfg.type_vocab_size, h]) };
-        let emb_norm = w.norm("embeddings.LayerNorm", h, eps);
+        let emb_norm = w.norm("embeddings.LayerNorm", h, eps, true);
         let layers = (0..cfg.num_hidden_layers)
             .map(|i| {
                 let p = format!("encoder.layer.{i}");
                 BertLayer {
-                    query: w.linear(&format!("{p}.attention.self.query"), h, h),
-                    key: w.linear(&format!("{p}.attention.self.key"), h, h),
-                    value: w.linear(&format!("{p}.attention.self.value"), h, h),
-                    attn_out: w.linear(&format!("{p}.attention.output.dense"), h, h),
-                    attn_norm: w.norm(&format!("{p}.attention.output.LayerNorm"), h, eps),
-                    intermediate: w.linear(&format!("{p}.intermediate.dense"), h, ff),
-                    output: w.linear(&format!("{p}.output.dense"), ff, h),
-                    out_norm: w.norm(&format!("{p}.output.LayerNorm"), h, eps),
+                    query: w.linear(&format!("{p}.attention.self.query"), h, h, true),
+                    key: w.linear(&format!("{p}.attention.self.key"), h, h, true),
+                    value: w.linear(&format!("{p}.attention.self.value"), h, h, true),
+                    attn_out: w.linear(&format!("{p}.attention.output.dense"), h, h, true),
+                    attn_norm: w.norm(&format!("{p}.attention.output.LayerNorm"), h, eps, true),
+                    intermediate: w.linear(&format!("{p}.intermediate.dense"), h, ff, true),
+                    output: w.linear(&format!("{p}.output.dense"), ff, h, true),
+                    out_norm: w.norm(&format!("{p}.output.LayerNorm"), h, eps, true),
                 }
             })
             .collect();

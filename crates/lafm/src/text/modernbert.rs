@@ -143,15 +143,7 @@ impl ModernBert {
     pub(super) fn load(cfg: &ModernBertConfig, w: &mut Weights, file: &Path) -> anyhow::Result<Self> {
         let (local, global_theta, local_theta) = cfg.resolve(file)?;
         let (h, ff, eps) = (cfg.hidden_size, cfg.intermediate_size, cfg.norm_eps);
-        let norm = |w: &mut Weights, name: &str| LayerNorm {
-            weight: Some(w.get(&format!("{name}.weight"), &[h])),
-            bias: cfg.norm_bias.then(|| w.get(&format!("{name}.bias"), &[h])),
-            eps,
-        };
-        let linear = |w: &mut Weights, name: &str, inp: usize, out: usize, bias: bool| Linear {
-            weight: w.get(&format!("{name}.weight"), &[out, inp]),
-            bias: bias.then(|| w.get(&format!("{name}.bias"), &[out])),
-        };
+        let norm = |w: &mut Weights, name: &str| w.norm(name, h, eps, cfg.norm_bias);
         let tok = Embedding { weight: w.get("embeddings.tok_embeddings.weight", &[cfg.vocab_size, h]) };
         let emb_norm = norm(w, "embeddings.norm");
         let layers = (0..cfg.num_hidden_layers)
@@ -159,11 +151,11 @@ impl ModernBert {
                 let p = format!("layers.{i}");
                 ModernBertLayer {
                     attn_norm: (i > 0).then(|| norm(w, &format!("{p}.attn_norm"))),
-                    wqkv: linear(w, &format!("{p}.attn.Wqkv"), h, 3 * h, cfg.attention_bias),
-                    attn_out: linear(w, &format!("{p}.attn.Wo"), h, h, cfg.attention_bias),
+                    wqkv: w.linear(&format!("{p}.attn.Wqkv"), h, 3 * h, cfg.attention_bias),
+                    attn_out: w.linear(&format!("{p}.attn.Wo"), h, h, cfg.attention_bias),
                     mlp_norm: norm(w, &format!("{p}.mlp_norm")),
-                    wi: linear(w, &format!("{p}.mlp.Wi"), h, 2 * ff, cfg.mlp_bias),
-                    mlp_out: linear(w, &format!("{p}.mlp.Wo"), ff, h, cfg.mlp_bias),
+                    wi: w.linear(&format!("{p}.mlp.Wi"), h, 2 * ff, cfg.mlp_bias),
+                    mlp_out: w.linear(&format!("{p}.mlp.Wo"), ff, h, cfg.mlp_bias),
                     local: local[i],
                 }
             })

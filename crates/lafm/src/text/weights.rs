@@ -37,11 +37,13 @@ impl Weights {
         Tensor::zeros(shape, DType::F32, &Device::Cpu).expect("zeros")
     }
 
-    pub(super) fn linear(&mut self, name: &str, inp: usize, out: usize) -> Linear {
-        Linear { weight: self.get(&format!("{name}.weight"), &[out, inp]), bias: Some(self.get(&format!("{name}.bias"), &[out])) }
+    pub(super) fn linear(&mut self, name: &str, inp: usize, out: usize, bias: bool) -> Linear {
+        let weight = self.get(&format!("{name}.weight"), &[out, inp]);
+        Linear { weight, bias: bias.then(|| self.get(&format!("{name}.bias"), &[out])) }
     }
 
-    pub(super) fn norm(&mut self, name: &str, dim: usize, eps: f64) -> LayerNorm {
-        LayerNorm { weight: Some(self.get(&format!("{name}.weight"), &[dim])), bias: Some(self.get(&format!("{name}.bias"), &[dim])), eps }
+    pub(super) fn norm(&mut self, name: &str, dim: usize, eps: f64, bias: bool) -> LayerNorm {
+        let weight = Some(self.get(&format!("{name}.weight"), &[dim]));
+        LayerNorm { weight, bias: bias.then(|| self.get(&format!("{name}.bias"), &[dim])), eps }
     }
 }
