@@ -67,6 +67,12 @@ pub fn write_with_column(src: &Path, dst: &Path, name: &str, values: &[i64]) -> 
             f.dtype
         );
     }
+    write_atomically(dst, |tmp| write_into(&ds, tmp, name, values))
+}
+
+/// Runs `write` on a temporary folder beside `dst`, then renames it to `dst`; the temporary
+/// folder is removed if anything fails.
+fn write_atomically(dst: &Path, write: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
     let parent = dst.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     fs::create_dir_all(parent).with_context(|| format!("{}: cannot create", parent.display()))?;
     let file_name = dst.file_name().with_context(|| format!("{}: not a folder name", dst.display()))?.to_string_lossy();
@@ -75,7 +81,7 @@ pub fn write_with_column(src: &Path, dst: &Path, name: &str, values: &[i64]) -> 
         fs::remove_dir_all(&tmp)?;
     }
     let mut guard = Partial(Some(tmp.clone()));
-    write_into(&ds, &tmp, name, values)?;
+    write(&tmp)?;
     anyhow::ensure!(!dst.exists(), "{}: appeared while writing; refusing to overwrite", dst.display());
     fs::rename(&tmp, dst).with_context(|| format!("renaming {} to {}", tmp.display(), dst.display()))?;
     guard.0 = None;
@@ -97,14 +103,9 @@ fn write_into(ds: &LeRobotDataset, out: &Path, name: &str, values: &[i64]) -> an
         for b in &batches {
             let index = table::i64_column(std::slice::from_ref(b), "index", &e.data_file)?;
             let col: Int64Array = index.iter().map(|&i| values[i as usize]).collect();
-            let mut fields: Vec<Field> = Vec::new();
-            let mut cols: Vec<ArrayRef> = Vec::new();
-            for (fd, a) in b.schema().fields().iter().zip(b.columns()) {
-                if fd.name() != name {
-                    fields.push(fd.as_ref().clone());
-                    cols.push(a.clone());
-                }
-            }
+            let src = b.schema();
+            let kept = src.fields().iter().zip(b.columns()).filter(|(fd, _)| fd.name() != name);
+            let (mut fields, mut cols): (Vec<Field>, Vec<ArrayRef>) = kept.map(|(fd, a)| (fd.as_ref().clone(), a.clone())).unzip();
             fields.push(Field::new(name, DataType::Int64, false));
             cols.push(Arc::new(col));
             let s = Arc::new(Schema::new(fields));
@@ -326,40 +327,31 @@ pub fn write_dataset(dst: &Path, fps: f64, episodes: &[NewEpisode]) -> anyhow::R
     let schema = Arc::new(Schema::new(cols.iter().map(|(k, a)| Field::new(k, a.data_type().clone(), true)).collect::<Vec<_>>()));
     let batch = RecordBatch::try_new(schema.clone(), cols.into_iter().map(|(_, a)| a).collect())?;
 
-    let parent = dst.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    fs::create_dir_all(parent)?;
-    let name = dst.file_name().with_context(|| format!("{}: not a folder name", dst.display()))?.to_string_lossy();
-    let tmp = parent.join(format!(".{name}.partial-{}", std::process::id()));
-    if tmp.exists() {
-        fs::remove_dir_all(&tmp)?;
-    }
-    let mut guard = Partial(Some(tmp.clone()));
-    write_parquet(&tmp.join(super::fill_template(DATA_PATH, &[("chunk_index", 0), ("file_index", 0)], None)?), &[batch], schema)?;
-    fs::create_dir_all(tmp.join("meta/episodes/chunk-000"))?;
-    write_episodes(&eps, fps, &[], &tmp.join("meta/episodes/chunk-000/file-000.parquet"))?;
-    write_tasks(&tasks, &tmp.join("meta/tasks.parquet"))?;
-    let mut features = serde_json::Map::new();
-    features.insert("observation.state".into(), json!({"dtype": "float32", "shape": [sd], "names": null}));
-    features.insert("action".into(), json!({"dtype": "float32", "shape": [ad], "names": null}));
-    for (cam, (h, w)) in &shapes {
-        features.insert(cam.to_string(), json!({"dtype": "image", "shape": [h, w, 3], "names": ["height", "width", "channels"]}));
-    }
-    features.insert("timestamp".into(), json!({"dtype": "float32", "shape": [1], "names": null}));
-    for k in ["frame_index", "episode_index", "index", "task_index"] {
-        features.insert(k.into(), json!({"dtype": "int64", "shape": [1], "names": null}));
-    }
-    let info = json!({
-        "codebase_version": "v3.0", "robot_type": null, "total_episodes": eps.len(), "total_frames": gi.len(),
-        "total_tasks": tasks.len(), "chunks_size": 1000, "data_files_size_in_mb": 100, "video_files_size_in_mb": 200,
-        "fps": fps, "splits": {"train": format!("0:{}", eps.len())}, "data_path": DATA_PATH, "video_path": null, "features": features,
-    });
-    fs::write(tmp.join("meta/info.json"), serde_json::to_string_pretty(&info)?)?;
-    let mut stats = serde_json::Map::new();
-    stats.insert("observation.state".into(), stats_json(&Stats::compute(&state, sd)));
-    stats.insert("action".into(), stats_json(&Stats::compute(&action, ad)));
-    fs::write(tmp.join("meta/stats.json"), serde_json::to_string_pretty(&stats)?)?;
-    anyhow::ensure!(!dst.exists(), "{}: appeared while writing; refusing to overwrite", dst.display());
-    fs::rename(&tmp, dst).with_context(|| format!("renaming {} to {}", tmp.display(), dst.display()))?;
-    guard.0 = None;
-    Ok(())
+    write_atomically(dst, |tmp| {
+        write_parquet(&tmp.join(super::fill_template(DATA_PATH, &[("chunk_index", 0), ("file_index", 0)], None)?), &[batch], schema)?;
+        fs::create_dir_all(tmp.join("meta/episodes/chunk-000"))?;
+        write_episodes(&eps, fps, &[], &tmp.join("meta/episodes/chunk-000/file-000.parquet"))?;
+        write_tasks(&tasks, &tmp.join("meta/tasks.parquet"))?;
+        let mut features = serde_json::Map::new();
+        features.insert("observation.state".into(), json!({"dtype": "float32", "shape": [sd], "names": null}));
+        features.insert("action".into(), json!({"dtype": "float32", "shape": [ad], "names": null}));
+        for (cam, (h, w)) in &shapes {
+            features.insert(cam.to_string(), json!({"dtype": "image", "shape": [h, w, 3], "names": ["height", "width", "channels"]}));
+        }
+        features.insert("timestamp".into(), json!({"dtype": "float32", "shape": [1], "names": null}));
+        for k in ["frame_index", "episode_index", "index", "task_index"] {
+            features.insert(k.into(), json!({"dtype": "int64", "shape": [1], "names": null}));
+        }
+        let info = json!({
+            "codebase_version": "v3.0", "robot_type": null, "total_episodes": eps.len(), "total_frames": gi.len(),
+            "total_tasks": tasks.len(), "chunks_size": 1000, "data_files_size_in_mb": 100, "video_files_size_in_mb": 200,
+            "fps": fps, "splits": {"train": format!("0:{}", eps.len())}, "data_path": DATA_PATH, "video_path": null, "features": features,
+        });
+        fs::write(tmp.join("meta/info.json"), serde_json::to_string_pretty(&info)?)?;
+        let mut stats = serde_json::Map::new();
+        stats.insert("observation.state".into(), stats_json(&Stats::compute(&state, sd)));
+        stats.insert("action".into(), stats_json(&Stats::compute(&action, ad)));
+        fs::write(tmp.join("meta/stats.json"), serde_json::to_string_pretty(&stats)?)?;
+        Ok(())
+    })
 }
