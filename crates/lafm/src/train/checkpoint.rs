@@ -79,9 +79,12 @@ pub fn locate(path: &Path) -> anyhow::Result<PathBuf> {
 /// The `config.json` of checkpoint folder `dir`: its `kind` must be `want` (what: "a policy"), its
 /// content a valid `M` by `check`.
 pub fn read_meta<M: DeserializeOwned>(dir: &Path, want: &str, what: &str, check: impl Fn(&M) -> anyhow::Result<()>) -> anyhow::Result<M> {
-    let path = dir.join("config.json");
-    let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    check_kind(&path, &text, want, what)?;
+    let (path, text, value) = read_config(dir)?;
+    match value.get("kind").and_then(|k| k.as_str()) {
+        Some(k) if k == want => {}
+        Some(k) => bail!("{}: checkpoint kind '{k}' is not {what} ({want})", path.display()),
+        None => bail!("{}: no checkpoint kind (expected '{want}')", path.display()),
+    }
     let meta: M = serde_json::from_str(&text).with_context(|| format!("{}: not the config of {what}", path.display()))?;
     check(&meta).with_context(|| format!("{}", path.display()))?;
     Ok(meta)
@@ -89,20 +92,15 @@ pub fn read_meta<M: DeserializeOwned>(dir: &Path, want: &str, what: &str, check:
 
 /// The `kind` field of the `config.json` in checkpoint folder `dir` (None: the file has none).
 pub fn read_kind(dir: &Path) -> anyhow::Result<Option<String>> {
-    let path = dir.join("config.json");
-    let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
-    let value: serde_json::Value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
-    Ok(value.get("kind").and_then(|k| k.as_str()).map(String::from))
+    Ok(read_config(dir)?.2.get("kind").and_then(|k| k.as_str()).map(String::from))
 }
 
-/// Fails unless the `kind` field of the `config.json` text at `path` is `want` (what: "a policy").
-fn check_kind(path: &Path, text: &str, want: &str, what: &str) -> anyhow::Result<()> {
-    let value: serde_json::Value = serde_json::from_str(text).with_context(|| format!("{}: not JSON", path.display()))?;
-    match value.get("kind").and_then(|k| k.as_str()) {
-        Some(k) if k == want => Ok(()),
-        Some(k) => bail!("{}: checkpoint kind '{k}' is not {what} ({want})", path.display()),
-        None => bail!("{}: no checkpoint kind (expected '{want}')", path.display()),
-    }
+/// The path, text and JSON value of the `config.json` in checkpoint folder `dir`.
+fn read_config(dir: &Path) -> anyhow::Result<(PathBuf, String, serde_json::Value)> {
+    let path = dir.join("config.json");
+    let text = fs::read_to_string(&path).with_context(|| format!("reading {}", path.display()))?;
+    let value = serde_json::from_str(&text).with_context(|| format!("{}: not JSON", path.display()))?;
+    Ok((path, text, value))
 }
 
 pub fn read_state(dir: &Path) -> anyhow::Result<State> {
