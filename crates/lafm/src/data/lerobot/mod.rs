@@ -132,20 +132,15 @@ impl Stats {
     }
 
     fn from_json(v: &Value, what: &str) -> anyhow::Result<Stats> {
-        let list = |k: &str| -> anyhow::Result<Vec<f64>> {
-            let x = v.get(k).with_context(|| format!("{what}: no '{k}'"))?;
+        // The numbers of field `k`, nested lists flattened (None: no such field).
+        let numbers = |k: &str, kind: &str| -> anyhow::Result<Option<Vec<f64>>> {
+            let Some(x) = v.get(k) else { return Ok(None) };
             let mut out = Vec::new();
-            flatten(x, &mut out).with_context(|| format!("{what}: '{k}' is not a list of numbers"))?;
-            Ok(out)
+            flatten(x, &mut out).with_context(|| format!("{what}: '{k}' is not {kind}"))?;
+            Ok(Some(out))
         };
-        let count = match v.get("count") {
-            Some(c) => {
-                let mut out = Vec::new();
-                flatten(c, &mut out).with_context(|| format!("{what}: 'count' is not a number"))?;
-                out.first().copied().unwrap_or(0.0) as u64
-            }
-            None => 0,
-        };
+        let list = |k: &str| -> anyhow::Result<Vec<f64>> { numbers(k, "a list of numbers")?.with_context(|| format!("{what}: no '{k}'")) };
+        let count = numbers("count", "a number")?.and_then(|c| c.first().copied()).unwrap_or(0.0) as u64;
         Ok(Stats { mean: list("mean")?, std: list("std")?, min: list("min")?, max: list("max")?, count })
     }
 
@@ -172,6 +167,7 @@ fn flatten(v: &Value, out: &mut Vec<f64>) -> Option<()> {
 type Meta = (Vec<Episode>, Vec<String>, BTreeMap<String, Stats>);
 
 /// Per-frame columns held in memory (everything but camera frames).
+#[derive(Default)]
 pub struct Columns {
     pub timestamp: Vec<f32>,
     pub frame_index: Vec<i64>,
@@ -242,24 +238,19 @@ impl LeRobotDataset {
         let info_path = root.join("meta/info.json");
         anyhow::ensure!(root.is_dir(), "{}: not a dataset folder", root.display());
         let info = read_json(&info_path)?;
+        let file = info_path.display();
         let version = match info.get("codebase_version").and_then(Value::as_str) {
             Some("v3.0") => Version::V30,
             Some("v2.1") => Version::V21,
-            Some(v) => bail!("{}: codebase_version '{v}' is not supported (readable: v3.0, v2.1)", info_path.display()),
-            None => bail!("{}: no codebase_version", info_path.display()),
+            Some(v) => bail!("{file}: codebase_version '{v}' is not supported (readable: v3.0, v2.1)"),
+            None => bail!("{file}: no codebase_version"),
         };
-        let fps = info
-            .get("fps")
-            .and_then(Value::as_f64)
-            .filter(|f| *f > 0.0)
-            .with_context(|| format!("{}: fps missing or not positive", info_path.display()))?;
-        let feats = info.get("features").and_then(Value::as_object).with_context(|| format!("{}: no features", info_path.display()))?;
+        let fps =
+            info.get("fps").and_then(Value::as_f64).filter(|f| *f > 0.0).with_context(|| format!("{file}: fps missing or not positive"))?;
+        let feats = info.get("features").and_then(Value::as_object).with_context(|| format!("{file}: no features"))?;
         let mut features = Vec::new();
         for (name, f) in feats {
-            let dtype = f
-                .get("dtype")
-                .and_then(Value::as_str)
-                .with_context(|| format!("{}: feature '{name}' has no dtype", info_path.display()))?;
+            let dtype = f.get("dtype").and_then(Value::as_str).with_context(|| format!("{file}: feature '{name}' has no dtype"))?;
             let shape = f
                 .get("shape")
                 .and_then(Value::as_array)
@@ -269,13 +260,13 @@ impl LeRobotDataset {
             features.push(Feature { name: name.clone(), dtype: dtype.into(), shape, codec });
         }
         for c in INDEX_COLUMNS {
-            anyhow::ensure!(feats.contains_key(c), "{}: feature '{c}' missing (every LeRobot dataset has it)", info_path.display());
+            anyhow::ensure!(feats.contains_key(c), "{file}: feature '{c}' missing (every LeRobot dataset has it)");
         }
         let str_field = |k: &str| info.get(k).and_then(Value::as_str).map(String::from);
-        let data_path = str_field("data_path").with_context(|| format!("{}: no data_path", info_path.display()))?;
+        let data_path = str_field("data_path").with_context(|| format!("{file}: no data_path"))?;
         let video_path = str_field("video_path");
         let video_keys: Vec<String> = features.iter().filter(|f| f.dtype == "video").map(|f| f.name.clone()).collect();
-        anyhow::ensure!(video_keys.is_empty() || video_path.is_some(), "{}: video features but video_path is null", info_path.display());
+        anyhow::ensure!(video_keys.is_empty() || video_path.is_some(), "{file}: video features but video_path is null");
         let chunks_size = info.get("chunks_size").and_then(Value::as_u64).unwrap_or(1000) as usize;
 
         let (episodes, tasks, mut stats) = match version {
@@ -283,26 +274,16 @@ impl LeRobotDataset {
             Version::V21 => Self::meta_v21(root, &data_path, video_path.as_deref(), &video_keys, chunks_size)?,
         };
         if let Some(total) = info.get("total_episodes").and_then(Value::as_u64) {
-            anyhow::ensure!(
-                total as usize == episodes.len(),
-                "{}: total_episodes is {total} but the episode metadata lists {}",
-                info_path.display(),
-                episodes.len()
-            );
+            let listed = episodes.len();
+            anyhow::ensure!(total as usize == listed, "{file}: total_episodes is {total} but the episode metadata lists {listed}");
         }
         let total_frames = episodes.last().map_or(0, |e| e.to);
         if let Some(total) = info.get("total_frames").and_then(Value::as_u64) {
-            anyhow::ensure!(
-                total as usize == total_frames,
-                "{}: total_frames is {total} but the episodes hold {total_frames}",
-                info_path.display()
-            );
+            anyhow::ensure!(total as usize == total_frames, "{file}: total_frames is {total} but the episodes hold {total_frames}");
         }
         let columns = Self::read_columns(root, &features, &episodes, fps, tasks.len())?;
         for (name, (v, w)) in &columns.numeric {
-            if !stats.contains_key(name) {
-                stats.insert(name.clone(), Stats::compute(v, *w));
-            }
+            stats.entry(name.clone()).or_insert_with(|| Stats::compute(v, *w));
         }
         Ok(Self {
             root: root.to_path_buf(),
@@ -447,21 +428,15 @@ impl LeRobotDataset {
         }
         check_episodes(&episodes, &epath)?;
         let tpath = root.join("meta/tasks.jsonl");
-        let mut tidx = Vec::new();
-        let mut tstr = Vec::new();
-        for (i, r) in read_jsonl(&tpath)?.iter().enumerate() {
-            tidx.push(
-                r.get("task_index")
-                    .and_then(Value::as_i64)
-                    .with_context(|| format!("{}: line {} has no task_index", tpath.display(), i + 1))?,
-            );
-            tstr.push(
-                r.get("task")
-                    .and_then(Value::as_str)
-                    .with_context(|| format!("{}: line {} has no task", tpath.display(), i + 1))?
-                    .to_string(),
-            );
-        }
+        let no = |i: usize, what: &str| format!("{}: line {} has no {what}", tpath.display(), i + 1);
+        let (tidx, tstr) = read_jsonl(&tpath)?
+            .iter()
+            .enumerate()
+            .map(|(i, r)| {
+                let index = r.get("task_index").and_then(Value::as_i64).with_context(|| no(i, "task_index"))?;
+                Ok((index, r.get("task").and_then(Value::as_str).with_context(|| no(i, "task"))?.to_string()))
+            })
+            .collect::<anyhow::Result<(Vec<_>, Vec<_>)>>()?;
         let tasks = order_tasks(tidx, tstr, &tpath)?;
         let mut stats = BTreeMap::new();
         let spath = root.join("meta/stats.json");
@@ -495,15 +470,7 @@ impl LeRobotDataset {
     }
 
     fn read_columns(root: &Path, features: &[Feature], episodes: &[Episode], fps: f64, num_tasks: usize) -> anyhow::Result<Columns> {
-        let _ = root;
-        let mut c = Columns {
-            timestamp: Vec::new(),
-            frame_index: Vec::new(),
-            episode_index: Vec::new(),
-            task_index: Vec::new(),
-            numeric: BTreeMap::new(),
-            integer: BTreeMap::new(),
-        };
+        let mut c = Columns::default();
         let mut files: Vec<&Path> = episodes.iter().map(|e| e.data_file.as_path()).collect();
         files.dedup();
         let numeric: Vec<&Feature> =

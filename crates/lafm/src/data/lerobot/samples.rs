@@ -108,10 +108,6 @@ impl LeRobotSamples {
         Ok(Self { ds, spec, frames, state_key: cfg.state_key.clone(), action_key: cfg.action_key.clone(), labels, crop })
     }
 
-    pub fn dataset(&self) -> &Arc<LeRobotDataset> {
-        &self.ds
-    }
-
     /// Global frame index of sample `i`.
     pub fn frame_of(&self, i: usize) -> usize {
         self.frames[i]

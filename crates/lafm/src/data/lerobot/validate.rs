@@ -24,10 +24,7 @@ pub fn validate(root: &Path) -> Vec<String> {
             }
         }
     }
-    let mut files = BTreeSet::new();
-    for e in &ds.episodes {
-        files.insert(e.data_file.clone());
-    }
+    let files: BTreeSet<_> = ds.episodes.iter().map(|e| e.data_file.clone()).collect();
     for f in ds.features.iter().filter(|f| f.dtype == "image") {
         for file in &files {
             match table::read(file, Some(&[&f.name])).and_then(|b| table::image_bytes(&b, &f.name, file)) {
@@ -48,8 +45,8 @@ pub fn validate(root: &Path) -> Vec<String> {
             by_file.entry(e.videos[&f.name].file.clone()).or_default().push(e);
         }
         for (file, eps) in by_file {
-            let times = match video::probe(&file) {
-                Ok((_, _, t)) => t,
+            let times = match video::frame_times(&file) {
+                Ok(t) => t,
                 Err(e) => {
                     problems.push(format!("{e:#}"));
                     continue;

@@ -262,10 +262,7 @@ pub fn decode_all_ffmpeg(path: &Path) -> anyhow::Result<Vec<(f64, Rgb)>> {
     ffmpeg::decode_all(path)
 }
 
-/// Number of frames, codec name and frame times of a video file (decodes every frame: for `validate`).
-pub fn probe(path: &Path) -> anyhow::Result<(usize, String, Vec<f64>)> {
-    let track = Track::open(path)?;
-    let codec = track.codec.name().to_string();
-    let times: Vec<f64> = decode_all(track)?.into_iter().map(|(t, _)| t).collect();
-    Ok((times.len(), codec, times))
+/// The time of every frame of a video file (decodes every frame: for `validate`).
+pub fn frame_times(path: &Path) -> anyhow::Result<Vec<f64>> {
+    Ok(decode_all(Track::open(path)?)?.into_iter().map(|(t, _)| t).collect())
 }
