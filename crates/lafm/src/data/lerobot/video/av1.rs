@@ -45,21 +45,17 @@ impl Av1 {
             match r {
                 Ok(()) => break,
                 Err(e) if e.is_again() => {
-                    self.receive(out)?;
+                    self.drain(out)?;
                     r = self.dec.send_pending_data();
                 }
                 Err(e) => return Err(anyhow::anyhow!("corrupt AV1 data ({e})")),
             }
         }
-        self.receive(out)
+        self.drain(out)
     }
 
-    /// The pictures still inside the decoder (at the end of the stream).
+    /// Pushes the pictures the decoder has ready (at the end of the stream: all it still holds).
     pub fn drain(&mut self, out: &mut Vec<Yuv>) -> anyhow::Result<()> {
-        self.receive(out)
-    }
-
-    fn receive(&mut self, out: &mut Vec<Yuv>) -> anyhow::Result<()> {
         loop {
             match self.dec.get_picture() {
                 Ok(p) => out.push(to_yuv(&p)?),
