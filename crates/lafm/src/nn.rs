@@ -353,14 +353,8 @@ impl LayerNorm {
             let var = xc.sqr()?.mean_keepdim(D::Minus1)?;
             xc.broadcast_div(&(var + self.eps)?.sqrt()?)?
         };
-        let y = match &self.weight {
-            Some(w) => bmul(&y, w)?,
-            None => y,
-        };
-        match &self.bias {
-            Some(b) => badd(&y, b),
-            None => Ok(y),
-        }
+        let y = if let Some(w) = &self.weight { bmul(&y, w)? } else { y };
+        if let Some(b) = &self.bias { badd(&y, b) } else { Ok(y) }
     }
 }
 
@@ -571,10 +565,7 @@ impl Conv2d {
             return kernels::conv2d(x, &self.weight, self.bias.as_ref(), self.stride, self.padding);
         }
         let y = x.conv2d(&self.weight, self.padding, self.stride, 1, 1)?;
-        match &self.bias {
-            Some(b) => y.broadcast_add(&b.reshape((1, b.elem_count(), 1, 1))?),
-            None => Ok(y),
-        }
+        if let Some(b) = &self.bias { y.broadcast_add(&b.reshape((1, b.elem_count(), 1, 1))?) } else { Ok(y) }
     }
 }
 

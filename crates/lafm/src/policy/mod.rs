@@ -97,20 +97,14 @@ impl Policy {
         let mut b = Builder::new(vs, &mut rng, device.clone(), DType::F32);
         let d = cfg.d_model;
         let encoder = Encoder::new(&mut b, cfg, spec)?;
-        let classifier = match method.has_classifier() {
-            true => Some(Linear::new(&mut b.pp("classifier"), d, cfg.num_codes, Init::Default)?),
-            false => None,
-        };
-        let priors = match method {
-            Method::Lafm => {
-                Some(PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.learn_sigma, cfg.horizon, spec.action_dim)?)
-            }
-            _ => None,
-        };
-        let latent_embed = match method {
-            Method::FmLac => Some(Embedding { weight: b.pp("latent_embed").normal("weight", &[cfg.num_codes, d], 1.0)? }),
-            _ => None,
-        };
+        let classifier =
+            method.has_classifier().then(|| Linear::new(&mut b.pp("classifier"), d, cfg.num_codes, Init::Default)).transpose()?;
+        let priors = (method == Method::Lafm)
+            .then(|| PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.learn_sigma, cfg.horizon, spec.action_dim))
+            .transpose()?;
+        let latent_embed = (method == Method::FmLac)
+            .then(|| b.pp("latent_embed").normal("weight", &[cfg.num_codes, d], 1.0).map(|weight| Embedding { weight }))
+            .transpose()?;
         let decoder = Dit::new(&mut b.pp("decoder"), cfg, spec.action_dim)?;
         Ok(Self { method, cfg: cfg.clone(), spec: spec.clone(), encoder, classifier, priors, latent_embed, decoder })
     }
@@ -118,10 +112,7 @@ impl Policy {
     /// Parameter groups with their own learning-rate multiplier: the prior tables (`priors.*`)
     /// take `train.prior_lr_scale` times the learning rate.
     pub fn lr_groups(&self, train: &crate::train::TrainConfig) -> Vec<(String, f64)> {
-        match &self.priors {
-            Some(_) => vec![("priors.".into(), train.prior_lr_scale)],
-            None => Vec::new(),
-        }
+        self.priors.iter().map(|_| ("priors.".into(), train.prior_lr_scale)).collect()
     }
 
     fn logits(&self, enc: &Encoded) -> Result<Option<Tensor>> {
@@ -149,12 +140,8 @@ impl Policy {
     pub fn loss(&self, batch: &Batch, noise: &Noise, ctx: &mut Ctx) -> Result<Losses> {
         let enc = self.encoder.forward(&batch.obs, ctx)?;
         let logits = self.logits(&enc)?;
-        let labels = match &logits {
-            Some(_) => Some(batch.latent_action.as_ref().ok_or_else(|| {
-                candle_core::Error::Msg(format!("method {:?} needs latent-action labels; the dataset has none", self.method))
-            })?),
-            None => None,
-        };
+        let no_labels = || candle_core::Error::Msg(format!("method {:?} needs latent-action labels; the dataset has none", self.method));
+        let labels = logits.as_ref().map(|_| batch.latent_action.as_ref().ok_or_else(no_labels)).transpose()?;
         let pred = logits.as_ref().map(|l| l.argmax(D::Minus1)).transpose()?;
         let code = match self.cfg.code_train {
             CodeTrain::Argmax => pred.clone(),

@@ -23,10 +23,8 @@ impl PriorLibrary {
             PriorShape::Chunk => horizon * action_dim,
         };
         let mu = Embedding { weight: b.pp("mu").constant("weight", &[codes, dim], 0.0)? };
-        let log_sigma = match learn_sigma {
-            true => Some(Embedding { weight: b.pp("log_sigma").constant("weight", &[codes, dim], 0.0)? }),
-            false => None,
-        };
+        let log_sigma =
+            learn_sigma.then(|| b.pp("log_sigma").constant("weight", &[codes, dim], 0.0).map(|weight| Embedding { weight })).transpose()?;
         Ok(Self { mu, log_sigma, shape, horizon, action_dim })
     }
 
@@ -43,18 +41,12 @@ impl PriorLibrary {
     /// eps_k = mu_k + sigma_k ⊙ zeta for the selected codes `k` [B] and zeta ~ N(0, I) [B, H, A].
     pub fn sample(&self, k: &Tensor, zeta: &Tensor) -> Result<Tensor> {
         let mu = self.rows(&self.mu, k)?;
-        match &self.log_sigma {
-            Some(ls) => mu + self.rows(ls, k)?.exp()?.mul(zeta)?,
-            None => mu + zeta,
-        }
+        if let Some(ls) = &self.log_sigma { mu + self.rows(ls, k)?.exp()?.mul(zeta)? } else { mu + zeta }
     }
 
     /// log sigma per code, [C, D] (zeros when sigma is fixed at 1).
     pub fn log_sigma_table(&self) -> Result<Tensor> {
-        match &self.log_sigma {
-            Some(ls) => Ok(ls.weight.clone()),
-            None => self.mu.weight.zeros_like(),
-        }
+        if let Some(ls) = &self.log_sigma { Ok(ls.weight.clone()) } else { self.mu.weight.zeros_like() }
     }
 
     /// Closed-form KL(N(mu_k, sigma_k^2) || N(0, I)) per code, [C] (Eq. 7, inner term).

@@ -115,15 +115,13 @@ impl Prompts {
         let cfg = cfg.clone();
         std::thread::Builder::new().name("lafm-text".into()).spawn(move || {
             let enc = match text::build(&cfg) {
-                Ok(e) => {
-                    let _ = ready_tx.send(Ok(()));
-                    e
-                }
+                Ok(e) => e,
                 Err(e) => {
                     let _ = ready_tx.send(Err(e));
                     return;
                 }
             };
+            let _ = ready_tx.send(Ok(()));
             for (t, reply) in rx {
                 let _ = reply.send(enc.embed(std::slice::from_ref(&t)).map(|mut v| v.remove(0)));
             }
@@ -343,10 +341,7 @@ impl Model {
             Runner::Act { act, .. } => {
                 let obs = Observation { images, state, text: Tensor::zeros((1, 1), candle_core::DType::F32, &dev)? };
                 let chunk = act.sample(&obs)?;
-                match &mut session.ensembler {
-                    Some(e) => e.update(&chunk)?,
-                    None => chunk,
-                }
+                if let Some(e) = &mut session.ensembler { e.update(&chunk)? } else { chunk }
             }
         };
         let mut actions = actions.flatten_all()?.to_vec1::<f32>()?;

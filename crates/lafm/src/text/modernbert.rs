@@ -228,10 +228,7 @@ impl ModernBert {
         let local = Self::rope(l, hd, self.local_theta)?;
         for layer in &self.layers {
             let ((cos, sin), bias) = if layer.local { (&local, &local_bias) } else { (&global, &pad) };
-            let a = match &layer.attn_norm {
-                Some(n) => n.forward(&x)?,
-                None => x.clone(),
-            };
+            let a = if let Some(n) = &layer.attn_norm { n.forward(&x)? } else { x.clone() };
             let qkv = layer.wqkv.forward(&a)?.reshape((b, l, 3, self.heads, hd))?;
             let part = |i: usize| qkv.narrow(2, i, 1)?.squeeze(2)?.transpose(1, 2)?.contiguous();
             let q = Self::apply_rope(&part(0)?, cos, sin)?;

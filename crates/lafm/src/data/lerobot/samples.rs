@@ -90,10 +90,7 @@ impl LeRobotSamples {
             None => None,
         };
         // Training frames whose LAM pair (t, t + T) would run past the episode end are left out on request.
-        let tail = match cfg.drop_clamped_pairs && split == Split::Train {
-            true => pair_offset(&ds.root)?,
-            false => 0,
-        };
+        let tail = if cfg.drop_clamped_pairs && split == Split::Train { pair_offset(&ds.root)? } else { 0 };
         let frames: Vec<usize> = split_episodes(ds.episodes.len(), cfg.val_fraction, split)
             .into_iter()
             .flat_map(|e| ds.episodes[e].from..ds.episodes[e].to.saturating_sub(tail).max(ds.episodes[e].from))

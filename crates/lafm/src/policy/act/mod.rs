@@ -268,10 +268,7 @@ impl Encoder {
         for layer in &self.layers {
             x = layer.forward(&x, pos, mask, ctx)?;
         }
-        match &self.norm {
-            Some(n) => n.forward(&x),
-            None => Ok(x),
-        }
+        if let Some(n) = &self.norm { n.forward(&x) } else { Ok(x) }
     }
 }
 

@@ -163,10 +163,8 @@ impl Objective for ActTrainer {
     }
 
     fn init_fresh(&self) -> anyhow::Result<()> {
-        match &self.parts.meta.config.model.act.pretrained_backbone_weights {
-            Some(path) => Act::load_backbone_weights(&self.parts.vars, path),
-            None => Ok(()),
-        }
+        let weights = &self.parts.meta.config.model.act.pretrained_backbone_weights;
+        weights.as_ref().map_or(Ok(()), |path| Act::load_backbone_weights(&self.parts.vars, path))
     }
 
     fn loss(&mut self, samples: Vec<Sample>, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {

@@ -224,15 +224,9 @@ impl Pool {
             let mut map = self.readers.lock().expect("pool lock");
             let list = map.entry(file.to_path_buf()).or_default();
             let best = list.iter().position(|r| r.last().is_some_and(|l| l < ts - tol && ts - l <= FORWARD_S));
-            match best {
-                Some(i) => Some(list.swap_remove(i)),
-                None => list.pop(),
-            }
+            if let Some(i) = best { Some(list.swap_remove(i)) } else { list.pop() }
         };
-        let mut r = match taken {
-            Some(r) => r,
-            None => Reader::open(file)?,
-        };
+        let mut r = taken.map_or_else(|| Reader::open(file), Ok)?;
         let out = r.decode_at(file, ts, tol);
         if out.is_ok() {
             self.readers.lock().expect("pool lock").entry(file.to_path_buf()).or_default().push(r);
