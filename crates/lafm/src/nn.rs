@@ -185,12 +185,7 @@ impl<'a> Builder<'a> {
 
     pub fn normal(&mut self, name: &str, shape: &[usize], std: f64) -> Result<Tensor> {
         let n = shape.iter().product();
-        let v = (0..n)
-            .map(|_| {
-                let z: f64 = StandardNormal.sample(&mut *self.rng);
-                std * z
-            })
-            .collect();
+        let v = (0..n).map(|_| std * self.rng.sample::<f64, _>(StandardNormal)).collect();
         self.register(name, v, shape)
     }
 

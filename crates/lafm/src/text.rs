@@ -12,9 +12,9 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use candle_core::{Device, Tensor};
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
+use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 /// Sentence pooling of a BERT's last hidden states.
@@ -81,8 +81,7 @@ impl HashText {
         for word in text.split(|c: char| !c.is_alphanumeric()).filter(|w| !w.is_empty()) {
             let mut rng = ChaCha8Rng::seed_from_u64(fnv1a(word.to_lowercase().as_bytes()));
             for x in v.iter_mut() {
-                let z: f32 = StandardNormal.sample(&mut rng);
-                *x += z;
+                *x += rng.sample::<f32, _>(StandardNormal);
             }
         }
         let norm = v.iter().map(|x| x * x).sum::<f32>().sqrt().max(1e-12);

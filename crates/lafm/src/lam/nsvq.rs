@@ -6,7 +6,7 @@
 use candle_core::{D, Result, Tensor, Var};
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
+use rand_distr::StandardNormal;
 
 use crate::nn::{Builder, Ctx, randn};
 
@@ -87,14 +87,7 @@ impl Nsvq {
                 }
             }
             let rms = (rows[src].iter().map(|v| v * v).sum::<f32>() / self.dim as f32).sqrt();
-            let new: Vec<f32> = rows[src]
-                .iter()
-                .map(|v| {
-                    let z: f32 = StandardNormal.sample(&mut *rng);
-                    v + noise as f32 * rms * z
-                })
-                .collect();
-            rows[k] = new;
+            rows[k] = rows[src].iter().map(|v| v + noise as f32 * rms * rng.sample::<f32, _>(StandardNormal)).collect();
         }
         let flat: Vec<f32> = rows.into_iter().flatten().collect();
         codebook.set(&Tensor::from_vec(flat, (self.num_codes, self.dim), codebook.device())?.to_dtype(codebook.dtype())?)?;
