@@ -24,8 +24,7 @@ pub fn image_grid(rows: &[Vec<Vec<f32>>], titles: &[String], size: usize, scale:
     let cols = rows.iter().map(|r| r.len()).max().unwrap_or(0).max(titles.len()) as u32;
     let cell = size as u32 * scale;
     let (w, h) = (cols * (cell + GAP) + GAP, LABEL_H + rows.len() as u32 * (cell + GAP) + GAP);
-    let root = crate::viz::canvas(path, (w, h));
-    root.fill(&WHITE).map_err(plot_err)?;
+    let root = crate::viz::canvas(path, (w, h))?;
     for (c, t) in titles.iter().enumerate() {
         let x = (GAP + c as u32 * (cell + GAP)) as i32;
         root.draw(&Text::new(t.clone(), (x, 3), ("sans-serif", 13).into_font())).map_err(plot_err)?;
@@ -48,8 +47,7 @@ pub fn image_grid(rows: &[Vec<Vec<f32>>], titles: &[String], size: usize, scale:
 
 /// Bar chart of `counts` per code.
 pub fn histogram(counts: &[usize], title: &str, path: &Path) -> anyhow::Result<()> {
-    let root = crate::viz::canvas(path, (900, 420));
-    root.fill(&WHITE).map_err(plot_err)?;
+    let root = crate::viz::canvas(path, (900, 420))?;
     let top = counts.iter().copied().max().unwrap_or(0).max(1);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 18))

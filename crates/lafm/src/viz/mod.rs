@@ -21,9 +21,9 @@ use crate::policy::{Loaded, Policy};
 use crate::policy::{Method, PriorShape};
 use stats::{Pca, expected_transport, tsne};
 
-/// A PNG canvas; the plots' one font (Ubuntu Light, crate `epaint_default_fonts`) is inside the
-/// binary, so text renders on a machine without fonts or fontconfig.
-pub fn canvas(path: &Path, size: (u32, u32)) -> DrawingArea<BitMapBackend<'_>, plotters::coord::Shift> {
+/// A white PNG canvas; the plots' one font (Ubuntu Light, crate `epaint_default_fonts`) is inside
+/// the binary, so text renders on a machine without fonts or fontconfig.
+pub fn canvas(path: &Path, size: (u32, u32)) -> anyhow::Result<DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>> {
     static FONT: std::sync::Once = std::sync::Once::new();
     FONT.call_once(|| {
         for style in [FontStyle::Normal, FontStyle::Bold] {
@@ -31,7 +31,9 @@ pub fn canvas(path: &Path, size: (u32, u32)) -> DrawingArea<BitMapBackend<'_>, p
             assert!(registered.is_ok(), "the embedded font parses");
         }
     });
-    BitMapBackend::new(path, size).into_drawing_area()
+    let root = BitMapBackend::new(path, size).into_drawing_area();
+    root.fill(&WHITE).map_err(plot_err)?;
+    Ok(root)
 }
 
 pub(crate) fn plot_err<E: std::fmt::Display>(e: E) -> anyhow::Error {
@@ -122,8 +124,7 @@ pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyh
     let (tmin, tmax) = rows.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), r| (l.min(r.trace_sigma), h.max(r.trace_sigma)));
     let norm = |t: f64| if tmax > tmin { (t - tmin) / (tmax - tmin) } else { 0.5 };
     let path = out.join("priors.png");
-    let root = canvas(&path, (900, 760));
-    root.fill(&WHITE).map_err(plot_err)?;
+    let root = canvas(&path, (900, 760))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("learned prior means, t-SNE ({} codes)", rows.len()), ("sans-serif", 24))
         .margin(20)
@@ -235,8 +236,7 @@ pub fn flow(
 
     fs::create_dir_all(out)?;
     let file = out.join("flow.png");
-    let root = canvas(&file, (700 * models.len() as u32, 700));
-    root.fill(&WHITE).map_err(plot_err)?;
+    let root = canvas(&file, (700 * models.len() as u32, 700))?;
     for ((area, panel), path) in root.split_evenly((1, models.len())).iter().zip(&panels).zip(&paths) {
         let mut chart = ChartBuilder::on(area)
             .caption(
@@ -311,8 +311,7 @@ pub fn curves(runs: &[PathBuf], out: &Path) -> anyhow::Result<usize> {
     }
     fs::write(out.join("curves.csv"), csv)?;
     let file = out.join("curves.png");
-    let root = canvas(&file, (1400, 1300));
-    root.fill(&WHITE).map_err(plot_err)?;
+    let root = canvas(&file, (1400, 1300))?;
     let mut drawn = 0;
     for (area, key) in root.split_evenly((4, 2)).iter().zip(CURVES) {
         let series: Vec<Vec<(f64, f64)>> =
@@ -416,8 +415,7 @@ pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> a
     fs::write(out.join("transport.csv"), csv)?;
 
     let file = out.join("transport.png");
-    let root = canvas(&file, (900, 600));
-    root.fill(&WHITE).map_err(plot_err)?;
+    let root = canvas(&file, (900, 600))?;
     let top = rows.iter().map(|r| r.standard_normal.max(r.learned_prior)).fold(0.0, f64::max) * 1.35;
     let mut chart = ChartBuilder::on(&root)
         .caption(format!("transport cost E||A - eps||^2 per latent code ({:?})", m.meta.config.method), ("sans-serif", 22))
