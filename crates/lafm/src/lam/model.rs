@@ -11,40 +11,28 @@ use crate::nn::{Builder, Ctx, EncoderLayer, Init, LayerNorm, Linear, Mask, Mlp, 
 
 /// Frames [N, 3, S, S] (flattened CHW rows) → patches [N, P, p·p·3], patch-major, channel last.
 pub fn patchify(chw: &[f32], size: usize, patch: usize) -> Vec<f32> {
-    let g = size / patch;
-    let mut out = Vec::with_capacity(chw.len());
-    for py in 0..g {
-        for px in 0..g {
-            for y in 0..patch {
-                for x in 0..patch {
-                    for c in 0..3 {
-                        out.push(chw[(c * size + py * patch + y) * size + px * patch + x]);
-                    }
-                }
-            }
-        }
-    }
-    out
+    patch_order(size, patch).map(|i| chw[i]).collect()
 }
 
 /// Inverse of [`patchify`] for one frame.
 pub fn unpatchify(patches: &[f32], size: usize, patch: usize) -> Vec<f32> {
-    let g = size / patch;
     let mut out = vec![0.0; 3 * size * size];
-    let mut i = 0;
-    for py in 0..g {
-        for px in 0..g {
-            for y in 0..patch {
-                for x in 0..patch {
-                    for c in 0..3 {
-                        out[(c * size + py * patch + y) * size + px * patch + x] = patches[i];
-                        i += 1;
-                    }
-                }
-            }
-        }
+    for (&v, i) in patches.iter().zip(patch_order(size, patch)) {
+        out[i] = v;
     }
     out
+}
+
+/// The CHW index of each element of one frame's patches, in [`patchify`]'s order.
+fn patch_order(size: usize, patch: usize) -> impl Iterator<Item = usize> {
+    let g = size / patch;
+    (0..g * g).flat_map(move |cell| {
+        let (py, px) = (cell / g, cell % g);
+        (0..patch * patch * 3).map(move |i| {
+            let (y, x, c) = (i / (patch * 3), i / 3 % patch, i % 3);
+            (c * size + py * patch + y) * size + px * patch + x
+        })
+    })
 }
 
 /// Spatial attention within each frame, causal temporal attention across frames at each patch
