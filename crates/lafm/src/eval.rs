@@ -2,19 +2,21 @@
 //! source actually sampled, the same under N(0, I) for reference, and CE accuracy; for ACT (which
 //! has neither a source nor a code) action L1 only.
 
+use std::path::Path;
+
 use anyhow::Context;
 use candle_core::{DType, Device, Tensor};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-use crate::data::{Batch, DataConfig, Dataset, DatasetSpec, Normalization};
+use crate::data::{self, Batch, DataConfig, Dataset, DatasetSpec, FeatureStats, Normalization, Split};
 use crate::policy::act::LoadedAct;
-use crate::policy::{Checkpoint, Loaded, Method};
+use crate::policy::{Checkpoint, CodeInfer, Loaded, Method};
 
 #[derive(Debug, Serialize)]
 pub struct OfflineReport {
-    pub method: crate::policy::Method,
+    pub method: Method,
     pub samples: usize,
     pub denoising_steps: usize,
     /// Mean |A_hat - A| over valid (unpadded) entries.
@@ -61,12 +63,12 @@ impl std::fmt::Display for Report {
 /// split of `dataset` (default: the one the checkpoint was trained on; a LeRobot checkpoint names
 /// none), with the checkpoint's code choice at inference unless `code_infer` says otherwise.
 pub fn offline_any(
-    ckpt: &std::path::Path,
+    ckpt: &Path,
     dataset: Option<&str>,
     steps: usize,
     batch_size: usize,
     seed: u64,
-    code_infer: Option<crate::policy::CodeInfer>,
+    code_infer: Option<CodeInfer>,
 ) -> anyhow::Result<Report> {
     anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
     let a = match Checkpoint::load(ckpt, &Device::Cpu)? {
@@ -82,7 +84,7 @@ pub fn offline_any(
             (name.to_string(), DataConfig { cameras: a.spec.cameras.clone(), norm, ..DataConfig::default() })
         }
     };
-    let data = crate::data::open(&name, crate::data::Split::Val, a.spec.image_size, a.spec.horizon, &data)?;
+    let data = data::open(&name, Split::Val, a.spec.image_size, a.spec.horizon, &data)?;
     Ok(Report::Act(offline_act(&a, data.as_ref(), batch_size)?))
 }
 
@@ -93,20 +95,14 @@ pub fn offline_policy(
     steps: usize,
     batch_size: usize,
     seed: u64,
-    code_infer: Option<crate::policy::CodeInfer>,
+    code_infer: Option<CodeInfer>,
 ) -> anyhow::Result<OfflineReport> {
     anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
     if let Some(c) = code_infer {
         loaded.policy.cfg.code_infer = c;
     }
     let cfg = &loaded.meta.config;
-    let data = crate::data::open(
-        dataset.unwrap_or(&cfg.dataset),
-        crate::data::Split::Val,
-        cfg.model.backbone.image_size,
-        cfg.model.horizon,
-        &cfg.data,
-    )?;
+    let data = data::open(dataset.unwrap_or(&cfg.dataset), Split::Val, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?;
     offline(&loaded, data.as_ref(), steps, batch_size, seed)
 }
 
@@ -115,7 +111,7 @@ fn renormalise(x: &Tensor, from: Option<&Normalization>, to: Option<&Normalizati
     if from == to {
         return Ok(x.clone());
     }
-    fn stats(n: &Normalization, action: bool) -> &crate::data::FeatureStats {
+    fn stats(n: &Normalization, action: bool) -> &FeatureStats {
         if action { &n.action } else { &n.state }
     }
     let mut v = x.flatten_all()?.to_vec1::<f32>()?;
@@ -177,7 +173,7 @@ impl std::fmt::Display for OfflineReport {
 pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, seed: u64) -> anyhow::Result<OfflineReport> {
     anyhow::ensure!(steps > 0, "--steps must be >= 1");
     anyhow::ensure!(data.spec() == &m.meta.spec, "the dataset's features differ from the ones this checkpoint was trained on");
-    let device = candle_core::Device::Cpu;
+    let device = Device::Cpu;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let spec = data.spec();
     let (mut l1, mut cost, mut cost_g, mut valid_n, mut hits, mut n) = (0f64, 0f64, 0f64, 0f64, 0usize, 0usize);
