@@ -135,14 +135,20 @@ def lam_summary(labelled):
             "perplexity": math.exp(-sum(x * math.log(x) for x in p)), "nmi_task": nmi(codes, tasks)}
 
 
+MAIN_METHODS = ("lafm", "fm", "fm_lac", "act")
+NAMES = {"lafm": "LAFM", "fm": "FM", "fm_lac": "FM+LAC", "act": "ACT", "lafm_paper": "LAFM paper-faithful"}
+
+
 def collect(plan, out, archive=None):
     """What the runs in `out` wrote; the LAM and demo summaries, which need the (uncommitted) datasets,
-    are also kept in `archive/summaries.json` and read from there when the datasets are gone."""
+    are also kept in `archive/summaries.json` and read from there when the datasets are gone. MT50's
+    main table is the configuration chosen on MT10, which the driver records in `archive/plan.json`."""
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     import metaworld_run as driver  # noqa: E402
 
     raw = {"plan": plan, "evals": {}, "offline": {}, "priors": {}, "lam": {}, "arms": [], "jobs": [], "videos": {}}
     kept = load(f"{archive}/summaries.json") if archive and os.path.exists(f"{archive}/summaries.json") else {}
+    chosen = (load(f"{archive}/plan.json").get("chosen") if archive and os.path.exists(f"{archive}/plan.json") else None) or None
 
     def files(pattern):  # out's file, else the archive's copy
         found = {os.path.relpath(f, d): f for d in ([archive] if archive else []) + [out] for f in glob.glob(f"{d}/{pattern}")}
@@ -168,10 +174,16 @@ def collect(plan, out, archive=None):
     from lafm_sim.metaworld_cli import GROUPS, MT10  # the sim venv's package
 
     raw["groups"] = {"MT10 tasks": MT10, "the other 40": [t for g in GROUPS.values() for t in g if t not in MT10]} | GROUPS
-    plan_jobs = driver.mt10_plan(out, []) if plan == "mt10" else driver.mt50_plan(out, None)
+    plan_jobs = driver.mt10_plan(out, []) if plan == "mt10" else driver.mt50_plan(out, chosen)
     raw["planned_evals"] = [j.name[len("eval "):] for j in plan_jobs if j.kind == "eval"]
-    raw["arms"] = [{"name": a.name, "methods": list(a.methods), "sets": list(a.sets), "labels": a.labels, "steps": a.steps,
-                    "code_infer": a.code_infer, "note": a.note} for a in driver.ARMS]
+    raw["steps"] = {j.name[len("train "):]: j.args["steps"] for j in plan_jobs if j.kind == "train"}
+    if plan == "mt10":
+        raw["arms"] = [{"name": a.name, "methods": list(a.methods), "sets": list(a.sets), "labels": a.labels, "steps": a.steps,
+                        "code_infer": a.code_infer, "note": a.note} for a in driver.ARMS]
+    else:  # no ablation on MT50: its main table is the chosen arm's runs, plus the paper-faithful LAFM
+        arm = next((a for a in driver.ARMS if a.name == chosen), None)
+        raw["chosen"] = chosen
+        raw["main_keys"] = {m: f"{m}_{chosen}" if arm and m in arm.methods else m for m in MAIN_METHODS} | {"lafm_paper": "lafm_paper"}
     for d in ("demos", "demos_ood"):
         if os.path.exists(f"{out}/{d}/meta/info.json"):
             info = load(f"{out}/{d}/meta/info.json")
@@ -270,12 +282,21 @@ def render(raw):
         if missing:
             lines += [f"**Partial result: {len(planned) - len(missing)} of the {len(planned)} planned evaluations are in** "
                       f"(missing: {', '.join(missing[:12])}{', ...' if len(missing) > 12 else ''}); rerunning the driver continues it.", ""]
-    if "demos" in raw:
-        d = raw["demos"]
-        lines += [f"Demos: {d['episodes']} episodes, {d['frames']} frames at {d['fps']} fps. Policies: `tiny` preset at 32 px "
-                  "(corner2 camera), 10 Euler steps, whole chunk executed, episodes capped at 200 steps.", ""]
-    methods = [m for m in ("lafm", "fm", "fm_lac", "act") if evals_at(raw, m, main_seed)]
-    main = {m: evals_at(raw, m, main_seed) for m in methods}
+    keys = raw.get("main_keys") or {m: m for m in MAIN_METHODS}
+    methods = [m for m in keys if evals_at(raw, keys[m], main_seed)]
+    main = {m: evals_at(raw, keys[m], main_seed) for m in methods}
+    steps = sorted({raw.get("steps", {}).get(f"{keys[m]}_s{s}") for m in methods for s in main[m]} - {None})
+    d = raw.get("demos")
+    lines += [(f"Demos: {d['episodes']} episodes, {d['frames']} frames at {d['fps']} fps. " if d else "") +
+              "Policies: `tiny` preset at 32 px (corner2 camera), " + (f"{' / '.join(map(str, steps))} training steps, " if steps else "") +
+              "10 Euler steps, whole chunk executed, episodes capped at 200 steps.", ""]
+    if raw.get("chosen"):
+        lines += [f"Configuration chosen on MT10 (issue 19's confirmation): `{raw['chosen']}`, for every method it applies to; "
+                  "LAFM paper-faithful (`paper` arm) beside it. Nothing was tuned on MT50.", ""]
+    smoke = plan == "mt50" and min(len(main.get("lafm", {})), len(main.get("fm", {}))) < 5
+    if smoke:
+        lines += ["**Smoke test**: fewer than the budget's 5 policy seeds of FM and of LAFM are in "
+                  f"(LAFM {len(main.get('lafm', {}))}, FM {len(main.get('fm', {}))}); this page is not the issue's result.", ""]
     lines += ["## Success rate per task (mean ± std over seeds)", "", "| task | " + " | ".join(methods) + " |", "|---|" + "---|" * len(methods)]
     for t in tasks:
         lines.append(f"| {t} | " + " | ".join(fmt([e["tasks"][t]["success_rate"] for e in main[m].values() if t in e["tasks"]], 2) for m in methods) + " |")
@@ -285,14 +306,14 @@ def render(raw):
     tests = {}
     for m in methods:
         if m != "fm":
-            tests[m] = compare(raw, m, "fm", main_seed, tasks)
+            tests[m] = compare(raw, keys[m], keys["fm"], main_seed, tasks)
     lines += ["", "## The test", ""]
     reading = []
     for m, t in tests.items():
         if t is None:
             lines.append(f"- {m} vs fm: missing.")
             continue
-        name = {"lafm": "LAFM", "fm_lac": "FM+LAC", "act": "ACT"}[m]
+        name = NAMES[m]
         lines.append(f"- {name} − FM: {describe(t)}, {t['seeds_a']} vs {t['seeds_b']} seeds, {t['tasks']} tasks × {t['states']} start states. "
                      f"**{verdict(t, name)}.**")
         reading.append(f"{verdict(t, name)} ({describe(t)})")
@@ -319,9 +340,14 @@ def render(raw):
     seeds_main = sorted({s for m in methods for s in main[m]})
     lines += ["", "## Offline (held-out episodes, mean ± std over seeds)", "", f"| method | {OFFLINE_HEAD} |", "|---|" + "---|" * 7]
     for m in methods:
-        lines.append(f"| {m} | " + " | ".join(offline_row(raw, m, seeds_main)) + " |")
+        lines.append(f"| {m} | " + " | ".join(offline_row(raw, keys[m], seeds_main)) + " |")
     if raw.get("arms"):
         lines += ["", f"The ablation (screen and confirmation) is on its own page: [metaworld_{plan}_ablation.md](metaworld_{plan}_ablation.md)."]
+    if plan == "mt50":
+        t = tests.get("lafm")
+        target = ("not decided: a smoke test" if smoke or t is None else
+                  "reached" if t["lo"] > 0 and t["diff"] >= 0.03 else "not reached")
+        reading.append(f"issue 20's target, LAFM at least 3 points above FM and significant: {target}")
     lines += ["", "## Reading", "", ("; ".join(reading) + ".") if reading else "No comparison is complete yet."]
     if raw.get("videos"):
         lines += ["", "## Rollout videos", "", f"Seed-0 policies on the first evaluation start states (benchmark seed {main_seed}); "

@@ -420,6 +420,22 @@ def run_plan(jobs, out, parallel, dry_run, archive=None, threads=1):
         time.sleep(2)
 
 
+def record_chosen(archive, chosen, read_only):
+    """MT50's configuration in `archive/plan.json` (the report's main table reads it); a rerun with another one is refused."""
+    if not archive:
+        return
+    path = os.path.join(archive, "plan.json")
+    if os.path.exists(path):
+        with open(path) as f:
+            was = json.load(f).get("chosen")
+        if was != chosen:
+            sys.exit(f"error: {path} says this MT50 study runs --chosen {was}, not {chosen}: one configuration per study")
+    elif not read_only:
+        os.makedirs(archive, exist_ok=True)
+        with open(path, "w") as f:
+            json.dump({"chosen": chosen}, f)
+
+
 def slug(name):
     return name.replace(" ", "_").replace("/", "_")
 
@@ -499,6 +515,7 @@ def main():
         jobs = mt10_plan(out, confirm, a.smoke)
     elif name == "mt50":
         jobs = mt50_plan(out, a.chosen)
+        record_chosen(archive, a.chosen or None, status or a.dry_run)
     else:
         sys.exit(f"error: unknown plan {name} (mt10, mt50)")
     if name == "mt50" and not status and not a.dry_run and not any(j.kind == "train" for j in jobs):

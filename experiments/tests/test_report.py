@@ -127,6 +127,25 @@ class Report(unittest.TestCase):
         self.assertIn("| small | 1 |", md)
         self.assertIn("description only", md.split("| small |")[1].split("\n")[0])
 
+    def test_mt50_main_table_is_the_chosen_arms_runs(self):
+        good, bad = [[[1] * 20, [1, 0] * 10]] * 5, [[[0, 1] * 10, [0] * 20]] * 5
+        r = raw(bad, bad, plan="mt50", chosen="steps3x", main_keys={"lafm": "lafm_steps3x", "fm": "fm_steps3x", "fm_lac": "fm_lac",
+                                                                     "act": "act", "lafm_paper": "lafm_paper"},
+                steps={f"{k}_s{i}": 22273 for k in ("lafm_steps3x", "fm_steps3x") for i in range(5)})
+        r["evals"]["lafm_steps3x"] = {str(i): evaluation(s) for i, s in enumerate(good)}
+        r["evals"]["fm_steps3x"] = {str(i): evaluation(s) for i, s in enumerate(bad)}
+        md = report.render(r)
+        self.assertIn("| task | lafm | fm |", md)  # the plain-named runs are not the main table
+        self.assertIn("| **mean** | **0.750 ± 0.000** | **0.250 ± 0.000** |", md)
+        self.assertIn("22273 training steps", md)
+        self.assertIn("LAFM beats FM", md)
+        self.assertIn("target, LAFM at least 3 points above FM and significant: reached", md)
+        self.assertNotIn("Smoke test", md)
+        del r["evals"]["fm_steps3x"]["4"]
+        md = report.render(r)
+        self.assertIn("**Smoke test**", md)
+        self.assertIn("significant: not decided: a smoke test", md)
+
     def test_act_gets_a_column_when_its_evals_exist(self):
         s = [[[1, 0] * 10, [0, 1] * 10]] * 3
         r = raw(s, s)

@@ -70,5 +70,17 @@ class Order(unittest.TestCase):
             self.assertAlmostEqual(deltas[names[-1][len("lafm_"):-len("_s0")]], 0.01 * (len(names) - 1))
 
 
+    def test_mt50_records_its_configuration_and_refuses_another(self):
+        with tempfile.TemporaryDirectory() as archive:
+            driver.record_chosen(archive, "steps3x", read_only=True)
+            self.assertFalse(os.path.exists(f"{archive}/plan.json"))
+            driver.record_chosen(archive, "steps3x", read_only=False)
+            driver.record_chosen(archive, "steps3x", read_only=False)
+            with open(f"{archive}/plan.json") as f:
+                self.assertEqual(json.load(f), {"chosen": "steps3x"})
+            with self.assertRaises(SystemExit):
+                driver.record_chosen(archive, None, read_only=True)
+
+
 if __name__ == "__main__":
     unittest.main()
