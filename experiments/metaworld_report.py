@@ -26,7 +26,7 @@ import sys
 import numpy as np
 
 B, ALPHA = 10000, 0.05
-GROUPS_NOTE = "difficulty groups as LeRobot's MetaWorld documentation groups the tasks"
+GROUPS_NOTE = "as LeRobot's MetaWorld documentation groups the tasks"
 
 
 # --- statistics --------------------------------------------------------------------------------
@@ -322,7 +322,7 @@ def render(raw):
     groups = {k: [t for t in v if t in tasks] for k, v in raw.get("groups", {}).items()} if plan == "mt50" else {}
     if groups and "fm" in main:
         lines += ["", "## Task groups", "",
-                  f"Difficulty groups are {GROUPS_NOTE}. A difference is tested only on groups of more than 6 tasks; smaller "
+                  f"The 10 MT10 tasks, the other 40, and the difficulty groups {GROUPS_NOTE}. A difference is tested only on groups of more than 6 tasks; smaller "
                   "groups are description only.", "",
                   "| group | tasks | " + " | ".join(methods) + " | LAFM − FM |", "|---|---|" + "---|" * (len(methods) + 1)]
         for g, ts in groups.items():
