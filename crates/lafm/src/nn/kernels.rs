@@ -15,14 +15,18 @@ pub trait Real: Copy + Send + Sync + Default + PartialOrd + std::ops::AddAssign 
     fn d(self) -> f64;
     fn slice(s: &CpuStorage) -> Option<&[Self]>;
     fn store(v: Vec<Self>) -> CpuStorage;
-    fn erf(self) -> Self;
-    fn exp(self) -> Self;
+    /// Exact (erf) GELU, x Φ(x).
+    fn gelu(self) -> Self;
+    /// Its derivative Φ(x) + x φ(x).
+    fn gelu_grad(self) -> Self;
+    /// e^x for x ≤ 0 (softmax after the max shift); NaN stays NaN.
+    fn exp_nonpos(self) -> Self;
     fn add(self, o: Self) -> Self;
     fn mul(self, o: Self) -> Self;
 }
 
 macro_rules! real {
-    ($t:ty, $variant:ident, $erf:path) => {
+    ($t:ty, $variant:ident, $gelu:path, $gelu_grad:path, $exp:path) => {
         impl Real for $t {
             fn f(v: f64) -> Self {
                 v as $t
@@ -39,11 +43,17 @@ macro_rules! real {
             fn store(v: Vec<Self>) -> CpuStorage {
                 CpuStorage::$variant(v)
             }
-            fn erf(self) -> Self {
-                $erf(self)
+            #[inline(always)]
+            fn gelu(self) -> Self {
+                $gelu(self)
             }
-            fn exp(self) -> Self {
-                <$t>::exp(self)
+            #[inline(always)]
+            fn gelu_grad(self) -> Self {
+                $gelu_grad(self)
+            }
+            #[inline(always)]
+            fn exp_nonpos(self) -> Self {
+                $exp(self)
             }
             fn add(self, o: Self) -> Self {
                 self + o
@@ -54,17 +64,54 @@ macro_rules! real {
         }
     };
 }
-real!(f32, F32, erf_f32);
+real!(f32, F32, gelu_f32, gelu_grad_f32, exp_nonpos_f32);
+real!(f64, F64, gelu_f64, gelu_grad_f64, f64::exp);
 
-/// erf to f32 precision (Abramowitz & Stegun 7.1.26, |error| <= 1.5e-7), a few times cheaper
-/// than libm's `erff` in the GELU kernels.
-fn erf_f32(x: f32) -> f32 {
+/// e^x for x ≤ 0 in f32 without a libm call, so that loops over it vectorise: Cephes' `expf`
+/// (x = n ln2 + r, a degree-6 polynomial in r, 2^n from the exponent bits; ~1 ulp); 0 below
+/// the smallest normal, NaN stays NaN.
+#[inline(always)]
+fn exp_nonpos_f32(x: f32) -> f32 {
+    const LOW: f32 = -87.336_54; // ln(2^-126)
+    const ROUND: f32 = 12_582_912.0; // 1.5 · 2^23: adding and subtracting it rounds to an integer
+    let xc = if x < LOW { LOW } else { x };
+    let n = (xc * std::f32::consts::LOG2_E + ROUND) - ROUND;
+    let r = xc - n * 0.693_359_4 + n * 2.121_944_4e-4;
+    let q = ((((1.987_569_1e-4 * r + 1.398_199_9e-3) * r + 8.333_452e-3) * r + 4.166_579_6e-2) * r + 0.166_666_65) * r + 0.5;
+    let p = q * r * r + r + 1.0;
+    let e = p * f32::from_bits(((n as i32 + 127) as u32) << 23);
+    if x < LOW { 0.0 } else { e }
+}
+
+/// (erf(x), e^(−x²)) to f32 precision: Abramowitz & Stegun 7.1.26 (|error| ≤ 1.5e-7), whose
+/// e^(−x²) is also GELU's density, on [`exp_nonpos_f32`].
+#[inline(always)]
+fn erf_exp_f32(x: f32) -> (f32, f32) {
     let a = x.abs();
     let t = 1.0 / (1.0 + 0.327_591_1 * a);
     let p = t * (0.254_829_6 + t * (-0.284_496_72 + t * (1.421_413_8 + t * (-1.453_152_1 + t * 1.061_405_4))));
-    (1.0 - p * (-a * a).exp()).copysign(x)
+    let e = exp_nonpos_f32(-a * a);
+    ((1.0 - p * e).copysign(x), e)
 }
-real!(f64, F64, libm::erf);
+
+#[inline(always)]
+fn gelu_f32(x: f32) -> f32 {
+    0.5 * x * (1.0 + erf_exp_f32(x * SQRT_HALF as f32).0)
+}
+
+#[inline(always)]
+fn gelu_grad_f32(x: f32) -> f32 {
+    let (erf, e) = erf_exp_f32(x * SQRT_HALF as f32);
+    0.5 * (1.0 + erf) + x * INV_SQRT_2PI as f32 * e
+}
+
+fn gelu_f64(x: f64) -> f64 {
+    0.5 * x * (1.0 + libm::erf(x * SQRT_HALF))
+}
+
+fn gelu_grad_f64(x: f64) -> f64 {
+    0.5 * (1.0 + libm::erf(x * SQRT_HALF)) + x * INV_SQRT_2PI * (-0.5 * x * x).exp()
+}
 
 /// The contiguous data of an argument (the wrappers make every argument contiguous first).
 fn data<'a, T: Real>(s: &'a CpuStorage, l: &Layout, op: &str) -> Result<&'a [T]> {
@@ -462,20 +509,16 @@ fn map_impl<T: Real>(s: &CpuStorage, l: &Layout, op: &str, f: impl Fn(T) -> T + 
 }
 
 fn gelu_impl<T: Real>(s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-    let (half, sh) = (T::f(0.5), T::f(SQRT_HALF));
-    map_impl::<T>(s, l, "gelu", |v| half.mul(v).mul(T::f(1.0).add(v.mul(sh).erf())))
+    map_impl::<T>(s, l, "gelu", T::gelu)
 }
 
 /// dx = g ⊙ (Φ(x) + x φ(x)).
 fn gelu_bwd_impl<T: Real>(xs: &CpuStorage, xl: &Layout, gs: &CpuStorage, gl: &Layout) -> Result<(CpuStorage, Shape)> {
     let (x, g) = (data::<T>(xs, xl, "gelu bwd")?, data::<T>(gs, gl, "gelu bwd")?);
-    let (half, sh, isp, mhalf) = (T::f(0.5), T::f(SQRT_HALF), T::f(INV_SQRT_2PI), T::f(-0.5));
     let mut dx = vec![T::default(); x.len()];
     dx.par_chunks_mut(4096).zip(x.par_chunks(4096).zip(g.par_chunks(4096))).for_each(|(dc, (xc, gc))| {
         for ((d, &v), &gv) in dc.iter_mut().zip(xc).zip(gc) {
-            let cdf = half.mul(T::f(1.0).add(v.mul(sh).erf()));
-            let pdf = isp.mul(mhalf.mul(v).mul(v).exp());
-            *d = gv.mul(cdf.add(v.mul(pdf)));
+            *d = gv.mul(v.gelu_grad());
         }
     });
     Ok((T::store(dx), xl.shape().clone()))
@@ -566,3 +609,27 @@ pub use attention::{KeyMask, attention};
 pub use batchnorm::batch_norm_train;
 pub use conv::conv2d;
 pub use pool::max_pool2d;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn f32_exp_and_gelu_match_f64() {
+        assert_eq!(exp_nonpos_f32(0.0), 1.0);
+        assert_eq!(exp_nonpos_f32(f32::NEG_INFINITY), 0.0);
+        assert_eq!(exp_nonpos_f32(-88.0), 0.0);
+        assert!(exp_nonpos_f32(f32::NAN).is_nan() && gelu_f32(f32::NAN).is_nan() && gelu_grad_f32(f32::NAN).is_nan());
+        for i in 0..=400_000 {
+            let x = -87.3 * i as f32 / 400_000.0;
+            let (got, want) = (exp_nonpos_f32(x) as f64, (x as f64).exp());
+            assert!((got - want).abs() <= 3e-7 * want, "exp({x}) = {got}, want {want}");
+        }
+        for i in -100_000..=100_000 {
+            let x = i as f32 / 10_000.0;
+            let xd = x as f64;
+            assert!((gelu_f32(x) as f64 - gelu_f64(xd)).abs() < 2e-6 * (1.0 + xd.abs()), "gelu({x})");
+            assert!((gelu_grad_f32(x) as f64 - gelu_grad_f64(xd)).abs() < 1e-6, "gelu'({x})");
+        }
+    }
+}

@@ -106,7 +106,7 @@ impl Attention {
             let shift = T::f(-max);
             let mut sum = 0.0;
             for v in row.iter_mut() {
-                *v = v.add(shift).exp();
+                *v = v.add(shift).exp_nonpos();
                 sum += v.d();
             }
             let inv = T::f(1.0 / sum);
