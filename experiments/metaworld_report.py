@@ -148,7 +148,9 @@ def collect(plan, out, archive=None):
 
     raw = {"plan": plan, "evals": {}, "offline": {}, "priors": {}, "lam": {}, "arms": [], "jobs": [], "videos": {}}
     kept = load(f"{archive}/summaries.json") if archive and os.path.exists(f"{archive}/summaries.json") else {}
-    chosen = (load(f"{archive}/plan.json").get("chosen") if archive and os.path.exists(f"{archive}/plan.json") else None) or None
+    recorded = load(f"{archive}/plan.json") if archive and os.path.exists(f"{archive}/plan.json") else {}
+    chosen = recorded.get("chosen")
+    raw["binaries"] = recorded.get("binaries", {})  # {lafm commit built: which runs it trained and served}
 
     def files(pattern):  # out's file, else the archive's copy
         found = {os.path.relpath(f, d): f for d in ([archive] if archive else []) + [out] for f in glob.glob(f"{d}/{pattern}")}
@@ -365,7 +367,8 @@ def render(raw):
     v = raw.get("versions", {})
     if v:
         lines += ["", f"Versions: lafm {v.get('lafm')}, MetaWorld {v.get('metaworld')}, MuJoCo {v.get('mujoco')}, Python {v.get('python')}; "
-                  f"{v.get('machine')}.", "", f"Reproduce: `experiments/metaworld_run.py {plan}` then "
+                  f"{v.get('machine')}." + ("" if not raw.get("binaries") else " The `lafm` binaries that trained and served the runs (built from "
+                  "these commits): " + "; ".join(f"{c}: {w}" for c, w in raw["binaries"].items()) + "."), "", f"Reproduce: `experiments/metaworld_run.py {plan}` then "
                   f"`sim/.venv/bin/python experiments/metaworld_report.py collect {plan} runs/{plan}` and `render`."]
     return "\n".join(lines) + "\n"
 
