@@ -363,12 +363,12 @@ def render(raw):
         busy = sum(j["end"] - j["start"] for j in jobs)
         span = max(j["end"] for j in jobs) - min(j["start"] for j in jobs)
         lines += ["", f"Compute: {len(jobs)} jobs, {busy / 3600:.1f} process-hours, {span / 3600:.1f} h from the first to the last "
-                  "(two 1-thread processes at a time, paused while benchmarks ran)."]
+                  "(two 1-thread processes at a time, paused while benchmarks ran; the span includes the gaps between sessions)."]
     v = raw.get("versions", {})
     if v:
         lines += ["", f"Versions: lafm {v.get('lafm')}, MetaWorld {v.get('metaworld')}, MuJoCo {v.get('mujoco')}, Python {v.get('python')}; "
                   f"{v.get('machine')}." + ("" if not raw.get("binaries") else " The `lafm` binaries that trained and served the runs (built from "
-                  "these commits): " + "; ".join(f"{c}: {w}" for c, w in raw["binaries"].items()) + "."), "", f"Reproduce: `experiments/metaworld_run.py {plan}` then "
+                  "these commits): " + "; ".join(f"{c}: {w}" for c, w in raw["binaries"].items()) + "."), "", f"Reproduce: `experiments/metaworld_run.py {plan}{' --chosen ' + raw['chosen'] if raw.get('chosen') else ''}` then "
                   f"`sim/.venv/bin/python experiments/metaworld_report.py collect {plan} runs/{plan}` and `render`."]
     return "\n".join(lines) + "\n"
 
