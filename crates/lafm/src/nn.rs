@@ -208,6 +208,13 @@ impl<'a> Builder<'a> {
     }
 }
 
+/// Runs `f` on a thread of rayon's pool, where candle, gemm and our kernels run their parallel
+/// loops: each loop then starts on the pool instead of being handed over from an outside thread
+/// (at 1 thread it runs inline). For compute only: `f` must not wait on other threads' rayon work.
+pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    rayon::scope(|_| f())
+}
+
 /// Per-forward state: train/eval mode and the RNG that draws dropout masks.
 pub struct Ctx<'a> {
     pub train: bool,

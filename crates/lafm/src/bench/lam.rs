@@ -44,11 +44,13 @@ pub fn lam(cfg: &LamConfig, iterations: usize, label_batch: usize) -> anyhow::Re
     let (x0, x1, _) = train::load_batch(&refs, &batch, size, patch, &device)?;
     let train = Stats::new(repeat(iterations, || {
         let t0 = Instant::now();
-        let o = model.forward(&x0, &x1, &mut Ctx { train: true, rng: &mut rng })?;
-        let grads = (&o.pred - &x1)?.sqr()?.mean_all()?.backward()?;
-        let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
-        opt.step(&vs, &grads, cfg.train.lr, scale)?;
-        model.vq.record(&o.codes)?;
+        crate::nn::on_pool(|| -> anyhow::Result<()> {
+            let o = model.forward(&x0, &x1, &mut Ctx { train: true, rng: &mut rng })?;
+            let grads = (&o.pred - &x1)?.sqr()?.mean_all()?.backward()?;
+            let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
+            opt.step(&vs, &grads, cfg.train.lr, scale)?;
+            Ok(model.vq.record(&o.codes)?)
+        })?;
         Ok(t0.elapsed().as_secs_f64())
     })?);
     let label: Vec<_> = (0..label_batch).map(|i| pairs[i * 5 % pairs.len()]).collect();

@@ -115,14 +115,17 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     let runs = repeat(iterations, || {
         let t0 = Instant::now();
         let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, device)?;
-        let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
-        losses.total.to_scalar::<f32>()?;
-        let t1 = Instant::now();
-        let grads = losses.total.backward()?;
-        let t2 = Instant::now();
-        let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
-        opt.step(&vs, &grads, cfg.train.lr, scale)?;
-        device.synchronize()?;
+        let (t1, t2) = crate::nn::on_pool(|| -> anyhow::Result<_> {
+            let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
+            losses.total.to_scalar::<f32>()?;
+            let t1 = Instant::now();
+            let grads = losses.total.backward()?;
+            let t2 = Instant::now();
+            let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
+            opt.step(&vs, &grads, cfg.train.lr, scale)?;
+            device.synchronize()?;
+            Ok((t1, t2))
+        })?;
         Ok([t0.elapsed(), t1 - t0, t2 - t1, t2.elapsed()].map(|d| d.as_secs_f64()))
     })?;
     let total = Stats::new(runs.iter().map(|r| r[0]).collect());

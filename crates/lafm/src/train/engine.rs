@@ -20,7 +20,7 @@ use super::config::TrainConfig;
 use super::optim::{self, AdamW};
 use crate::data::loader::{LoadFn, Loader};
 use crate::data::sampler::{Sampler, SamplerState};
-use crate::nn::VarStore;
+use crate::nn::{VarStore, on_pool};
 
 /// What every run hands the engine besides its step: settings, checkpoint metadata, parameters, data.
 pub struct Parts<B, M> {
@@ -144,7 +144,7 @@ fn busy(threads: usize, idle_cores: f64) -> bool {
 }
 
 /// Trains `obj` into `opts.out`, or continues the run there when `opts.resume`.
-pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outcome> {
+pub fn fit<O: Objective + Send>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outcome> {
     let out = &opts.out;
     check_out(out, opts.resume)?;
     if let Some(w) = busy_warning() {
@@ -184,10 +184,13 @@ pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outco
     let mut window = (Instant::now(), 0usize);
     while state.step < steps {
         let (batch, sampler_state) = loader.next_batch()?;
-        let loss = obj.loss(batch, &mut state.rng)?;
-        let value = loss.to_dtype(candle_core::DType::F32)?.to_scalar::<f32>()?;
-        let grads = loss.backward()?;
-        let (grad_norm, scale) = optim::clip_factor(&obj.parts().vars, &grads, cfg.grad_clip)?;
+        let (value, grads, grad_norm, scale) = on_pool(|| -> anyhow::Result<_> {
+            let loss = obj.loss(batch, &mut state.rng)?;
+            let value = loss.to_dtype(candle_core::DType::F32)?.to_scalar::<f32>()?;
+            let grads = loss.backward()?;
+            let (grad_norm, scale) = optim::clip_factor(&obj.parts().vars, &grads, cfg.grad_clip)?;
+            Ok((value, grads, grad_norm, scale))
+        })?;
         if !value.is_finite() || !grad_norm.is_finite() {
             bar.abandon();
             bail!(
@@ -199,7 +202,8 @@ pub fn fit<O: Objective>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outco
             );
         }
         let lr = optim::lr_at(&cfg, state.step);
-        opt.step(&obj.parts().vars, &grads, lr, scale)?;
+        let vars = &obj.parts().vars;
+        on_pool(|| opt.step(vars, &grads, lr, scale))?;
         state.step += 1;
         obj.after_step(state.step, grad_norm, &mut state.rng)?;
         state.sampler = sampler_state;
