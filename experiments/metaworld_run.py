@@ -319,13 +319,14 @@ def mt50_plan(out, chosen, episodes=20, mt10_out="runs/mt10"):
     for seed in range(5):
         for method in ("fm", "lafm"):
             jobs += policy_jobs(out, method, scaled(arm) if method in arm.methods else None, seed, EVAL_SEED, episodes, "mt50")
-        if seed == 2:  # ACT (3 seeds, the main configuration's steps) after the first three seeds of FM and LAFM
-            for s in range(3):
-                jobs += policy_jobs(out, "act", None, s, EVAL_SEED, episodes, "mt50")
     paper = next(a for a in ARMS if a.name == "paper")
     for seed in range(3):
         jobs += policy_jobs(out, "lafm", scaled(paper), seed, EVAL_SEED, episodes, "mt50")
         jobs += policy_jobs(out, "fm_lac", scaled(arm) if "fm_lac" in arm.methods else None, seed, EVAL_SEED, episodes, "mt50")
+    # ACT last (3 seeds, the main configuration's steps): its ResNet18 trains at ~1/8 of the
+    # policies' rate here (~6 h a seed on one core), and the issue's comparison is FM vs LAFM.
+    for seed in range(3):
+        jobs += policy_jobs(out, "act", None, seed, EVAL_SEED, episodes, "mt50")
     for j in jobs:
         if j.kind == "train" and j.args["steps"] != steps:
             j.args["steps"] = steps
