@@ -442,20 +442,19 @@ enum BenchCmd {
 
 static INTERRUPT: AtomicBool = AtomicBool::new(false);
 
-/// glibc malloc: serve every buffer from the heap (no mmap) and never trim it, so the tensors freed
-/// and re-allocated every step reuse memory instead of fresh, page-faulting mmaps (issue 9; same
-/// peak RSS, 5-10% faster paper-preset steps).
-#[cfg(all(target_os = "linux", target_env = "gnu"))]
-fn tune_allocator() {
-    // SAFETY: mallopt only sets allocator parameters; called before any other thread exists.
-    unsafe {
-        libc::mallopt(libc::M_MMAP_MAX, 0);
-        libc::mallopt(libc::M_TRIM_THRESHOLD, i32::MAX);
-    }
-}
+/// mimalloc, never returning freed pages to the OS: every step frees and re-allocates the same
+/// large tensors, and glibc's per-thread arenas unmapped their emptied heaps (53 000 page faults
+/// per paper-preset step, issue 18).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
-#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
-fn tune_allocator() {}
+/// `mi_option_purge_delay` in mimalloc's `mi_option_e` (-1: never purge).
+const MI_OPTION_PURGE_DELAY: libmimalloc_sys::mi_option_t = 15;
+
+fn tune_allocator() {
+    // SAFETY: sets an allocator option; no allocation depends on it yet.
+    unsafe { libmimalloc_sys::mi_option_set(MI_OPTION_PURGE_DELAY, -1) };
+}
 
 /// candle asks for its thread count at every matmul and, unless `RAYON_NUM_THREADS` is set, recounts
 /// the physical cores from /proc/cpuinfo each time (4.6x slower tiny sampling here, issue 18): fix
