@@ -458,12 +458,19 @@ fn tune_allocator() {
 
 /// candle asks for its thread count at every matmul and, unless `RAYON_NUM_THREADS` is set, recounts
 /// the physical cores from /proc/cpuinfo each time (4.6x slower tiny sampling here, issue 18): fix
-/// the count once, as candle would compute it.
+/// the count once, as candle would compute it. candle's elementwise thread pool spins 25 000 rounds
+/// after each op before it parks, taking the cores from the loader and the other pool: 1 000 rounds
+/// unless the user sets `CANDLE_BARRIER_POOL_SPIN_LIMIT` (tiny training, 2 threads: 830 → 1000
+/// samples/s, issue 18).
 fn pin_thread_count() {
-    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
-        let n = candle_core::utils::get_num_threads();
-        // SAFETY: called first thing in main, before any other thread exists.
-        unsafe { std::env::set_var("RAYON_NUM_THREADS", n.to_string()) };
+    // SAFETY: called first thing in main, before any other thread exists.
+    unsafe {
+        if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+            std::env::set_var("RAYON_NUM_THREADS", candle_core::utils::get_num_threads().to_string());
+        }
+        if std::env::var_os("CANDLE_BARRIER_POOL_SPIN_LIMIT").is_none() {
+            std::env::set_var("CANDLE_BARRIER_POOL_SPIN_LIMIT", "1000");
+        }
     }
 }
 
