@@ -237,10 +237,15 @@ pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
     x.mul(&mask)
 }
 
-/// `n` inverted-dropout multipliers (0 with probability `p`, else 1 / (1 - p)) from our RNG.
+/// `n` inverted-dropout multipliers (0 with probability `p`, else 1 / (1 - p)) from our RNG: one
+/// bulk fill of 32-bit draws, each dropped below p·2³² (one f64 draw per element was 3 % of a
+/// paper step on one thread, issue 18).
 fn dropout_mask(n: usize, p: f64, ctx: &mut Ctx) -> Vec<f32> {
     let keep = (1.0 / (1.0 - p)) as f32;
-    (0..n).map(|_| if ctx.rng.random::<f64>() < p { 0.0 } else { keep }).collect()
+    let threshold = (p * 4_294_967_296.0).round() as u64;
+    let mut bits = vec![0u32; n];
+    ctx.rng.fill(&mut bits[..]);
+    bits.into_iter().map(|b| if u64::from(b) < threshold { 0.0 } else { keep }).collect()
 }
 
 /// Softmax over the last dimension from exp/sum (the max shift is detached; softmax is shift-invariant).
@@ -256,6 +261,16 @@ pub fn softmax(x: &Tensor) -> Result<Tensor> {
 /// Exact (erf) GELU, torch's `F.gelu` default (the fused kernel on CPU).
 pub fn gelu(x: &Tensor) -> Result<Tensor> {
     if fused(x.device()) { kernels::gelu(x) } else { x.gelu_erf() }
+}
+
+/// ReLU (the fused kernel on CPU).
+pub fn relu(x: &Tensor) -> Result<Tensor> {
+    if fused(x.device()) { kernels::relu(x) } else { x.relu() }
+}
+
+/// relu(a + b), the residual join of ResNet's `BasicBlock` (one fused op on CPU).
+pub fn add_relu(a: &Tensor, b: &Tensor) -> Result<Tensor> {
+    if fused(a.device()) { kernels::add_relu(a, b) } else { (a + b)?.relu() }
 }
 
 /// log-softmax over the last dimension.

@@ -448,6 +448,12 @@ fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
     let want = xc.broadcast_div(&(xc.sqr().unwrap().mean_keepdim(2).unwrap() + 1e-5).unwrap().sqrt().unwrap()).unwrap();
     assert!(max_diff(&kernels::normalize_last_dim(x.as_tensor(), 1e-5).unwrap(), &want) < 1e-12);
     check("fused layer norm", std::slice::from_ref(&x), || kernels::normalize_last_dim(x.as_tensor(), 1e-5));
+    let y = rand_var(&mut rng, &[3, 2, 9]);
+    assert!(max_diff(&kernels::relu(&xs).unwrap(), &xs.relu().unwrap()) == 0.0);
+    check("relu", std::slice::from_ref(&x), || relu(&(x.as_tensor() * 3.0)?));
+    let sum = (x.as_tensor() + y.as_tensor()).unwrap();
+    assert!(max_diff(&kernels::add_relu(x.as_tensor(), y.as_tensor()).unwrap(), &sum.relu().unwrap()) == 0.0);
+    check("add relu", &[x.clone(), y.clone()], || add_relu(x.as_tensor(), y.as_tensor()));
     let want = xs.gelu_erf().unwrap();
     assert!(max_diff(&kernels::gelu(&xs).unwrap(), &want) < 1e-12);
     check("fused gelu", std::slice::from_ref(&x), || kernels::gelu(&(x.as_tensor() * 3.0)?));

@@ -537,6 +537,67 @@ pub fn gelu(x: &Tensor) -> Result<Tensor> {
 }
 
 // ---------------------------------------------------------------------------------------------
+// ReLU, alone and after a residual add (ResNet's BasicBlock): one pass forward, one backward.
+
+/// dx = g ⊙ [y > 0] from the op's output y (torch's `threshold_backward`: 0 at x = 0).
+fn relu_bwd_impl<T: Real>(ys: &CpuStorage, yl: &Layout, gs: &CpuStorage, gl: &Layout) -> Result<(CpuStorage, Shape)> {
+    let (y, g) = (data::<T>(ys, yl, "relu bwd")?, data::<T>(gs, gl, "relu bwd")?);
+    let mut dx = vec![T::default(); y.len()];
+    dx.par_chunks_mut(4096).zip(y.par_chunks(4096).zip(g.par_chunks(4096))).for_each(|(dc, (yc, gc))| {
+        for ((d, &v), &gv) in dc.iter_mut().zip(yc).zip(gc) {
+            *d = if v > T::default() { gv } else { T::default() };
+        }
+    });
+    Ok((T::store(dx), yl.shape().clone()))
+}
+
+fn add_relu_impl<T: Real>(a_s: &CpuStorage, al: &Layout, bs: &CpuStorage, bl: &Layout) -> Result<(CpuStorage, Shape)> {
+    let (a, b) = (data::<T>(a_s, al, "add-relu")?, data::<T>(bs, bl, "add-relu")?);
+    if al.dims() != bl.dims() {
+        bail!("add-relu: shapes {:?} and {:?} differ", al.dims(), bl.dims());
+    }
+    let mut y = vec![T::default(); a.len()];
+    y.par_chunks_mut(4096).zip(a.par_chunks(4096).zip(b.par_chunks(4096))).for_each(|(yc, (ac, bc))| {
+        for ((o, &u), &v) in yc.iter_mut().zip(ac).zip(bc) {
+            let s = u.add(v);
+            *o = if s > T::default() { s } else { T::default() };
+        }
+    });
+    Ok((T::store(y), al.shape().clone()))
+}
+
+struct Relu;
+struct AddRelu;
+struct ReluBwd;
+
+fn relu_impl<T: Real>(s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
+    map_impl::<T>(s, l, "relu", |v| if v > T::default() { v } else { T::default() })
+}
+
+op1!(Relu, "relu", |s, l, _| relu_impl(s, l), |_arg, res, grad, _| res.apply_op2_no_bwd(&grad.contiguous()?, &ReluBwd)?);
+
+impl CustomOp2 for AddRelu {
+    op2_fwd!("add-relu", |_, s1, l1, s2, l2| add_relu_impl(s1, l1, s2, l2));
+
+    fn bwd(&self, _a: &Tensor, _b: &Tensor, res: &Tensor, g: &Tensor) -> Result<(Option<Tensor>, Option<Tensor>)> {
+        let d = res.apply_op2_no_bwd(&g.contiguous()?, &ReluBwd)?;
+        Ok((Some(d.clone()), Some(d)))
+    }
+}
+
+op2!(ReluBwd, "relu-bwd", |s1, l1, s2, l2, _| relu_bwd_impl(s1, l1, s2, l2));
+
+/// max(x, 0) (CPU only; see [`crate::nn::relu`]).
+pub fn relu(x: &Tensor) -> Result<Tensor> {
+    x.contiguous()?.apply_op1(Relu)
+}
+
+/// max(a + b, 0) for a and b of one shape (CPU only; see [`crate::nn::add_relu`]).
+pub fn add_relu(a: &Tensor, b: &Tensor) -> Result<Tensor> {
+    a.contiguous()?.apply_op2(&b.contiguous()?, AddRelu)
+}
+
+// ---------------------------------------------------------------------------------------------
 // Strided matrix products on slices, for the ops that run gemm themselves.
 
 /// A strided matrix inside a slice: offset, row stride, column stride.

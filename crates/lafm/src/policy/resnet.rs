@@ -8,7 +8,7 @@ use anyhow::Context;
 use candle_core::{Result, Tensor};
 
 use super::backbone::ImageBackbone;
-use crate::nn::{BatchNorm2d, Builder, Conv2d, Ctx, VarStore, max_pool2d, read_state_dict};
+use crate::nn::{BatchNorm2d, Builder, Conv2d, Ctx, VarStore, add_relu, max_pool2d, read_state_dict, relu};
 
 /// ImageNet statistics applied to the [0, 1] input (torchvision's `ResNet18_Weights` transform).
 pub const IMAGENET_MEAN: [f64; 3] = [0.485, 0.456, 0.406];
@@ -63,13 +63,13 @@ impl BasicBlock {
     }
 
     fn forward(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
-        let h = self.bn1.forward(&self.conv1.forward(x)?, ctx)?.relu()?;
+        let h = relu(&self.bn1.forward(&self.conv1.forward(x)?, ctx)?)?;
         let h = self.bn2.forward(&self.conv2.forward(&h)?, ctx)?;
         let skip = match &self.downsample {
             Some((conv, bn)) => bn.forward(&conv.forward(x)?, ctx)?,
             None => x.clone(),
         };
-        (h + skip)?.relu()
+        add_relu(&h, &skip)
     }
 }
 
@@ -112,7 +112,7 @@ impl ResNet18 {
     /// `layer4`'s feature map [B, 512, S/32, S/32] of an already normalised input (torchvision's
     /// `IntermediateLayerGetter(..., {"layer4": ...})`).
     pub fn features(&self, x: &Tensor, ctx: &Ctx) -> Result<Tensor> {
-        let x = self.bn1.forward(&self.conv1.forward(x)?, ctx)?.relu()?;
+        let x = relu(&self.bn1.forward(&self.conv1.forward(x)?, ctx)?)?;
         let mut x = max_pool2d(&x, 3, 2, 1)?;
         for block in self.layers.iter().flatten() {
             x = block.forward(&x, ctx)?;

@@ -204,7 +204,7 @@ impl FeedForward {
     fn forward(&self, x: &Tensor, ctx: &mut Ctx) -> Result<Tensor> {
         let h = self.linear1.forward(x)?;
         let h = match self.activation {
-            Activation::Relu => h.relu()?,
+            Activation::Relu => nn::relu(&h)?,
             Activation::Gelu => nn::gelu(&h)?,
         };
         self.linear2.forward(&dropout(&h, self.dropout, ctx)?)
