@@ -508,20 +508,35 @@ fn map_impl<T: Real>(s: &CpuStorage, l: &Layout, op: &str, f: impl Fn(T) -> T + 
     Ok((T::store(y), l.shape().clone()))
 }
 
+/// `f(a, b)` elementwise over two tensors of one shape, in parallel chunks.
+fn zip_map_impl<T: Real>(
+    a_s: &CpuStorage,
+    al: &Layout,
+    bs: &CpuStorage,
+    bl: &Layout,
+    op: &str,
+    f: impl Fn(T, T) -> T + Sync,
+) -> Result<(CpuStorage, Shape)> {
+    let (a, b) = (data::<T>(a_s, al, op)?, data::<T>(bs, bl, op)?);
+    if al.dims() != bl.dims() {
+        bail!("{op}: shapes {:?} and {:?} differ", al.dims(), bl.dims());
+    }
+    let mut y = vec![T::default(); a.len()];
+    y.par_chunks_mut(4096).zip(a.par_chunks(4096).zip(b.par_chunks(4096))).for_each(|(yc, (ac, bc))| {
+        for ((o, &u), &v) in yc.iter_mut().zip(ac).zip(bc) {
+            *o = f(u, v);
+        }
+    });
+    Ok((T::store(y), al.shape().clone()))
+}
+
 fn gelu_impl<T: Real>(s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
     map_impl::<T>(s, l, "gelu", T::gelu)
 }
 
 /// dx = g ⊙ (Φ(x) + x φ(x)).
 fn gelu_bwd_impl<T: Real>(xs: &CpuStorage, xl: &Layout, gs: &CpuStorage, gl: &Layout) -> Result<(CpuStorage, Shape)> {
-    let (x, g) = (data::<T>(xs, xl, "gelu bwd")?, data::<T>(gs, gl, "gelu bwd")?);
-    let mut dx = vec![T::default(); x.len()];
-    dx.par_chunks_mut(4096).zip(x.par_chunks(4096).zip(g.par_chunks(4096))).for_each(|(dc, (xc, gc))| {
-        for ((d, &v), &gv) in dc.iter_mut().zip(xc).zip(gc) {
-            *d = gv.mul(v.gelu_grad());
-        }
-    });
-    Ok((T::store(dx), xl.shape().clone()))
+    zip_map_impl::<T>(xs, xl, gs, gl, "gelu bwd", |v, gv| gv.mul(v.gelu_grad()))
 }
 
 struct Gelu;
@@ -541,29 +556,14 @@ pub fn gelu(x: &Tensor) -> Result<Tensor> {
 
 /// dx = g ⊙ [y > 0] from the op's output y (torch's `threshold_backward`: 0 at x = 0).
 fn relu_bwd_impl<T: Real>(ys: &CpuStorage, yl: &Layout, gs: &CpuStorage, gl: &Layout) -> Result<(CpuStorage, Shape)> {
-    let (y, g) = (data::<T>(ys, yl, "relu bwd")?, data::<T>(gs, gl, "relu bwd")?);
-    let mut dx = vec![T::default(); y.len()];
-    dx.par_chunks_mut(4096).zip(y.par_chunks(4096).zip(g.par_chunks(4096))).for_each(|(dc, (yc, gc))| {
-        for ((d, &v), &gv) in dc.iter_mut().zip(yc).zip(gc) {
-            *d = if v > T::default() { gv } else { T::default() };
-        }
-    });
-    Ok((T::store(dx), yl.shape().clone()))
+    zip_map_impl::<T>(ys, yl, gs, gl, "relu bwd", |v, gv| if v > T::default() { gv } else { T::default() })
 }
 
 fn add_relu_impl<T: Real>(a_s: &CpuStorage, al: &Layout, bs: &CpuStorage, bl: &Layout) -> Result<(CpuStorage, Shape)> {
-    let (a, b) = (data::<T>(a_s, al, "add-relu")?, data::<T>(bs, bl, "add-relu")?);
-    if al.dims() != bl.dims() {
-        bail!("add-relu: shapes {:?} and {:?} differ", al.dims(), bl.dims());
-    }
-    let mut y = vec![T::default(); a.len()];
-    y.par_chunks_mut(4096).zip(a.par_chunks(4096).zip(b.par_chunks(4096))).for_each(|(yc, (ac, bc))| {
-        for ((o, &u), &v) in yc.iter_mut().zip(ac).zip(bc) {
-            let s = u.add(v);
-            *o = if s > T::default() { s } else { T::default() };
-        }
-    });
-    Ok((T::store(y), al.shape().clone()))
+    zip_map_impl::<T>(a_s, al, bs, bl, "add-relu", |u, v| {
+        let s = u.add(v);
+        if s > T::default() { s } else { T::default() }
+    })
 }
 
 struct Relu;
