@@ -186,6 +186,11 @@ def collect(plan, out, archive=None):
         arm = next((a for a in driver.ARMS if a.name == chosen), None)
         raw["chosen"] = chosen
         raw["main_keys"] = {m: f"{m}_{chosen}" if arm and m in arm.methods else m for m in MAIN_METHODS} | {"lafm_paper": "lafm_paper"}
+        mt10 = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "docs", "results", "metaworld_mt10_ablation.json")
+        if os.path.exists(mt10):  # the MT10 ablation's findings, for the page's explanation
+            ab = load(mt10)
+            raw["mt10_ablation"] = {"confirmation": next((r for r in ab["confirmation"] if r["arm"] == chosen), None),
+                                    "associations": ab["associations"]}
     for d in ("demos", "demos_ood"):
         if os.path.exists(f"{out}/{d}/meta/info.json"):
             info = load(f"{out}/{d}/meta/info.json")
@@ -350,6 +355,8 @@ def render(raw):
         target = ("not decided: a smoke test" if smoke or t is None else
                   "reached" if t["lo"] > 0 and t["diff"] >= 0.03 else "not reached")
         reading.append(f"issue 20's target, LAFM at least 3 points above FM and significant: {target}")
+    if plan == "mt50" and raw.get("mt10_ablation") and "lafm" in main and "fm" in main:
+        lines += ["", "## What the MT10 ablation says about it", ""] + mt10_explanation(raw, keys, seeds_main, tests.get("lafm"))
     lines += ["", "## Reading", "", ("; ".join(reading) + ".") if reading else "No comparison is complete yet."]
     if raw.get("videos"):
         lines += ["", "## Rollout videos", "", f"Seed-0 policies on the first evaluation start states (benchmark seed {main_seed}); "
@@ -371,6 +378,42 @@ def render(raw):
                   "these commits): " + "; ".join(f"{c}: {w}" for c, w in raw["binaries"].items()) + "."), "", f"Reproduce: `experiments/metaworld_run.py {plan}{' --chosen ' + raw['chosen'] if raw.get('chosen') else ''}` then "
                   f"`sim/.venv/bin/python experiments/metaworld_report.py collect {plan} runs/{plan}` and `render`."]
     return "\n".join(lines) + "\n"
+
+
+def mt10_explanation(raw, keys, seeds, test):
+    """Issue 20: the MT10 ablation's explanation carried over, each sentence computed from the numbers:
+    the chosen arm's confirmation, the offline metrics that went with success across MT10's LAFM runs,
+    and where LAFM and FM stand on those metrics here."""
+    ab, out = raw["mt10_ablation"], []
+    c = ab.get("confirmation")
+    if c and c.get("vs_fm"):
+        out.append(f"- On MT10's new seeds the chosen configuration (`{raw['chosen']}`): {verdict(c['vs_fm'], 'LAFM', 'FM')} "
+                   f"({describe(c['vs_fm'])}).")
+    alpha = ALPHA / len(ab["associations"])
+    found = [a for a in ab["associations"] if a["p"] is not None and a["p"] < alpha]
+    quiet = [a["label"] for a in ab["associations"] if a not in found]
+    if not found:
+        out.append(f"- Across MT10's LAFM runs no offline metric went with success (p < {alpha:.3f}), so MT10 offers no explanation.")
+    per_seed = lambda key, m: [v for s in seeds if (v := ((raw["offline"].get(key, {}).get(s) or {}) | (raw["priors"].get(key, {}).get(s) or {})).get(m)) is not None]
+    for a in found:
+        sign = "lower" if a["rho"] < 0 else "higher"
+        out.append(f"- Across {a['runs']} LAFM runs on MT10, {a['label']} went with success (Spearman ρ = {a['rho']:+.2f}, p = {a['p']:.4f}): "
+                   f"{sign} values, more success.")
+        la, fa = per_seed(keys["lafm"], a["metric"]), per_seed(keys["fm"], a["metric"])
+        if not la or not fa:
+            continue
+        spread = ("every LAFM seed above every FM seed" if min(la) > max(fa) else "every LAFM seed below every FM seed" if max(la) < min(fa)
+                  else "the seeds overlap")
+        better = (statistics.mean(la) < statistics.mean(fa)) == (a["rho"] < 0)
+        agrees = test and ((test["hi"] < 0 and not better) or (test["lo"] > 0 and better))
+        out.append(f"- Here LAFM's {a['label']} is {statistics.mean(la):.4f} against FM's {statistics.mean(fa):.4f} ({spread}): by MT10's "
+                   f"association LAFM's is the {'better' if better else 'worse'} of the two, which "
+                   f"{'agrees with' if agrees else 'does not explain'} the test above (an association across runs, not a cause).")
+    tr = per_seed(keys["lafm"], "trace_sigma")
+    if tr:
+        out.append(f"- LAFM's learned priors here: trace Σ_k {statistics.mean(tr):.3f} (N(0, I) has trace = the action-chunk dimension); "
+                   f"MT10 found no association of success with {', '.join(quiet) if quiet else 'any other metric'}.")
+    return out
 
 
 ASSOC = [("action_l1", "offline action L1"), ("transport_cost", "transport cost"), ("ce_accuracy", "CE accuracy"),

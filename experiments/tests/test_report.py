@@ -146,6 +146,29 @@ class Report(unittest.TestCase):
         self.assertIn("**Smoke test**", md)
         self.assertIn("significant: not decided: a smoke test", md)
 
+    def test_mt50_carries_the_mt10_explanation_computed_from_the_numbers(self):
+        lafm, fm = [[[0, 1] * 10, [0] * 20]] * 3, [[[1] * 20, [1, 0] * 10]] * 3
+        assoc = [{"metric": "action_l1", "label": "offline action L1", "runs": 20, "rho": -0.7, "p": 0.0004},
+                 {"metric": "trace_sigma", "label": "trace Σ_k", "runs": 20, "rho": 0.1, "p": 0.6}]
+        conf = {"arm": "steps3x", "vs_fm": {"diff": -0.016, "lo": -0.039, "hi": 0.012, "p": 0.24, "seeds_a": 5, "seeds_b": 5}}
+        r = raw(lafm, fm, plan="mt50", chosen="steps3x", mt10_ablation={"confirmation": conf, "associations": assoc})
+        r["offline"] = {"lafm": {str(i): offline(0.25 + i / 100) for i in range(3)}, "fm": {str(i): offline(0.17 + i / 100) for i in range(3)}}
+        r["priors"] = {"lafm": {str(i): {"trace_sigma": 0.01} for i in range(3)}}
+        md = report.render(r).split("## What the MT10 ablation says about it")[1].split("## Reading")[0]
+        self.assertIn("LAFM is within noise of FM (-1.6 points", md)
+        self.assertIn("offline action L1 went with success (Spearman ρ = -0.70", md)
+        self.assertIn("every LAFM seed above every FM seed", md)
+        self.assertIn("LAFM's is the worse of the two, which agrees with the test above", md)
+        self.assertIn("no association of success with trace Σ_k", md)
+        # LAFM's L1 lower than FM's while it loses: the association does not explain the loss.
+        r["offline"]["lafm"], r["offline"]["fm"] = r["offline"]["fm"], r["offline"]["lafm"]
+        md = report.render(r).split("## What the MT10 ablation says about it")[1]
+        self.assertIn("every LAFM seed below every FM seed", md)
+        self.assertIn("the better of the two, which does not explain the test above", md)
+        # No significant metric on MT10: nothing to carry over but that.
+        r["mt10_ablation"]["associations"] = [a | {"p": 0.5} for a in assoc]
+        self.assertIn("MT10 offers no explanation", report.render(r))
+
     def test_act_gets_a_column_when_its_evals_exist(self):
         s = [[[1, 0] * 10, [0, 1] * 10]] * 3
         r = raw(s, s)
