@@ -454,6 +454,9 @@ fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
     let sum = (x.as_tensor() + y.as_tensor()).unwrap();
     assert!(max_diff(&kernels::add_relu(x.as_tensor(), y.as_tensor()).unwrap(), &sum.relu().unwrap()) == 0.0);
     check("add relu", &[x.clone(), y.clone()], || add_relu(x.as_tensor(), y.as_tensor()));
+    let nan = Tensor::new(&[f64::NAN, -1.0, 2.0], &Device::Cpu).unwrap();
+    let r = kernels::relu(&nan).unwrap().to_vec1::<f64>().unwrap();
+    assert!(r[0].is_nan() && r[1] == 0.0 && r[2] == 2.0, "relu keeps NaN as torch does: {r:?}");
     let want = xs.gelu_erf().unwrap();
     assert!(max_diff(&kernels::gelu(&xs).unwrap(), &want) < 1e-12);
     check("fused gelu", std::slice::from_ref(&x), || kernels::gelu(&(x.as_tensor() * 3.0)?));

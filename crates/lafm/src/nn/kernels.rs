@@ -2,7 +2,7 @@
 //! from primitive ops dominated the training profile (issue 9): broadcasts (candle reduces their
 //! gradient over non-last dims with two divisions per element), convolution (candle's conv
 //! backward is a direct transposed convolution), softmax, layer norm, GELU, linear layers,
-//! attention and adaLN (issues 9, 18). Each op has a finite-difference test in
+//! attention, adaLN and ReLU (issues 9, 18). Each op has a finite-difference test in
 //! `tests/gradcheck.rs`. On other devices the callers in `nn` use the primitive-op compositions.
 
 use candle_core::backend::BackendStorage;
@@ -552,7 +552,8 @@ pub fn gelu(x: &Tensor) -> Result<Tensor> {
 }
 
 // ---------------------------------------------------------------------------------------------
-// ReLU, alone and after a residual add (ResNet's BasicBlock): one pass forward, one backward.
+// ReLU, alone and after a residual add (ResNet's BasicBlock): one pass forward (NaN stays NaN,
+// as in torch), one backward.
 
 /// dx = g ⊙ [y > 0] from the op's output y (torch's `threshold_backward`: 0 at x = 0).
 fn relu_bwd_impl<T: Real>(ys: &CpuStorage, yl: &Layout, gs: &CpuStorage, gl: &Layout) -> Result<(CpuStorage, Shape)> {
@@ -562,7 +563,7 @@ fn relu_bwd_impl<T: Real>(ys: &CpuStorage, yl: &Layout, gs: &CpuStorage, gl: &La
 fn add_relu_impl<T: Real>(a_s: &CpuStorage, al: &Layout, bs: &CpuStorage, bl: &Layout) -> Result<(CpuStorage, Shape)> {
     zip_map_impl::<T>(a_s, al, bs, bl, "add-relu", |u, v| {
         let s = u.add(v);
-        if s > T::default() { s } else { T::default() }
+        if s <= T::default() { T::default() } else { s }
     })
 }
 
@@ -571,7 +572,7 @@ struct AddRelu;
 struct ReluBwd;
 
 fn relu_impl<T: Real>(s: &CpuStorage, l: &Layout) -> Result<(CpuStorage, Shape)> {
-    map_impl::<T>(s, l, "relu", |v| if v > T::default() { v } else { T::default() })
+    map_impl::<T>(s, l, "relu", |v| if v <= T::default() { T::default() } else { v })
 }
 
 op1!(Relu, "relu", |s, l, _| relu_impl(s, l), |_arg, res, grad, _| res.apply_op2_no_bwd(&grad.contiguous()?, &ReluBwd)?);
