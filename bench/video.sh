@@ -5,10 +5,9 @@
 # ffmpeg's (`--decoder ffmpeg` of the first binary), and the tiny preset's training samples/s
 # (`lafm bench train --preset tiny`, the rate the loader must outrun). Prints medians and ratios.
 # The binaries are built beforehand (they differ in cargo features / build env):
-#   cargo build --release && cp target/release/lafm /tmp/lafm-default            # (no nasm on PATH: the bare build)
-#   cargo build --release --features av1-asm && cp target/release/lafm /tmp/lafm-asm
+#   cargo build --release && cp target/release/lafm /tmp/lafm-default
 #   cargo build --release --features ffmpeg && cp target/release/lafm /tmp/lafm-ffmpeg
-#   bench/video.sh /tmp/lafm-ffmpeg /tmp/lafm-default /tmp/lafm-asm -- DATASET...
+#   bench/video.sh /tmp/lafm-ffmpeg /tmp/lafm-default [OTHER...] -- DATASET...
 # Datasets: tools/datasets/make_bench_dataset.py OUT --size 128 --episodes 10 --frames 100 --codec av1|h264
 set -euo pipefail
 rounds=${ROUNDS:-5}
