@@ -169,10 +169,14 @@ def collect(plan, out, archive=None):
             "mean_norm": statistics.mean(r["mean_norm"] for r in rows), "trace_sigma": statistics.mean(r["trace_sigma"] for r in rows),
             "min_trace_sigma": min(r["trace_sigma"] for r in rows), "codes_used": len(rows)} if rows else None
     for labels in driver.LAMS:
-        if os.path.exists(f"{out}/{labels}/meta/latent_action.json"):
-            raw["lam"][labels] = lam_summary(f"{out}/{labels}")
-        elif labels in kept.get("lam", {}):
-            raw["lam"][labels] = kept["lam"][labels]
+        here = lam_summary(f"{out}/{labels}") if os.path.exists(f"{out}/{labels}/meta/latent_action.json") else None
+        was = kept.get("lam", {}).get(labels)
+        if here and was and here["histogram"] != was["histogram"]:  # relabelled by another build: keep what the runs used
+            print(f"warning: {out}/{labels}: code histogram {here['histogram']} differs from the archive's {was['histogram']} "
+                  "(relabelled by another lafm build?); keeping the archive's, which its runs trained on", file=sys.stderr)
+            here = None
+        if here or was:
+            raw["lam"][labels] = here or was
     from lafm_sim.metaworld_cli import GROUPS, MT10  # the sim venv's package
 
     raw["groups"] = {"MT10 tasks": MT10, "the other 40": [t for g in GROUPS.values() for t in g if t not in MT10]} | GROUPS
@@ -370,7 +374,7 @@ def render(raw):
         busy = sum(j["end"] - j["start"] for j in jobs)
         span = max(j["end"] for j in jobs) - min(j["start"] for j in jobs)
         lines += ["", f"Compute: {len(jobs)} jobs, {busy / 3600:.1f} process-hours, {span / 3600:.1f} h from the first to the last "
-                  "(two 1-thread processes at a time, paused while benchmarks ran; the span includes the gaps between sessions)."]
+                  f"({how_run(jobs)}, paused while benchmarks ran; the span includes the gaps between sessions)."]
     v = raw.get("versions", {})
     if v:
         lines += ["", f"Versions: lafm {v.get('lafm')}, MetaWorld {v.get('metaworld')}, MuJoCo {v.get('mujoco')}, Python {v.get('python')}; "
@@ -378,6 +382,14 @@ def render(raw):
                   "these commits): " + "; ".join(f"{c}: {w}" for c, w in raw["binaries"].items()) + "."), "", f"Reproduce: `experiments/metaworld_run.py {plan}{' --chosen ' + raw['chosen'] if raw.get('chosen') else ''}` then "
                   f"`sim/.venv/bin/python experiments/metaworld_report.py collect {plan} runs/{plan}` and `render`."]
     return "\n".join(lines) + "\n"
+
+
+def how_run(jobs):
+    """How the jobs shared the 2 cores, from the thread count each one's log line records (older lines: 1)."""
+    wide = [j["job"] for j in jobs if j.get("threads", 1) > 1]
+    if not wide:
+        return "two 1-thread processes at a time"
+    return f"two 1-thread processes at a time, except {len(wide)} job{'s' if len(wide) > 1 else ''} run alone with 2 threads ({', '.join(wide)})"
 
 
 def mt10_explanation(raw, keys, seeds, test):

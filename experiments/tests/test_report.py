@@ -2,6 +2,7 @@
 runs and missing values are reported as missing (never a crash), unpaired start states are refused.
 Run: python3 -m unittest discover -s experiments/tests (numpy only)."""
 
+import math
 import os
 import sys
 import unittest
@@ -179,6 +180,43 @@ class Report(unittest.TestCase):
         self.assertIn("| task | lafm | fm | act |", md)
         self.assertIn("- ACT − FM: ", md)
         self.assertIn("| act | 0.2000 | missing | missing |", md)
+
+    def test_compute_line_names_the_jobs_that_ran_with_two_threads(self):
+        r = raw([[[1, 0] * 10, [0, 1] * 10]], [[[1, 0] * 10, [0, 1] * 10]])
+        r["jobs"] = [{"job": "train fm_s0", "start": 0, "end": 3600, "rc": 0},
+                     {"job": "train act_s0", "start": 0, "end": 1800, "rc": 0, "threads": 2}]
+        self.assertIn("1.5 process-hours, 1.0 h from the first to the last (two 1-thread processes at a time, "
+                      "except 1 job run alone with 2 threads (train act_s0),", report.render(r))
+        r["jobs"][1]["threads"] = 1
+        self.assertIn("(two 1-thread processes at a time, paused", report.render(r))
+
+    def test_collect_keeps_the_archived_lam_summary_over_a_relabelling(self):
+        import contextlib
+        import io
+        import json
+        import tempfile
+
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as archive:
+            os.makedirs(f"{out}/labelled/meta")
+            os.makedirs(f"{out}/labelled/data/chunk-000")
+            with open(f"{out}/labelled/meta/latent_action.json", "w") as f:
+                json.dump({"num_codes": 2, "pair_offset": 20, "histogram": [3, 1]}, f)
+            pq.write_table(pa.table({"latent_action": [0, 0, 0, 1], "task_index": [0, 0, 1, 1]}), f"{out}/labelled/data/chunk-000/file-000.parquet")
+            was = {"num_codes": 2, "pair_offset": 20, "histogram": [2, 2], "used": 2, "perplexity": 2.0, "nmi_task": 1.0}
+            with open(f"{archive}/summaries.json", "w") as f:
+                json.dump({"lam": {"labelled": was}}, f)
+            err = io.StringIO()
+            with contextlib.redirect_stderr(err):
+                r = report.collect("mt10", out, archive)
+            self.assertEqual(r["lam"]["labelled"], was)
+            self.assertIn("differs from the archive's [2, 2]", err.getvalue())
+            with open(f"{archive}/summaries.json", "w") as f:  # the same labels: the recomputed summary is used
+                json.dump({"lam": {"labelled": was | {"histogram": [3, 1]}}}, f)
+            perplexity = math.exp(-(0.75 * math.log(0.75) + 0.25 * math.log(0.25)))
+            self.assertAlmostEqual(report.collect("mt10", out, archive)["lam"]["labelled"]["perplexity"], perplexity)
 
     def test_unpaired_start_states_are_refused(self):
         s = [[[1, 0] * 10, [0, 1] * 10]]
