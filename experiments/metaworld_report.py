@@ -139,6 +139,16 @@ MAIN_METHODS = ("lafm", "fm", "fm_lac", "act")
 NAMES = {"lafm": "LAFM", "fm": "FM", "fm_lac": "FM+LAC", "act": "ACT", "lafm_paper": "LAFM paper-faithful"}
 
 
+def kept_lam(labelled, here, was):
+    """The LAM summary to report: the archive's (`was`) where the labels in `labelled` (`here`) have another
+    code histogram, as after a rebuilt binary relabels the demos: the archived runs trained on the archive's."""
+    if here and was and here["histogram"] != was["histogram"]:
+        print(f"warning: {labelled}: code histogram {here['histogram']} differs from the archive's {was['histogram']} "
+              "(relabelled by another lafm build?); keeping the archive's, which its runs trained on", file=sys.stderr)
+        return was
+    return here or was
+
+
 def collect(plan, out, archive=None):
     """What the runs in `out` wrote; the LAM and demo summaries, which need the (uncommitted) datasets,
     are also kept in `archive/summaries.json` and read from there when the datasets are gone. MT50's
@@ -170,13 +180,9 @@ def collect(plan, out, archive=None):
             "min_trace_sigma": min(r["trace_sigma"] for r in rows), "codes_used": len(rows)} if rows else None
     for labels in driver.LAMS:
         here = lam_summary(f"{out}/{labels}") if os.path.exists(f"{out}/{labels}/meta/latent_action.json") else None
-        was = kept.get("lam", {}).get(labels)
-        if here and was and here["histogram"] != was["histogram"]:  # relabelled by another build: keep what the runs used
-            print(f"warning: {out}/{labels}: code histogram {here['histogram']} differs from the archive's {was['histogram']} "
-                  "(relabelled by another lafm build?); keeping the archive's, which its runs trained on", file=sys.stderr)
-            here = None
-        if here or was:
-            raw["lam"][labels] = here or was
+        summary = kept_lam(f"{out}/{labels}", here, kept.get("lam", {}).get(labels))
+        if summary:
+            raw["lam"][labels] = summary
     from lafm_sim.metaworld_cli import GROUPS, MT10  # the sim venv's package
 
     raw["groups"] = {"MT10 tasks": MT10, "the other 40": [t for g in GROUPS.values() for t in g if t not in MT10]} | GROUPS

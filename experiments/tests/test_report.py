@@ -2,7 +2,8 @@
 runs and missing values are reported as missing (never a crash), unpaired start states are refused.
 Run: python3 -m unittest discover -s experiments/tests (numpy only)."""
 
-import math
+import contextlib
+import io
 import os
 import sys
 import unittest
@@ -190,33 +191,16 @@ class Report(unittest.TestCase):
         r["jobs"][1]["threads"] = 1
         self.assertIn("(two 1-thread processes at a time, paused", report.render(r))
 
-    def test_collect_keeps_the_archived_lam_summary_over_a_relabelling(self):
-        import contextlib
-        import io
-        import json
-        import tempfile
-
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        with tempfile.TemporaryDirectory() as out, tempfile.TemporaryDirectory() as archive:
-            os.makedirs(f"{out}/labelled/meta")
-            os.makedirs(f"{out}/labelled/data/chunk-000")
-            with open(f"{out}/labelled/meta/latent_action.json", "w") as f:
-                json.dump({"num_codes": 2, "pair_offset": 20, "histogram": [3, 1]}, f)
-            pq.write_table(pa.table({"latent_action": [0, 0, 0, 1], "task_index": [0, 0, 1, 1]}), f"{out}/labelled/data/chunk-000/file-000.parquet")
-            was = {"num_codes": 2, "pair_offset": 20, "histogram": [2, 2], "used": 2, "perplexity": 2.0, "nmi_task": 1.0}
-            with open(f"{archive}/summaries.json", "w") as f:
-                json.dump({"lam": {"labelled": was}}, f)
-            err = io.StringIO()
-            with contextlib.redirect_stderr(err):
-                r = report.collect("mt10", out, archive)
-            self.assertEqual(r["lam"]["labelled"], was)
-            self.assertIn("differs from the archive's [2, 2]", err.getvalue())
-            with open(f"{archive}/summaries.json", "w") as f:  # the same labels: the recomputed summary is used
-                json.dump({"lam": {"labelled": was | {"histogram": [3, 1]}}}, f)
-            perplexity = math.exp(-(0.75 * math.log(0.75) + 0.25 * math.log(0.25)))
-            self.assertAlmostEqual(report.collect("mt10", out, archive)["lam"]["labelled"]["perplexity"], perplexity)
+    def test_the_archived_lam_summary_outlives_a_relabelling(self):
+        was, same = {"histogram": [2, 2], "nmi_task": 1.0}, {"histogram": [2, 2], "nmi_task": 0.9}
+        err = io.StringIO()
+        with contextlib.redirect_stderr(err):
+            self.assertIs(report.kept_lam("runs/labelled", {"histogram": [3, 1], "nmi_task": 0.5}, was), was)
+        self.assertIn("runs/labelled: code histogram [3, 1] differs from the archive's [2, 2]", err.getvalue())
+        self.assertIs(report.kept_lam("runs/labelled", same, was), same)  # the same labels: recomputed
+        self.assertIs(report.kept_lam("runs/labelled", None, was), was)  # the datasets are gone
+        self.assertIs(report.kept_lam("runs/labelled", same, None), same)
+        self.assertIsNone(report.kept_lam("runs/labelled", None, None))
 
     def test_unpaired_start_states_are_refused(self):
         s = [[[1, 0] * 10, [0, 1] * 10]]
