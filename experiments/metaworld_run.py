@@ -324,7 +324,8 @@ def mt50_plan(out, chosen, episodes=20, mt10_out="runs/mt10"):
         jobs += policy_jobs(out, "lafm", scaled(paper), seed, EVAL_SEED, episodes, "mt50")
         jobs += policy_jobs(out, "fm_lac", scaled(arm) if "fm_lac" in arm.methods else None, seed, EVAL_SEED, episodes, "mt50")
     # ACT last (3 seeds, the main configuration's steps): its ResNet18 trains at ~1/6 of the
-    # policies' rate here (~2.5 h a seed on one core), and the issue's comparison is FM vs LAFM.
+    # policies' rate here (~2.5 h a seed on one core, 87 min alone with --jobs 1 --threads 2), and the issue's
+    # comparison is FM vs LAFM.
     for seed in range(3):
         jobs += policy_jobs(out, "act", None, seed, EVAL_SEED, episodes, "mt50")
     for j in jobs:
