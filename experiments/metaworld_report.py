@@ -395,7 +395,7 @@ def how_run(jobs):
     wide = [j["job"] for j in jobs if j.get("threads", 1) > 1]
     if not wide:
         return "two 1-thread processes at a time"
-    return f"two 1-thread processes at a time, except {len(wide)} job{'s' if len(wide) > 1 else ''} run alone with 2 threads ({', '.join(wide)})"
+    return f"two 1-thread processes at a time, except {len(wide)} job{'s' if len(wide) > 1 else ''} with 2 threads ({', '.join(wide)})"
 
 
 def mt10_explanation(raw, keys, seeds, test):

@@ -388,7 +388,8 @@ def run_plan(jobs, out, parallel, dry_run, archive=None, threads=1):
                 started = running.pop(name)[2]
                 job = by_name[name]
                 finish(job)
-                line = json.dumps({"job": name, "start": round(started), "end": round(time.time()), "rc": p.returncode, "threads": threads}) + "\n"
+                line = json.dumps({"job": name, "start": round(started), "end": round(time.time()), "rc": p.returncode,
+                                   "threads": threads}) + "\n"
                 for d in [out] + ([archive] if archive else []):
                     with open(f"{d}/jobs.jsonl", "a") as f:
                         f.write(line)

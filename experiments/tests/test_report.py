@@ -187,7 +187,7 @@ class Report(unittest.TestCase):
         r["jobs"] = [{"job": "train fm_s0", "start": 0, "end": 3600, "rc": 0},
                      {"job": "train act_s0", "start": 0, "end": 1800, "rc": 0, "threads": 2}]
         self.assertIn("1.5 process-hours, 1.0 h from the first to the last (two 1-thread processes at a time, "
-                      "except 1 job run alone with 2 threads (train act_s0),", report.render(r))
+                      "except 1 job with 2 threads (train act_s0),", report.render(r))
         r["jobs"][1]["threads"] = 1
         self.assertIn("(two 1-thread processes at a time, paused", report.render(r))
 
