@@ -391,11 +391,12 @@ def render(raw):
 
 
 def how_run(jobs):
-    """How the jobs shared the 2 cores, from the thread count each one's log line records (older lines: 1)."""
-    wide = [j["job"] for j in jobs if j.get("threads", 1) > 1]
+    """How the jobs shared the 2 cores, from the thread count the completing run of each job records (older lines: 1);
+    an interrupted attempt that a later run at another thread count finished is not named."""
+    wide = [j["job"] for j in jobs if j.get("rc") == 0 and j.get("threads", 1) > 1]
     if not wide:
         return "two 1-thread processes at a time"
-    return f"two 1-thread processes at a time, except {len(wide)} job{'s' if len(wide) > 1 else ''} with 2 threads ({', '.join(wide)})"
+    return f"two 1-thread processes at a time, except {len(wide)} job{'s' if len(wide) > 1 else ''} finished with 2 threads ({', '.join(wide)})"
 
 
 def mt10_explanation(raw, keys, seeds, test):

@@ -185,9 +185,11 @@ class Report(unittest.TestCase):
     def test_compute_line_names_the_jobs_that_ran_with_two_threads(self):
         r = raw([[[1, 0] * 10, [0, 1] * 10]], [[[1, 0] * 10, [0, 1] * 10]])
         r["jobs"] = [{"job": "train fm_s0", "start": 0, "end": 3600, "rc": 0},
-                     {"job": "train act_s0", "start": 0, "end": 1800, "rc": 0, "threads": 2}]
-        self.assertIn("1.5 process-hours, 1.0 h from the first to the last (two 1-thread processes at a time, "
-                      "except 1 job with 2 threads (train act_s0),", report.render(r))
+                     {"job": "train act_s0", "start": 0, "end": 1800, "rc": 0, "threads": 2},
+                     {"job": "train act_s1", "start": 0, "end": 36, "rc": 130, "threads": 2},  # finished later at 1 thread
+                     {"job": "train act_s1", "start": 36, "end": 1800, "rc": 0, "threads": 1}]
+        self.assertIn("2.0 process-hours, 1.0 h from the first to the last (two 1-thread processes at a time, "
+                      "except 1 job finished with 2 threads (train act_s0),", report.render(r))
         r["jobs"][1]["threads"] = 1
         self.assertIn("(two 1-thread processes at a time, paused", report.render(r))
 
