@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
-"""MetaWorld experiments (issues 19 and 20) as a resumable job graph.
+"""MetaWorld experiments (issues 19, 20 and 34) as a resumable job graph.
 
     experiments/metaworld_run.py mt10 [--out runs/mt10] [--jobs 2] [--confirm ARM,...] [--dry-run]
     experiments/metaworld_run.py mt50 [--out runs/mt50] [--jobs 2]
+    experiments/metaworld_run.py mt50_priors [--out runs/mt50_priors] [--jobs 2]
     experiments/metaworld_run.py status mt10 [--out runs/mt10]
 
 Every job (demos, LAM, labels, a policy, an evaluation, offline metrics) writes one output and is
@@ -336,6 +337,118 @@ def mt50_plan(out, chosen, episodes=20, mt10_out="runs/mt10"):
     return dedupe(jobs)
 
 
+# Issue 34: priors that cannot collapse (docs/results/metaworld_mt50_priors.md, pre-registered there). Every LAFM arm
+# takes one learning rate for all parameters (train.prior_lr_scale = 1), as the paper does.
+PRIOR_ARMS = [
+    Arm("paper", ("lafm",), ("train.prior_lr_scale=1",), note="paper-faithful: priors learned, lambda1 = lambda2 = 1e-3"),
+    Arm("moments", ("lafm",), ("train.prior_lr_scale=1", "model.prior_fit=\"moments\""),
+        note="mu_k, sigma_k = per-code mean and std of the normalised training actions, no gradient (the primary arm)"),
+    Arm("floor", ("lafm",), ("train.prior_lr_scale=1", "model.sigma_floor=0.5"), note="learned priors, sigma_k >= 0.5 x the code's action std"),
+    Arm("codesample", ("lafm",), ("train.prior_lr_scale=1", "model.code_train=\"sample\""),
+        note="learned priors, the training code drawn from the classifier's softmax"),
+    Arm("kldetached", ("lafm",), ("train.prior_lr_scale=1", "model.kl_probs=\"detached\"", "model.lambda_kl=0.1"),
+        note="learned priors, lambda2 = 0.1 with the softmax detached in R_KL (screened on MT10 only)"),
+]
+PRIOR_SCREEN = ("moments", "floor", "codesample")  # on MT50, seed 0, with fm and paper as references
+PRIOR_CHALLENGERS = ("floor", "codesample")  # confirmed beside moments only if its screen success is above moments'
+PRIOR_CONFIRM_SEEDS = range(10, 15)
+
+
+def prior_arm(name, steps):
+    a = next(a for a in PRIOR_ARMS if a.name == name)
+    return Arm(a.name, a.methods, a.sets, a.labels, steps, a.code_infer, a.note)
+
+
+def priors_pick(success):
+    """The arms to confirm (pre-registered): moments always, plus the challenger (floor or codesample, and kldetached
+    where it entered the screen) whose screen success is highest, if that is above moments'. `success`: {arm: mean
+    screen success}."""
+    rivals = [a for a in PRIOR_CHALLENGERS + ("kldetached",) if a in success]
+    best = max(rivals, key=lambda a: (success[a], -rivals.index(a)), default=None)
+    return ["moments"] + ([best] if best is not None and success[best] > success["moments"] + 1e-9 else [])
+
+
+def prefixed(jobs, prefix):
+    """The jobs of a sub-study (its own demos, LAM and labels) with names that cannot clash with the main study's."""
+    for j in jobs:
+        j.name, j.deps = f"{prefix}{j.name}", [f"{prefix}{d}" for d in j.deps]
+    return jobs
+
+
+def mt50_priors_plan(out, screen=PRIOR_SCREEN, confirm=(), mt10_out="runs/mt10", episodes=20):
+    """Issue 34: the MT50 screen of `screen` (seed 0, benchmark seed 1000, with fm and paper retrained as references),
+    the MT10 screen of kldetached against moments (9000 steps, the MT10 steps3x budget), then 5 new seeds (10..14,
+    benchmark seed 2000) of the `confirm` arms (priors_pick of the screen), fm and paper. The MT50 runs train as many
+    steps as issue 20's (the passes over the data of MT10's 9000 steps)."""
+    frames = lambda d: json.load(open(f"{d}/meta/info.json"))["total_frames"]
+    jobs = [Job("demos", "demos", {"tasks": "mt50", "episodes": 10, "out": f"{out}/demos"})]
+    jobs += label_jobs(out, "labelled")
+    mt10 = f"{out}/mt10"
+    sub = [Job("demos", "demos", {"tasks": "mt10", "episodes": 20, "out": f"{mt10}/demos"})] + label_jobs(mt10, "labelled")
+    for name in ("moments", "kldetached"):
+        sub += policy_jobs(mt10, "lafm", prior_arm(name, 9000), 0, EVAL_SEED, 50)
+    sub = prefixed(sub, "mt10/")
+    mt10_summary = os.path.join(ROOT, "experiments", "results", "mt10", "summaries.json")
+    if os.path.exists(f"{mt10_out}/demos/meta/info.json"):
+        mt10_frames = frames(f"{mt10_out}/demos")
+    else:
+        mt10_frames = json.load(open(mt10_summary))["demos"]["frames"] if os.path.exists(mt10_summary) else None
+    if not os.path.exists(f"{out}/demos/meta/info.json") or mt10_frames is None:
+        return jobs + sub  # the MT50 training length is known once its demos exist
+    steps = round(9000 * frames(f"{out}/demos") / mt10_frames)
+    refs = lambda seed, ev: (policy_jobs(out, "fm", Arm("", ("fm",), steps=steps), seed, ev, episodes, "mt50")
+                             + policy_jobs(out, "lafm", prior_arm("paper", steps), seed, ev, episodes, "mt50"))
+    jobs += refs(0, EVAL_SEED)
+    jobs += [j for arm in screen for j in policy_jobs(out, "lafm", prior_arm(arm, steps), 0, EVAL_SEED, episodes, "mt50")]
+    jobs += sub
+    for seed in PRIOR_CONFIRM_SEEDS if confirm else ():
+        for name in confirm:
+            jobs += policy_jobs(out, "lafm", prior_arm(name, steps), seed, CONFIRM_EVAL_SEED, episodes, "mt50")
+        jobs += refs(seed, CONFIRM_EVAL_SEED)
+    return dedupe(jobs)
+
+
+def priors_screen(*dirs):
+    """(the MT50 screen's arms, {arm: mean success} or None while an evaluation is missing), reading the first of `dirs`
+    that holds each evaluation. kldetached joins the MT50 screen only if it beat moments on MT10; the arms are None until
+    both MT10 evaluations exist."""
+    path = lambda rel: next((p for p in (f"{d}/{rel}" for d in dirs) if os.path.exists(p)), None)
+    mean = lambda rel: json.load(open(path(rel)))["mean_success_rate"]
+    if any(path(f"mt10/evals/lafm_{a}_s0.json") is None for a in ("moments", "kldetached")):
+        return None, None
+    arms = PRIOR_SCREEN + (("kldetached",) if mean("mt10/evals/lafm_kldetached_s0.json") > mean("mt10/evals/lafm_moments_s0.json") + 1e-9 else ())
+    if any(path(f"evals/lafm_{a}_s0.json") is None for a in arms):
+        return arms, None
+    return arms, {a: mean(f"evals/lafm_{a}_s0.json") for a in arms}
+
+
+def run_priors(out, archive, parallel, threads, read_only):
+    """Issue 34's study in its three phases (each resumable): the screen, the screen widened by kldetached if it beat
+    moments on MT10, then the pre-registered confirmation."""
+    plan = lambda screen=PRIOR_SCREEN, confirm=(): mt50_priors_plan(out, screen, confirm)
+    if read_only:
+        arms, success = priors_screen(out, *([archive] if archive else []))
+        confirm = priors_pick(success) if success else ()
+        return run_plan(plan(arms or PRIOR_SCREEN, confirm), out, parallel, True, archive, threads)
+    if not any(j.kind == "train" and not j.name.startswith("mt10/") for j in plan()):
+        rc = run_plan(plan(), out, parallel, False, archive, threads)  # the demos first: they fix the training length
+        if rc:
+            return rc
+    rc = run_plan(plan(), out, parallel, False, archive, threads)
+    arms, success = priors_screen(out, *([archive] if archive else []))
+    if rc or arms is None:
+        return rc or 1
+    if success is None:
+        stamp(f"the MT10 screen widens the MT50 screen to {', '.join(arms)}")
+        rc = run_plan(plan(arms), out, parallel, False, archive, threads)
+        arms, success = priors_screen(out, *([archive] if archive else []))
+        if rc or success is None:
+            return rc or 1
+    confirm = priors_pick(success)
+    stamp(f"screen {json.dumps(success)}: confirming {', '.join(confirm)}")
+    return run_plan(plan(arms, confirm), out, parallel, False, archive, threads)
+
+
 def dedupe(jobs):
     seen, out = set(), []
     for j in jobs:
@@ -482,7 +595,7 @@ def main():
     if len(sys.argv) > 2 and sys.argv[1] == "serve-eval":
         return serve_eval(sys.argv[2])
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("plan", nargs="+", help="mt10 | mt50 | status mt10 | status mt50")
+    ap.add_argument("plan", nargs="+", help="mt10 | mt50 | mt50_priors | status PLAN")
     ap.add_argument("--out")
     ap.add_argument("--jobs", type=int, default=2, help="jobs at a time")
     ap.add_argument("--threads", type=int, default=1, help="threads per job (e.g. --jobs 1 --threads 2 to finish one long run sooner)")
@@ -519,8 +632,10 @@ def main():
     elif name == "mt50":
         jobs = mt50_plan(out, a.chosen)
         record_chosen(archive, a.chosen or None, status or a.dry_run)
+    elif name == "mt50_priors":
+        return run_priors(out, archive, a.jobs, a.threads, status or a.dry_run)
     else:
-        sys.exit(f"error: unknown plan {name} (mt10, mt50)")
+        sys.exit(f"error: unknown plan {name} (mt10, mt50, mt50_priors)")
     if name == "mt50" and not status and not a.dry_run and not any(j.kind == "train" for j in jobs):
         rc = run_plan(jobs, out, a.jobs, False, archive, a.threads)  # MT50's training length needs its demos: then plan again
         if rc:

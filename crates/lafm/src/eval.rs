@@ -53,7 +53,13 @@ impl std::fmt::Display for Report {
         match self {
             Report::Flow(r) => r.fmt(f),
             Report::Act(r) => {
-                write!(f, "method            {:?}\nsamples           {}\naction_l1         {:.4}", r.method, r.samples, r.action_l1)
+                write!(
+                    f,
+                    "method            {}\nsamples           {}\naction_l1         {:.4}",
+                    r.method.cli_name(),
+                    r.samples,
+                    r.action_l1
+                )
             }
         }
     }
@@ -155,7 +161,7 @@ pub fn offline_act(m: &LoadedAct, data: &dyn Dataset, batch_size: usize) -> anyh
 
 impl std::fmt::Display for OfflineReport {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
-        writeln!(f, "method            {:?}", self.method)?;
+        writeln!(f, "method            {}", self.method.cli_name())?;
         writeln!(f, "samples           {}", self.samples)?;
         writeln!(f, "action_l1         {:.4}", self.action_l1)?;
         write!(f, "transport_cost    {:.4} (N(0, I): {:.4})", self.transport_cost, self.transport_cost_gaussian)?;

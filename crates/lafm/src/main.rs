@@ -265,6 +265,22 @@ enum AnalyzeCmd {
     },
     /// Transport cost E||A - eps||^2 under the learned priors vs N(0, I), per latent code (Prop. 1).
     Transport(OneCheckpoint),
+    /// Held-out vector-field diagnostics: flow loss per tau bucket, observation sensitivity, action L1 at
+    /// 1/2/4/10 Euler steps, held-out vs training CE accuracy, code-swap sensitivity, prior separation.
+    Field {
+        /// Repeat to compare checkpoints (e.g. lafm, fm, fm-lac) in one table and figure.
+        #[arg(long, required = true)]
+        checkpoint: Vec<PathBuf>,
+        #[arg(long)]
+        dataset: Option<String>,
+        #[arg(long)]
+        out: PathBuf,
+        /// Held-out frames (evenly spaced; the same frames and noise for every checkpoint).
+        #[arg(long, default_value_t = 1024)]
+        items: usize,
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+    },
 }
 
 /// Arguments of the analyses that read one checkpoint.
@@ -669,8 +685,8 @@ fn analyze(cmd: AnalyzeCmd) -> anyhow::Result<ExitCode> {
             let r = lafm::viz::flow(&checkpoint, dataset.as_deref(), &out, items, steps, offset, seed)?;
             for p in &r.panels {
                 println!(
-                    "{:?} ({}): action L1 {:.4}, transport cost {:.3}",
-                    p.method,
+                    "{} ({}): action L1 {:.4}, transport cost {:.3}",
+                    p.method.cli_name(),
                     p.checkpoint.display(),
                     p.action_l1,
                     p.transport_cost
@@ -683,6 +699,36 @@ fn analyze(cmd: AnalyzeCmd) -> anyhow::Result<ExitCode> {
         AnalyzeCmd::Curves { checkpoint, out } => {
             let n = lafm::viz::curves(&checkpoint, &out)?;
             println!("{n} panels from {} run(s)", checkpoint.len());
+            out
+        }
+        AnalyzeCmd::Field { checkpoint, dataset, out, items, seed } => {
+            let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
+            for r in lafm::viz::field::field(&checkpoint, dataset.as_deref(), &out, items, seed)? {
+                println!("{} ({}, {} held-out frames)", r.method, r.checkpoint.display(), r.items);
+                let row = |v: &[(String, f64)]| v.iter().map(|(k, v)| format!("{k} {v:.4}")).collect::<Vec<_>>().join(", ");
+                let buckets: Vec<_> = r.flow_loss.iter().map(|((lo, hi), v)| (format!("{lo}-{hi}"), *v)).collect();
+                println!("  flow loss per tau bucket: {}", row(&buckets));
+                let sens: Vec<_> = r.observation_sensitivity.iter().map(|(t, v)| (format!("tau {t}"), *v)).collect();
+                println!("  observation sensitivity: {}", row(&sens));
+                let l1: Vec<_> = r.action_l1.iter().map(|(s, v)| (format!("{s} steps"), *v)).collect();
+                println!("  action L1: {}", row(&l1));
+                println!(
+                    "  CE accuracy held-out {} / train {}; L1 code hit {} / miss {}",
+                    opt(r.ce_accuracy_heldout),
+                    opt(r.ce_accuracy_train),
+                    opt(r.action_l1_code_hit),
+                    opt(r.action_l1_code_miss)
+                );
+                if let Some(c) = &r.code_swap {
+                    println!(
+                        "  code swap: L1 own {:.4}, swapped {:.4} (sensitivity {:.3}), output change {:.4}",
+                        c.action_l1_own, c.action_l1_swapped, c.sensitivity, c.output_change
+                    );
+                }
+                if let Some(s) = &r.prior_separation {
+                    println!("  prior separation ||mu_j - mu_k|| / sigma: median {:.3}, min {:.3} ({} pairs)", s.median, s.min, s.pairs);
+                }
+            }
             out
         }
         AnalyzeCmd::Transport(OneCheckpoint { checkpoint, dataset, out, seed }) => {

@@ -74,6 +74,10 @@ impl VarStore {
         self.buffers.iter()
     }
 
+    pub fn get_buffer(&self, name: &str) -> Option<&Var> {
+        self.buffers.get(name)
+    }
+
     pub fn get(&self, name: &str) -> Option<&Var> {
         self.vars.get(name)
     }

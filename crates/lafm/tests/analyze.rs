@@ -81,8 +81,8 @@ fn expected_transport_matches_monte_carlo() {
     assert!((mc - exact).abs() / exact < 0.01, "monte carlo {mc} vs closed form {exact}");
 }
 
-fn train_small(out: &Path, method: &str) {
-    let o: Vec<String> = [
+fn train_small(out: &Path, method: &str, extra: &[&str]) {
+    let mut o: Vec<String> = [
         &format!("method=\"{method}\"")[..],
         "model.d_model=32",
         "model.ff_dim=64",
@@ -99,6 +99,7 @@ fn train_small(out: &Path, method: &str) {
     .iter()
     .map(|s| s.to_string())
     .collect();
+    o.extend(extra.iter().map(|s| s.to_string()));
     let cfg = Config::resolve("tiny", None, &o).unwrap();
     let never = AtomicBool::new(false);
     train::run(&cfg, &RunOptions { out: out.to_path_buf(), resume: false, show_progress: false, interrupt: &never }).unwrap();
@@ -114,8 +115,8 @@ fn png_ok(path: &Path) {
 fn every_analysis_runs_on_synthetic_checkpoints() {
     let tmp = tempfile::tempdir().unwrap();
     let (lafm, fm, out) = (tmp.path().join("lafm"), tmp.path().join("fm"), tmp.path().join("out"));
-    train_small(&lafm, "lafm");
-    train_small(&fm, "fm");
+    train_small(&lafm, "lafm", &[]);
+    train_small(&fm, "fm", &[]);
 
     let rows = viz::priors(&lafm, None, &out, 0).unwrap();
     assert_eq!(rows.len(), 8);
@@ -132,9 +133,11 @@ fn every_analysis_runs_on_synthetic_checkpoints() {
     assert!((ev.iter().sum::<f64>() - 1.0).abs() < 1e-9 && ev.windows(2).all(|w| w[0] >= w[1]));
     png_ok(&out.join("flow.png"));
 
-    assert_eq!(viz::curves(&[lafm.clone(), fm.clone()], &out).unwrap(), 8);
+    // 8 curves every run has, 3 of the priors' width and the code-usage panel (lafm).
+    assert_eq!(viz::curves(&[lafm.clone(), fm.clone()], &out).unwrap(), 12);
     png_ok(&out.join("curves.png"));
     assert!(std::fs::read_to_string(out.join("curves.csv")).unwrap().lines().count() == 1 + 2 * 6);
+    assert_eq!(viz::curves(std::slice::from_ref(&fm), &out).unwrap(), 5, "fm has no ce, kl or ce_accuracy");
 
     // FM transports from N(0, I): the source it actually samples costs what N(0, I) costs.
     let t_fm = viz::transport(&fm, None, &out, 0).unwrap();
@@ -157,4 +160,56 @@ fn every_analysis_runs_on_synthetic_checkpoints() {
         all.learned_prior_sampled,
         all.learned_prior
     );
+}
+
+/// The collapse metrics, `prior_fit = moments` and `analyze field` on real runs: the fitted priors
+/// are the per-code moments of the training actions (ratio 1, untouched by training), the field
+/// diagnostics are finite, and only the code-driven methods report a code swap.
+#[test]
+fn moments_priors_and_field_diagnostics() {
+    use lafm::data::{self, DataConfig, Split};
+    let tmp = tempfile::tempdir().unwrap();
+    let (moments, fm, out) = (tmp.path().join("moments"), tmp.path().join("fm"), tmp.path().join("out"));
+    train_small(&moments, "lafm", &["model.prior_fit=\"moments\""]);
+    train_small(&fm, "fm", &[]);
+    let m = lafm::policy::Policy::load(&moments, &candle_core::Device::Cpu).unwrap();
+    let p = m.policy.priors.as_ref().unwrap();
+    let ds = data::open("synthetic:modes", Split::Train, 16, 10, &DataConfig::default()).unwrap();
+    let want = lafm::policy::priors::code_moments(ds.as_ref(), 8, p.shape, "test").unwrap();
+    let (mu, ls) = (p.mu.weight.to_vec2::<f32>().unwrap(), p.log_sigma_table().unwrap().to_vec2::<f32>().unwrap());
+    for k in 0..8 {
+        for d in 0..want.dim {
+            let i = k * want.dim + d;
+            let (wmu, wsd) = if want.seen(k) { (want.mean[i], want.std[i].max(lafm::policy::priors::MOMENTS_MIN_STD)) } else { (0.0, 1.0) };
+            assert!(
+                (mu[k][d] - wmu).abs() < 1e-6 && (ls[k][d].exp() - wsd).abs() < 1e-5,
+                "code {k} dim {d}: {} {} vs {wmu} {wsd}",
+                mu[k][d],
+                ls[k][d].exp()
+            );
+        }
+    }
+    let last: serde_json::Value =
+        serde_json::from_str(std::fs::read_to_string(moments.join("metrics.jsonl")).unwrap().lines().last().unwrap()).unwrap();
+    let median = last["sigma_ratio_median"].as_f64().unwrap();
+    assert!((0.99..1.5).contains(&median), "sigma / action std of fitted priors: {median}");
+    let usage: f64 = last["code_usage"].as_array().unwrap().iter().map(|u| u.as_f64().unwrap()).sum();
+    assert!((usage - 1.0).abs() < 1e-9, "code usage sums to 1: {usage}");
+    assert!(last.get("kl").is_none_or(|k| k.is_null()), "no KL term for fitted priors: {last}");
+
+    let reports = viz::field::field(&[moments.clone(), fm.clone()], None, &out, 64, 0).unwrap();
+    png_ok(&out.join("field.png"));
+    for r in &reports {
+        assert_eq!((r.items, r.flow_loss.len(), r.observation_sensitivity.len(), r.action_l1.len()), (64, 4, 4, 4));
+        assert!(r.flow_loss.iter().all(|(_, v)| v.is_finite() && *v > 0.0));
+        assert!(r.observation_sensitivity.iter().all(|(_, v)| v.is_finite() && *v >= 0.0));
+    }
+    let (l, f) = (&reports[0], &reports[1]);
+    assert_eq!((l.method.as_str(), f.method.as_str()), ("lafm", "fm"));
+    assert!(f.code_swap.is_none() && f.prior_separation.is_none() && f.ce_accuracy_heldout.is_none());
+    let swap = l.code_swap.as_ref().unwrap();
+    assert!(swap.output_change > 0.0, "another code's prior changes the chunk");
+    assert!(l.prior_separation.as_ref().unwrap().pairs == 6, "4 labelled codes: 6 pairs");
+    let e = viz::field::field(&[tmp.path().join("none")], None, &out, 64, 0).unwrap_err();
+    assert!(format!("{e:#}").contains("none"), "{e:#}");
 }

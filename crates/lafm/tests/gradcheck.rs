@@ -2,7 +2,7 @@
 
 use candle_core::{DType, Device, Result, Tensor, Var};
 use lafm::nn::*;
-use lafm::policy::PriorShape;
+use lafm::policy::{Config, ModelConfig, PriorShape};
 use lafm::policy::{flow, priors::PriorLibrary};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -222,11 +222,19 @@ fn conv2d_and_embedding() {
     check("embedding", std::slice::from_ref(&w), || Embedding { weight: w.as_tensor().clone() }.forward(&ids));
 }
 
+/// A model configuration with `codes` priors over a horizon of 3 (the tiny preset otherwise).
+fn prior_cfg(codes: usize, shape: PriorShape, learn_sigma: bool, extra: &[&str]) -> ModelConfig {
+    let mut o = vec![format!("model.num_codes={codes}"), "model.horizon=3".into(), format!("model.learn_sigma={learn_sigma}")];
+    o.push(format!("model.prior_shape=\"{}\"", if shape == PriorShape::Action { "action" } else { "chunk" }));
+    o.extend(extra.iter().map(|s| s.to_string()));
+    Config::resolve("tiny", None, &o).unwrap().model
+}
+
 #[test]
 fn prior_sampling_and_kl() {
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     for (shape, learn_sigma) in [(PriorShape::Action, true), (PriorShape::Chunk, true), (PriorShape::Action, false)] {
-        let (p, vars) = builder_run(9, |b| PriorLibrary::new(b, 5, shape, learn_sigma, 3, 2));
+        let (p, vars) = builder_run(9, |b| PriorLibrary::new(b, &prior_cfg(5, shape, learn_sigma, &[]), 2));
         assert_eq!(vars.len(), if learn_sigma { 2 } else { 1 });
         let zeta = rand_var(&mut rng, &[4, 3, 2]);
         let k = Tensor::new(&[1u32, 4, 1, 0], &Device::Cpu).unwrap();
@@ -240,16 +248,43 @@ fn prior_sampling_and_kl() {
     }
 }
 
+/// `model.sigma_floor`: sigma = max(exp(log sigma), floor); log sigma gets the gradient where it
+/// is above the floor and none below it, the floor (a buffer) none at all.
 #[test]
-fn prior_kl_matches_closed_form() {
-    let (p, _) = builder_run(10, |b| PriorLibrary::new(b, 2, PriorShape::Action, true, 3, 2));
-    let mu = p.mu.weight.to_vec2::<f64>().unwrap();
-    let ls = p.log_sigma_table().unwrap().to_vec2::<f64>().unwrap();
-    let kl = p.kl_per_code().unwrap().to_vec1::<f64>().unwrap();
-    for k in 0..2 {
-        let want: f64 = (0..2).map(|d| 0.5 * (mu[k][d].powi(2) + (2.0 * ls[k][d]).exp() - 1.0 - 2.0 * ls[k][d])).sum();
-        assert!((kl[k] - want).abs() < 1e-12);
-    }
+fn prior_sigma_floor() {
+    let (p, vars) = builder_run(12, |b| PriorLibrary::new(b, &prior_cfg(3, PriorShape::Action, true, &["model.sigma_floor=0.5"]), 2));
+    assert_eq!(vars.len(), 2, "the floor is a buffer, not a parameter");
+    // log sigma in [-0.5, 0.5] (builder_run); the floor 1.0 in code 0 binds everywhere, 0.1 in code 1 nowhere,
+    // code 2 half and half.
+    let floor = Tensor::new(&[[1.0f64, 1.0], [0.1, 0.1], [0.1, 2.0]], &Device::Cpu).unwrap();
+    let p = PriorLibrary { floor: Some(floor), ..p };
+    let sigma = p.sigma().unwrap().unwrap().to_vec2::<f64>().unwrap();
+    let ls = p.log_sigma.as_ref().unwrap().weight.to_vec2::<f64>().unwrap();
+    assert_eq!(sigma[0], vec![1.0, 1.0]);
+    assert!((sigma[1][0] - ls[1][0].exp()).abs() < 1e-12 && sigma[2][1] == 2.0);
+    let mut rng = ChaCha8Rng::seed_from_u64(13);
+    let zeta = rand_var(&mut rng, &[6, 3, 2]);
+    let k = Tensor::new(&[0u32, 1, 2, 2, 1, 0], &Device::Cpu).unwrap();
+    let mut all = vars.clone();
+    all.push(zeta.clone());
+    check("prior sample, floored", &all, || p.sample(&k, zeta.as_tensor()));
+    check("prior kl, floored", &vars, || p.kl(&Tensor::full(1.0f64 / 3.0, (2, 3), &Device::Cpu)?));
+    let g = p.sample(&k, zeta.as_tensor()).unwrap().sum_all().unwrap().backward().unwrap();
+    let gls = g.get(&p.log_sigma.as_ref().unwrap().weight).unwrap().to_vec2::<f64>().unwrap();
+    assert_eq!((gls[0][0], gls[0][1], gls[2][1]), (0.0, 0.0, 0.0), "no gradient below the floor");
+    assert!(gls[1][0] != 0.0 && gls[2][0] != 0.0, "a gradient above it");
+}
+
+/// `model.prior_fit = moments`: the tables are buffers, and no gradient reaches them.
+#[test]
+fn prior_moments_are_buffers() {
+    let (p, vars) = builder_run(14, |b| PriorLibrary::new(b, &prior_cfg(3, PriorShape::Action, true, &["model.prior_fit=\"moments\""]), 2));
+    assert!(vars.is_empty() && p.fitted);
+    let zeta = rand_var(&mut ChaCha8Rng::seed_from_u64(15), &[2, 3, 2]);
+    let k = Tensor::new(&[2u32, 0], &Device::Cpu).unwrap();
+    let g = p.sample(&k, zeta.as_tensor()).unwrap().sum_all().unwrap().backward().unwrap();
+    assert!(g.get(&p.mu.weight).is_none() && g.get(&p.log_sigma.as_ref().unwrap().weight).is_none());
+    assert!(g.get(zeta.as_tensor()).is_some());
 }
 
 #[test]

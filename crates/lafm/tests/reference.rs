@@ -49,7 +49,7 @@ fn run_case(name: &str, cfg: &RefConfig) {
         action_is_pad: t["input.is_pad"].clone(),
         latent_action: Some(labels),
     };
-    let noise = Noise { zeta: t["input.zeta"].clone(), tau: t["input.tau"].clone() };
+    let noise = Noise { zeta: t["input.zeta"].clone(), tau: t["input.tau"].clone(), code_u: None };
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let mut ctx = Ctx { train: false, rng: &mut rng };
 

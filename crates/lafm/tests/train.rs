@@ -11,8 +11,8 @@ use candle_core::Device;
 use lafm::data::{self, Batch, Split};
 use lafm::nn::{Ctx, VarStore};
 use lafm::policy::Config;
+use lafm::policy::Policy;
 use lafm::policy::train;
-use lafm::policy::{Noise, Policy};
 use lafm::text;
 use lafm::train::{Outcome, RunOptions, optim};
 use rand::SeedableRng;
@@ -49,8 +49,11 @@ fn every_parameter_receives_a_gradient() {
         &["method=\"lafm\""][..],
         &["method=\"lafm\"", "model.prior_shape=\"chunk\""],
         &sigma1,
+        &["method=\"lafm\"", "model.sigma_floor=0.5", "model.code_train=\"sample\"", "model.kl_probs=\"detached\""],
+        &["method=\"lafm\"", "model.prior_fit=\"moments\""],
         &["method=\"fm\""],
         &["method=\"fm_lac\"", "model.code_train=\"label\""],
+        &["method=\"fm_lac\"", "model.code_train=\"sample\""],
         &["method=\"fm_lac\""],
         &resnet,
     ] {
@@ -69,7 +72,7 @@ fn every_parameter_receives_a_gradient() {
         // after two updates every parameter must take part.
         let mut missing = Vec::new();
         for step in 0..3 {
-            let noise = Noise::draw(&mut rng, 16, spec.horizon, spec.action_dim, &dev).unwrap();
+            let noise = policy.train_noise(&mut rng, 16, &dev).unwrap();
             let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng }).unwrap();
             let grads = losses.total.backward().unwrap();
             missing = vs

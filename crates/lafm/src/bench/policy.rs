@@ -12,7 +12,7 @@ use serde::Serialize;
 use super::{Stats, device_name, repeat, threads};
 use crate::data::{self, Batch, DatasetSpec, Sample, Split};
 use crate::nn::{Ctx, VarStore};
-use crate::policy::{Config, Method, ModelConfig, Noise, Policy};
+use crate::policy::{Config, Method, ModelConfig, Policy};
 use crate::text;
 use crate::train::TrainConfig;
 use crate::train::optim::{AdamW, clip_factor};
@@ -114,7 +114,7 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let runs = repeat(iterations, || {
         let t0 = Instant::now();
-        let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, device)?;
+        let noise = policy.train_noise(&mut rng, bs, device)?;
         let (t1, t2) = crate::nn::on_pool(|| -> anyhow::Result<_> {
             let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
             losses.total.to_scalar::<f32>()?;
@@ -130,7 +130,7 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     })?;
     let total = Stats::new(runs.iter().map(|r| r[0]).collect());
     let phase = |i: usize| Stats::new(runs.iter().map(|r| r[i]).collect()).median();
-    let noise = Noise::draw(&mut rng, bs, cfg.model.horizon, policy.spec.action_dim, device)?;
+    let noise = policy.train_noise(&mut rng, bs, device)?;
     let graph_nodes = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?.total.sorted_nodes().len();
     Ok(TrainReport {
         setup: describe(cfg, &policy, &vs, bs, iterations),
@@ -165,7 +165,7 @@ pub fn infer(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
 
 impl fmt::Display for Setup {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
-        write!(f, "preset={} method={:?} params={}", self.preset, self.method, self.parameters)
+        write!(f, "preset={} method={} params={}", self.preset, self.method.cli_name(), self.parameters)
     }
 }
 

@@ -28,6 +28,14 @@ impl Method {
         matches!(self, Method::Lafm | Method::FmLac)
     }
 
+    /// The name on the command line (`--method lafm|fm|fm-lac|act`), as messages and plots say it.
+    pub fn cli_name(self) -> &'static str {
+        match self {
+            Method::FmLac => "fm-lac",
+            m => m.name(),
+        }
+    }
+
     /// The name in configs and run folders (`lafm`, `fm`, `fm_lac`).
     pub fn name(self) -> &'static str {
         match self {
@@ -56,6 +64,9 @@ pub enum CodeTrain {
     Argmax,
     /// The LAM label (teacher forcing).
     Label,
+    /// A code drawn from the classifier's softmax, so the decoder meets the classifier's
+    /// confusions in training (beyond the paper).
+    Sample,
 }
 
 /// Which code selects the prior or conditions the decoder at inference.
@@ -79,6 +90,30 @@ pub enum PriorInit {
     /// The mean normalised action (prior_shape = action) or chunk (= chunk) of the training frames
     /// labelled k; codes without frames stay at zero. Not in the paper.
     CodeMean,
+}
+
+/// Where the priors' mu_k, sigma_k come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PriorFit {
+    /// Learned by the flow loss and the KL term (paper §2.2, Eq. 8).
+    #[default]
+    Learned,
+    /// The per-code mean and std of the normalised training actions, from one pass over the
+    /// labelled data before training; no gradient (a Gaussian ML fit with a stop-gradient, beyond
+    /// the paper). R_KL is left out of the loss: nothing it regularises is learned.
+    Moments,
+}
+
+/// The class probabilities the KL term R_KL (Eq. 7) is weighted with.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KlProbs {
+    /// softmax(logits), with its gradient into the classifier (paper Eq. 7).
+    #[default]
+    Softmax,
+    /// softmax(logits) detached: R_KL regularises the priors only (beyond the paper).
+    Detached,
 }
 
 /// How ResNet18's BatchNorm layers behave in training.
@@ -142,6 +177,14 @@ pub struct ModelConfig {
     #[serde(default)]
     pub prior_init: PriorInit,
     #[serde(default)]
+    pub prior_fit: PriorFit,
+    /// Learned priors only: sigma_k >= f x the code's per-dimension std of the normalised training
+    /// actions (beyond the paper); none: no floor.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sigma_floor: Option<f64>,
+    #[serde(default)]
+    pub kl_probs: KlProbs,
+    #[serde(default)]
     pub code_train: CodeTrain,
     #[serde(default)]
     pub code_infer: CodeInfer,
@@ -180,6 +223,7 @@ impl Preset for Config {
         "model.text.pooling",
         "model.text.normalize",
         "model.text.cache",
+        "model.sigma_floor",
     ];
 
     fn base() -> toml::Table {
@@ -202,6 +246,15 @@ impl Preset for Config {
         c.check(m.num_codes > 0, "model.num_codes must be > 0");
         c.check(m.time_embed_dim >= 2 && m.time_embed_dim.is_multiple_of(2), "model.time_embed_dim must be even and >= 2");
         c.check(m.lambda_ce >= 0.0 && m.lambda_kl >= 0.0, "model.lambda_ce and model.lambda_kl must be >= 0");
+        if let Some(f) = m.sigma_floor {
+            c.check(f > 0.0 && f.is_finite(), format!("model.sigma_floor must be > 0, got {f}"));
+            c.check(m.prior_fit == PriorFit::Learned, "model.sigma_floor applies to learned priors only (model.prior_fit = \"learned\")");
+            c.check(m.learn_sigma, "model.sigma_floor needs model.learn_sigma = true");
+        }
+        c.check(
+            m.prior_fit == PriorFit::Learned || m.prior_init == PriorInit::Zero,
+            "model.prior_init applies to learned priors only (model.prior_fit = \"moments\" sets mu_k itself)",
+        );
         let bb = &m.backbone;
         match bb.kind {
             BackboneKind::ConvStem => {

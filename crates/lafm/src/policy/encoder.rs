@@ -25,6 +25,7 @@ pub struct Encoder {
 }
 
 /// Encoder output: the token memory the decoder cross-attends to; token 0 is the prompt token.
+#[derive(Clone)]
 pub struct Encoded {
     pub memory: Tensor,
 }

@@ -37,17 +37,20 @@ pub struct Policy {
     pub decoder: Dit,
 }
 
-/// The noise a training step draws: zeta ~ N(0, I) [B, H, A] and tau [B].
+/// The noise a training step draws: zeta ~ N(0, I) [B, H, A], tau [B] and, with
+/// `code_train = sample`, one uniform per item for the code draw.
 pub struct Noise {
     pub zeta: Tensor,
     pub tau: Tensor,
+    pub code_u: Option<Vec<f32>>,
 }
 
 impl Noise {
-    pub fn draw(rng: &mut ChaCha8Rng, b: usize, h: usize, a: usize, device: &Device) -> Result<Self> {
+    pub fn draw(rng: &mut ChaCha8Rng, b: usize, h: usize, a: usize, code_u: bool, device: &Device) -> Result<Self> {
         let zeta = randn(rng, &[b, h, a], device)?;
         let tau = Tensor::from_vec(flow::sample_tau(rng, b), b, device)?;
-        Ok(Self { zeta, tau })
+        let code_u = code_u.then(|| (0..b).map(|_| rand::Rng::random::<f32>(rng)).collect());
+        Ok(Self { zeta, tau, code_u })
     }
 }
 
@@ -66,14 +69,28 @@ pub struct Losses {
     pub kl: Option<Tensor>,
     /// Fraction of items whose argmax code equals the label.
     pub accuracy: Option<f32>,
+    /// The argmax code per item (lafm, fm_lac).
+    pub pred: Option<Vec<u32>>,
 }
 
 impl Losses {
     /// The same values without their autograd graph (kept for the metrics line).
     pub fn detach(&self) -> Self {
         let d = |t: &Option<Tensor>| t.as_ref().map(Tensor::detach);
-        Self { total: self.total.detach(), fm: self.fm.detach(), ce: d(&self.ce), kl: d(&self.kl), accuracy: self.accuracy }
+        let (total, fm, ce, kl) = (self.total.detach(), self.fm.detach(), d(&self.ce), d(&self.kl));
+        Self { total, fm, ce, kl, accuracy: self.accuracy, pred: self.pred.clone() }
     }
+}
+
+/// The encoder's output for one sampling call ([`Policy::condition`]).
+pub struct Condition {
+    pub enc: Encoded,
+    pub logits: Option<Tensor>,
+    /// [B] u32: the code that selects the prior (lafm) or conditions the decoder (fm_lac).
+    pub code: Option<Tensor>,
+    /// Decoder memory [B, M, d] and each block's cross-attention keys and values of it.
+    pub memory: Tensor,
+    pub kv: Vec<crate::nn::KeysValues>,
 }
 
 /// One sampled chunk per item.
@@ -99,9 +116,7 @@ impl Policy {
         let encoder = Encoder::new(&mut b, cfg, spec)?;
         let classifier =
             method.has_classifier().then(|| Linear::new(&mut b.pp("classifier"), d, cfg.num_codes, Init::Default)).transpose()?;
-        let priors = (method == Method::Lafm)
-            .then(|| PriorLibrary::new(&mut b.pp("priors"), cfg.num_codes, cfg.prior_shape, cfg.learn_sigma, cfg.horizon, spec.action_dim))
-            .transpose()?;
+        let priors = (method == Method::Lafm).then(|| PriorLibrary::new(&mut b.pp("priors"), cfg, spec.action_dim)).transpose()?;
         let latent_embed = (method == Method::FmLac)
             .then(|| b.pp("latent_embed").normal("weight", &[cfg.num_codes, d], 1.0).map(|weight| Embedding { weight }))
             .transpose()?;
@@ -136,16 +151,27 @@ impl Policy {
     }
 
     /// L = L_AFM + lambda1 L_CE + lambda2 R_KL (Eq. 8); plain FM has only the first term. The prior
-    /// (lafm) or the decoder's code (fm_lac) is the argmax code, or the label with `code_train = label`.
+    /// (lafm) or the decoder's code (fm_lac) is the argmax code, the label (`code_train = label`) or
+    /// a draw from the softmax (`code_train = sample`, with `noise.code_u`).
     pub fn loss(&self, batch: &Batch, noise: &Noise, ctx: &mut Ctx) -> Result<Losses> {
         let enc = self.encoder.forward(&batch.obs, ctx)?;
         let logits = self.logits(&enc)?;
-        let no_labels = || candle_core::Error::Msg(format!("method {:?} needs latent-action labels; the dataset has none", self.method));
+        let no_labels = || {
+            candle_core::Error::Msg(format!(
+                "method {} needs latent-action labels; the dataset has none (run `lafm lam label`)",
+                self.method.cli_name()
+            ))
+        };
         let labels = logits.as_ref().map(|_| batch.latent_action.as_ref().ok_or_else(no_labels)).transpose()?;
         let pred = logits.as_ref().map(|l| l.argmax(D::Minus1)).transpose()?;
-        let code = match self.cfg.code_train {
-            CodeTrain::Argmax => pred.clone(),
-            CodeTrain::Label => labels.cloned(),
+        let code = match (self.cfg.code_train, &logits) {
+            (CodeTrain::Argmax, _) => pred.clone(),
+            (CodeTrain::Label, _) => labels.cloned(),
+            (CodeTrain::Sample, Some(l)) => {
+                let u = noise.code_u.as_deref().ok_or_else(|| candle_core::Error::Msg("code_train = sample needs Noise::code_u".into()))?;
+                Some(self.infer_code(&l.detach(), Some(u))?)
+            }
+            (CodeTrain::Sample, None) => None,
         };
         let eps = self.source(code.as_ref(), &noise.zeta)?;
         let (x_tau, u) = flow::interpolate(&batch.actions, &eps, &noise.tau)?;
@@ -160,13 +186,24 @@ impl Policy {
             total = (total + (&c * self.cfg.lambda_ce)?)?;
             ce = Some(c);
             accuracy = Some(pred.eq(labels)?.to_dtype(DType::F32)?.mean_all()?.to_scalar::<f32>()?);
-            if let Some(p) = &self.priors {
-                let r = p.kl(&softmax(logits)?)?;
+            if let Some(p) = self.priors.as_ref().filter(|p| !p.fitted) {
+                let probs = match self.cfg.kl_probs {
+                    KlProbs::Softmax => softmax(logits)?,
+                    KlProbs::Detached => softmax(logits)?.detach(),
+                };
+                let r = p.kl(&probs)?;
                 total = (total + (&r * self.cfg.lambda_kl)?)?;
                 kl = Some(r);
             }
         }
-        Ok(Losses { total, fm, ce, kl, accuracy })
+        let pred = pred.map(|p| p.to_vec1::<u32>()).transpose()?;
+        Ok(Losses { total, fm, ce, kl, accuracy, pred })
+    }
+
+    /// The noise one training step ([`Policy::loss`]) needs for `b` items.
+    pub fn train_noise(&self, rng: &mut ChaCha8Rng, b: usize, device: &Device) -> Result<Noise> {
+        let code_u = self.classifier.is_some() && self.cfg.code_train == CodeTrain::Sample;
+        Noise::draw(rng, b, self.spec.horizon, self.spec.action_dim, code_u, device)
     }
 
     /// The noise one [`Policy::sample`] call needs for `b` items: zeta ~ N(0, I), then one uniform
@@ -178,7 +215,7 @@ impl Policy {
         Ok(SampleNoise { zeta, code_u })
     }
 
-    /// The inference code per item: argmax, or inverse-CDF draws from softmax(logits) with `u`.
+    /// The code per item: argmax, or inverse-CDF draws from softmax(logits) with `u`.
     fn infer_code(&self, logits: &Tensor, u: Option<&[f32]>) -> Result<Tensor> {
         let Some(u) = u else { return logits.argmax(D::Minus1) };
         let probs = softmax(logits)?.to_dtype(DType::F32)?.to_vec2::<f32>()?;
@@ -198,16 +235,67 @@ impl Policy {
         Tensor::new(codes, logits.device())
     }
 
+    /// The encoder's part of one sampling call (it runs once per chunk): the code (the classifier's
+    /// choice, or `fixed` to steer by code, lafm and fm_lac) and the decoder memory with its keys
+    /// and values.
+    pub fn condition(&self, obs: &Observation, code_u: Option<&[f32]>, fixed: Option<&[u32]>) -> Result<Condition> {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        let enc = self.encoder.forward(obs, &mut Ctx { train: false, rng: &mut rng })?;
+        let logits = self.logits(&enc)?;
+        let code = match (&logits, fixed) {
+            (Some(l), Some(k)) => {
+                let c = l.dim(1)?;
+                if let Some(bad) = k.iter().find(|&&k| k as usize >= c) {
+                    candle_core::bail!("code {bad} is out of range: the policy has {c} codes (0..{})", c - 1)
+                }
+                Some(Tensor::new(k, l.device())?)
+            }
+            (Some(l), None) => Some(self.infer_code(l, code_u)?),
+            (None, _) => None,
+        };
+        self.condition_with(enc, logits, code)
+    }
+
+    /// [`Policy::condition`] with the code replaced (lafm, fm_lac): the code-swap diagnostics.
+    pub fn recondition(&self, cond: &Condition, code: &Tensor) -> Result<Condition> {
+        self.condition_with(cond.enc.clone(), cond.logits.clone(), Some(code.clone()))
+    }
+
+    fn condition_with(&self, enc: Encoded, logits: Option<Tensor>, code: Option<Tensor>) -> Result<Condition> {
+        let memory = self.memory(&enc, code.as_ref())?;
+        let kv = self.decoder.memory_kv(&memory)?;
+        Ok(Condition { enc, logits, code, memory, kv })
+    }
+
+    /// The source sample eps of `cond`'s code (lafm) or zeta itself (N(0, I)).
+    pub fn source_of(&self, cond: &Condition, zeta: &Tensor) -> Result<Tensor> {
+        self.source(cond.code.as_ref(), zeta)
+    }
+
+    /// One decoder evaluation v_theta(x, o, tau) (eval mode).
+    pub fn velocity(&self, cond: &Condition, x: &Tensor, tau: &Tensor) -> Result<Tensor> {
+        let mut rng = ChaCha8Rng::seed_from_u64(0);
+        self.decoder.forward_kv(x, tau, &cond.kv, &mut Ctx { train: false, rng: &mut rng })
+    }
+
     /// Samples one chunk per item: the encoder runs once, then `steps` Euler steps of the decoder.
     pub fn sample(&self, obs: &Observation, noise: &SampleNoise, steps: usize, keep_path: bool) -> Result<Sampled> {
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let mut ctx = Ctx { train: false, rng: &mut rng };
-        let enc = self.encoder.forward(obs, &mut ctx)?;
-        let code = self.logits(&enc)?.map(|l| self.infer_code(&l, noise.code_u.as_deref())).transpose()?;
-        let eps = self.source(code.as_ref(), &noise.zeta)?;
-        let memory = self.decoder.memory_kv(&self.memory(&enc, code.as_ref())?)?;
-        let (actions, path) = flow::euler(&eps, steps, keep_path, |x, tau| self.decoder.forward_kv(x, tau, &memory, &mut ctx))?;
-        let code = code.map(|k| k.to_vec1::<u32>()).transpose()?;
+        self.sample_with(obs, noise, steps, keep_path, None)
+    }
+
+    /// [`Policy::sample`] with the code fixed per item (`fixed`; lafm, fm_lac) instead of the classifier's.
+    pub fn sample_with(
+        &self,
+        obs: &Observation,
+        noise: &SampleNoise,
+        steps: usize,
+        keep_path: bool,
+        fixed: Option<&[u32]>,
+    ) -> Result<Sampled> {
+        let cond = self.condition(obs, noise.code_u.as_deref(), fixed)?;
+        let eps = self.source_of(&cond, &noise.zeta)?;
+        let (actions, path) = flow::euler(&eps, steps, keep_path, |x, tau| self.velocity(&cond, x, tau))?;
+        let code = cond.code.map(|k| k.to_vec1::<u32>()).transpose()?;
         Ok(Sampled { actions, eps, code, path })
     }
 }

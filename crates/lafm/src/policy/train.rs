@@ -10,7 +10,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::checkpoint::{KIND, Meta, read_meta};
-use super::{Config, Losses, Noise, Policy, PriorInit};
+use super::priors::{CodeMoments, code_moments};
+use super::{Config, Losses, Policy, PriorFit, PriorInit};
 use crate::data::{self, Batch, Dataset, Sample, Split, loader};
 use crate::nn::{Ctx, VarStore};
 use crate::text;
@@ -28,17 +29,34 @@ pub struct Metrics {
     pub grad_norm: f64,
     pub lr: f64,
     pub samples_per_s: f64,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    pub priors: Option<PriorMetrics>,
+}
+
+/// Whether a LAFM run's priors collapse (issue 34), over the codes the argmax selected since the
+/// previous log line: r_k = mean over dimensions of sigma_k / the code's action std in the
+/// labelled training data.
+#[derive(Serialize)]
+pub struct PriorMetrics {
+    pub sigma_ratio_median: Option<f64>,
+    pub sigma_ratio_min: Option<f64>,
+    /// Mean ||mu_k|| over the selected codes.
+    pub mu_norm_mean: Option<f64>,
+    /// Fraction of the argmax selections per code.
+    pub code_usage: Vec<f64>,
 }
 
 pub struct PolicyTrainer {
     cfg: Config,
     parts: Parts<Vec<Sample>, Meta>,
     policy: Policy,
-    dataset: Arc<dyn Dataset>,
     text_table: Tensor,
     device: Device,
     /// The last step's loss terms (detached).
     last: Option<Losses>,
+    /// LAFM: the per-code moments of the training actions, and argmax selections per code since the last log line.
+    moments: Option<CodeMoments>,
+    usage: Vec<u64>,
 }
 
 impl PolicyTrainer {
@@ -50,7 +68,7 @@ impl PolicyTrainer {
         let spec = dataset.spec().clone();
         if cfg.method.has_classifier() {
             let n =
-                spec.num_labels.with_context(|| format!("method {:?} needs latent-action labels; {} has none", cfg.method, cfg.dataset))?;
+                spec.num_labels.with_context(|| format!("method {} needs latent-action labels; {} has none (label it with `lafm lam label`, or name its label column with data.label_column)", cfg.method.cli_name(), cfg.dataset))?;
             anyhow::ensure!(n <= cfg.model.num_codes, "dataset labels go up to {n} but model.num_codes is {}", cfg.model.num_codes);
         }
         let text_enc = text::build(&cfg.model.text)?;
@@ -63,7 +81,14 @@ impl PolicyTrainer {
         let (examples, load) = (dataset.len(), loader::samples(dataset.clone()));
         let workers = (cfg.data.workers, cfg.data.prefetch);
         let parts = Parts { what: "training", train: cfg.train.clone(), meta, vars: vs, examples, load, workers };
-        Ok(Self { cfg: cfg.clone(), parts, policy, dataset, text_table, device, last: None })
+        let moments = policy
+            .priors
+            .as_ref()
+            .map(|p| code_moments(dataset.as_ref(), cfg.model.num_codes, p.shape, "method lafm"))
+            .transpose()
+            .with_context(|| format!("{}: the per-code action statistics of the labelled data", cfg.dataset))?;
+        let usage = vec![0; cfg.model.num_codes];
+        Ok(Self { cfg: cfg.clone(), parts, policy, text_table, device, last: None, moments, usage })
     }
 }
 
@@ -97,10 +122,25 @@ impl Objective for PolicyTrainer {
 
     fn init_fresh(&self) -> anyhow::Result<()> {
         super::backbone::load_pretrained(&self.parts.vars, &self.cfg.model.backbone, self.parts.meta.spec.cameras.len())?;
-        if let (Some(p), PriorInit::CodeMean) = (&self.policy.priors, self.cfg.model.prior_init) {
-            let means = super::priors::code_means(self.dataset.as_ref(), self.cfg.model.num_codes, p.shape, p.horizon, p.action_dim)?;
-            let mu = self.parts.vars.get("priors.mu.weight").expect("lafm registers its prior means");
-            mu.set(&Tensor::from_vec(means, mu.dims(), &self.device)?)?;
+        let (Some(_), Some(m)) = (&self.policy.priors, &self.moments) else { return Ok(()) };
+        let model = &self.cfg.model;
+        let set = |name: &str, values: Vec<f32>| -> anyhow::Result<()> {
+            let t =
+                self.parts.vars.get(name).or_else(|| self.parts.vars.get_buffer(name)).with_context(|| format!("lafm registers {name}"))?;
+            Ok(t.set(&Tensor::from_vec(values, t.dims(), &self.device)?)?)
+        };
+        // Per (code, dimension) f(i), or `unseen` for the codes without training frames.
+        let fill = |f: &dyn Fn(usize) -> f32, unseen: f32| -> Vec<f32> {
+            (0..model.num_codes * m.dim).map(|i| if m.seen(i / m.dim) { f(i) } else { unseen }).collect()
+        };
+        if model.prior_fit == PriorFit::Moments {
+            set("priors.mu.weight", fill(&|i| m.mean[i], 0.0))?;
+            set("priors.log_sigma.weight", fill(&|i| m.std[i].max(super::priors::MOMENTS_MIN_STD).ln(), 0.0))?;
+        } else if model.prior_init == PriorInit::CodeMean {
+            set("priors.mu.weight", fill(&|i| m.mean[i], 0.0))?;
+        }
+        if let Some(f) = model.sigma_floor {
+            set("priors.sigma_floor", fill(&|i| f as f32 * m.std[i], 0.0))?;
         }
         Ok(())
     }
@@ -108,9 +148,12 @@ impl Objective for PolicyTrainer {
     fn loss(&mut self, samples: Vec<Sample>, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
         let spec = &self.parts.meta.spec;
         let batch = Batch::collate(&samples, spec, &self.text_table, &self.device)?;
-        let noise = Noise::draw(rng, samples.len(), spec.horizon, spec.action_dim, &self.device)?;
+        let noise = self.policy.train_noise(rng, samples.len(), &self.device)?;
         let losses = self.policy.loss(&batch, &noise, &mut Ctx { train: true, rng })?;
         let total = losses.total.clone();
+        for &k in losses.pred.iter().flatten() {
+            self.usage[k as usize] += 1;
+        }
         self.last = Some(losses.detach());
         Ok(total)
     }
@@ -129,7 +172,35 @@ impl Objective for PolicyTrainer {
             grad_norm,
             lr,
             samples_per_s,
+            priors: self.prior_metrics()?,
         };
+        self.usage.iter_mut().for_each(|u| *u = 0);
         Ok((serde_json::to_string(&m)?, format!("loss {loss:.4}")))
+    }
+}
+
+impl PolicyTrainer {
+    fn prior_metrics(&self) -> anyhow::Result<Option<PriorMetrics>> {
+        let (Some(p), Some(m)) = (&self.policy.priors, &self.moments) else { return Ok(None) };
+        let sigma = p.log_sigma_table()?.exp()?.to_vec2::<f32>()?;
+        let mu = p.mu.weight.to_vec2::<f32>()?;
+        let total = self.usage.iter().sum::<u64>().max(1) as f64;
+        let used: Vec<usize> = (0..self.usage.len()).filter(|&k| self.usage[k] > 0 && m.seen(k)).collect();
+        let mut ratio: Vec<f64> = used
+            .iter()
+            .map(|&k| {
+                let r = (0..m.dim).filter(|&d| m.std[k * m.dim + d] > 0.0).map(|d| (sigma[k][d] / m.std[k * m.dim + d]) as f64);
+                let (s, n) = r.fold((0.0, 0usize), |(s, n), x| (s + x, n + 1));
+                s / n.max(1) as f64
+            })
+            .collect();
+        ratio.sort_by(f64::total_cmp);
+        let norms: Vec<f64> = used.iter().map(|&k| mu[k].iter().map(|&x| (x as f64).powi(2)).sum::<f64>().sqrt()).collect();
+        Ok(Some(PriorMetrics {
+            sigma_ratio_median: (!ratio.is_empty()).then(|| (ratio[(ratio.len() - 1) / 2] + ratio[ratio.len() / 2]) / 2.0),
+            sigma_ratio_min: ratio.first().copied(),
+            mu_norm_mean: (!norms.is_empty()).then(|| norms.iter().sum::<f64>() / norms.len() as f64),
+            code_usage: self.usage.iter().map(|&u| u as f64 / total).collect(),
+        }))
     }
 }

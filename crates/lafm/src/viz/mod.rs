@@ -1,6 +1,7 @@
-//! `lafm analyze priors|flow|curves|transport`: the paper's Figures 5–6 and Proposition 1 as PNG
-//! plots plus the numbers behind them (JSON/CSV).
+//! `lafm analyze priors|flow|curves|transport|field`: the paper's Figures 5–6 and Proposition 1
+//! as PNG plots plus the numbers behind them (JSON/CSV), and the vector-field diagnostics.
 
+pub mod field;
 pub mod stats;
 
 use std::fs;
@@ -91,7 +92,7 @@ pub struct PriorRow {
 pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyhow::Result<Vec<PriorRow>> {
     let m = Policy::load(ckpt, &Device::Cpu)?;
     let Some(p) = &m.policy.priors else {
-        bail!("{}: method {:?} has no learned priors (only lafm does)", m.dir.display(), m.meta.config.method)
+        bail!("{}: method {} has no learned priors (only lafm does)", m.dir.display(), m.meta.config.method.cli_name())
     };
     let mu = p.mu.weight.to_vec2::<f32>()?;
     let sigma2 = (p.log_sigma_table()? * 2.0)?.exp()?.to_vec2::<f32>()?;
@@ -240,7 +241,7 @@ pub fn flow(
     for ((area, panel), path) in root.split_evenly((1, models.len())).iter().zip(&panels).zip(&paths) {
         let mut chart = ChartBuilder::on(area)
             .caption(
-                format!("{:?}: L1 {:.3}, transport cost {:.2}", panel.method, panel.action_l1, panel.transport_cost),
+                format!("{}: L1 {:.3}, transport cost {:.2}", panel.method.cli_name(), panel.action_l1, panel.transport_cost),
                 ("sans-serif", 20),
             )
             .margin(15)
@@ -282,7 +283,8 @@ pub fn flow(
     Ok(report)
 }
 
-const CURVES: [&str; 8] = ["loss", "fm", "ce", "kl", "ce_accuracy", "lr", "grad_norm", "samples_per_s"];
+const CURVES: [&str; 11] =
+    ["loss", "fm", "ce", "kl", "ce_accuracy", "lr", "grad_norm", "samples_per_s", "sigma_ratio_median", "sigma_ratio_min", "mu_norm_mean"];
 
 /// `metrics.jsonl` of a run folder (or of the run holding a checkpoint folder).
 fn read_metrics(run: &Path) -> anyhow::Result<Vec<serde_json::Value>> {
@@ -297,7 +299,9 @@ fn read_metrics(run: &Path) -> anyhow::Result<Vec<serde_json::Value>> {
         .collect()
 }
 
-/// Loss terms, CE accuracy, lr, grad-norm and throughput over steps, several runs overlaid.
+/// Loss terms, CE accuracy, lr, grad-norm, throughput and (lafm) the priors' width relative to the
+/// codes' action spread over steps, several runs overlaid; the last panel is the first run's argmax
+/// usage per code.
 pub fn curves(runs: &[PathBuf], out: &Path) -> anyhow::Result<usize> {
     anyhow::ensure!(!runs.is_empty(), "give at least one --checkpoint (run folder)");
     let logs = runs.iter().map(|r| read_metrics(r)).collect::<anyhow::Result<Vec<_>>>()?;
@@ -311,26 +315,34 @@ pub fn curves(runs: &[PathBuf], out: &Path) -> anyhow::Result<usize> {
     }
     fs::write(out.join("curves.csv"), csv)?;
     let file = out.join("curves.png");
-    let root = canvas(&file, (1400, 1300))?;
+    let root = canvas(&file, (1800, 1300))?;
     let mut drawn = 0;
-    for (area, key) in root.split_evenly((4, 2)).iter().zip(CURVES) {
-        let series: Vec<Vec<(f64, f64)>> =
-            logs.iter().map(|log| log.iter().filter_map(|r| Some((r["step"].as_f64()?, r[key].as_f64()?))).collect()).collect();
+    let usage_of = |r: &serde_json::Value, k: usize| Some((r["step"].as_f64()?, r["code_usage"].get(k)?.as_f64()?));
+    let codes = logs[0].iter().filter_map(|r| r["code_usage"].as_array().map(Vec::len)).max().unwrap_or(0);
+    let keys = CURVES.iter().map(|k| k.to_string()).chain(std::iter::once("code usage (first run)".to_string()));
+    for (area, key) in root.split_evenly((4, 3)).iter().zip(keys) {
+        let (series, names): (Vec<Vec<(f64, f64)>>, Vec<String>) = if key.starts_with("code usage") {
+            (0..codes).map(|k| (logs[0].iter().filter_map(|r| usage_of(r, k)).collect(), format!("code {k}"))).unzip()
+        } else {
+            let name =
+                |run: &PathBuf| run.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| run.display().to_string());
+            let s = logs.iter().map(|log| log.iter().filter_map(|r| Some((r["step"].as_f64()?, r[&key].as_f64()?))).collect());
+            (s.collect(), runs.iter().map(name).collect())
+        };
         if series.iter().all(|s| s.is_empty()) {
             continue;
         }
         let pts = series.iter().flatten();
         let mut chart = ChartBuilder::on(area)
-            .caption(key, ("sans-serif", 20))
+            .caption(&key, ("sans-serif", 20))
             .margin(10)
             .x_label_area_size(35)
             .y_label_area_size(60)
             .build_cartesian_2d(range(pts.clone().map(|p| p.0)), range(pts.map(|p| p.1)))
             .map_err(plot_err)?;
         chart.configure_mesh().x_desc("step").draw().map_err(plot_err)?;
-        for (i, (s, run)) in series.iter().zip(runs).enumerate() {
+        for (i, (s, name)) in series.iter().zip(names).enumerate() {
             let c = Palette99::pick(i).to_rgba();
-            let name = run.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_else(|| run.display().to_string());
             chart
                 .draw_series(LineSeries::new(s.iter().copied(), c.stroke_width(2)))
                 .map_err(plot_err)?
@@ -418,7 +430,7 @@ pub fn transport(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> a
     let root = canvas(&file, (900, 600))?;
     let top = rows.iter().map(|r| r.standard_normal.max(r.learned_prior)).fold(0.0, f64::max) * 1.35;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("transport cost E||A - eps||^2 per latent code ({:?})", m.meta.config.method), ("sans-serif", 22))
+        .caption(format!("transport cost E||A - eps||^2 per latent code ({})", m.meta.config.method.cli_name()), ("sans-serif", 22))
         .margin(20)
         .x_label_area_size(45)
         .y_label_area_size(60)
