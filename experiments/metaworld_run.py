@@ -45,7 +45,7 @@ VIDEO_TASKS, VIDEO_EPISODES = "reach-v3,pick-place-v3,peg-insert-side-v3", 2
 @dataclass
 class Job:
     name: str
-    kind: str  # demos | lam | label | train | eval | video | offline | priors
+    kind: str  # demos | lam | label | train | eval | video | offline | priors | field | keep
     args: dict
     deps: list = field(default_factory=list)
 
@@ -54,11 +54,21 @@ def lafm_bin():
     return os.environ.get("LAFM", os.path.join(ROOT, "target", "release", "lafm"))
 
 
+def analysis_bin():
+    """The binary of the read-only analyses (`analyze field`): LAFM_ANALYSIS, else the training binary."""
+    return os.environ.get("LAFM_ANALYSIS", lafm_bin())
+
+
+# What `keep` archives of a policy run: enough for `lafm analyze|serve|eval-offline` to load it (no optimizer state).
+KEPT = ("text_cache.json", "checkpoint/config.json", "checkpoint/model.safetensors", "checkpoint/state.json")
+
+
 def done_path(job, out):
     a = job.args
     return {"demos": lambda: f"{a['out']}/meta/info.json", "lam": lambda: f"{a['out']}/DONE", "label": lambda: f"{a['out']}/meta/info.json",
             "train": lambda: f"{a['out']}/DONE", "eval": lambda: a["result"], "video": lambda: a["result"], "offline": lambda: a["result"],
-            "priors": lambda: f"{a['out']}/priors.json"}[job.kind]()
+            "priors": lambda: f"{a['out']}/priors.json", "field": lambda: f"{a['out']}/field.json",
+            "keep": lambda: f"{a['out']}/checkpoint/model.safetensors"}[job.kind]()
 
 
 def archived(job):
@@ -67,6 +77,10 @@ def archived(job):
         return [job.args["result"]]
     if job.kind == "priors":
         return [f"{job.args['out']}/priors.json"]
+    if job.kind == "field":
+        return [f"{job.args['out']}/field.json", f"{job.args['out']}/field.png"]
+    if job.kind == "keep":
+        return [f"{job.args['out']}/{f}" for f in KEPT]
     return []
 
 
@@ -127,6 +141,12 @@ def command(job):
                 f" && mv {shlex.quote(a['result'])}.tmp {shlex.quote(a['result'])}"]
     if job.kind == "priors":
         return [lafm, "analyze", "priors", "--checkpoint", a["run"], "--out", a["out"]]
+    if job.kind == "field":
+        return [analysis_bin(), "analyze", "field", "--checkpoint", a["run"], "--out", a["out"]]
+    if job.kind == "keep":  # copied into a temporary folder, renamed into place
+        tmp = shlex.quote(a["out"] + ".tmp")
+        copy = " && ".join(f"mkdir -p $(dirname {tmp}/{f}) && cp {shlex.quote(a['run'] + '/' + f)} {tmp}/{f}" for f in KEPT)
+        return ["sh", "-c", f"rm -rf {tmp} && {copy} && rm -rf {shlex.quote(a['out'])} && mv {tmp} {shlex.quote(a['out'])}"]
     raise ValueError(job.kind)
 
 
@@ -368,6 +388,20 @@ def priors_pick(success):
     return ["moments"] + ([best] if best is not None and success[best] > success["moments"] + 1e-9 else [])
 
 
+def diagnostics(jobs, out):
+    """`jobs` plus, per flow-policy training run, the vector-field diagnostics (`analyze field`) and a copy of its
+    checkpoint (`keep`, a few MB at the tiny preset) in the archive, so the diagnostics can be rerun later."""
+    extra = []
+    for j in jobs:
+        if j.kind == "train" and "/act_s" not in j.args["out"]:
+            name, run = j.name[len("train "):], j.args["out"]
+            rel = os.path.relpath(os.path.dirname(os.path.dirname(run)), out)  # the study folder, relative to out
+            base = out if rel == "." else f"{out}/{rel}"
+            extra += [Job(j.name.replace("train ", "field ", 1), "field", {"run": run, "out": f"{base}/field/{name.split('/')[-1]}"}, [j.name]),
+                      Job(j.name.replace("train ", "keep ", 1), "keep", {"run": run, "out": f"{base}/checkpoints/{name.split('/')[-1]}"}, [j.name])]
+    return jobs + extra
+
+
 def prefixed(jobs, prefix):
     """The jobs of a sub-study (its own demos, LAM and labels) with names that cannot clash with the main study's."""
     for j in jobs:
@@ -394,7 +428,7 @@ def mt50_priors_plan(out, screen=PRIOR_SCREEN, confirm=(), mt10_out="runs/mt10",
     else:
         mt10_frames = json.load(open(mt10_summary))["demos"]["frames"] if os.path.exists(mt10_summary) else None
     if not os.path.exists(f"{out}/demos/meta/info.json") or mt10_frames is None:
-        return jobs + sub  # the MT50 training length is known once its demos exist
+        return diagnostics(jobs + sub, out)  # the MT50 training length is known once its demos exist
     steps = round(9000 * frames(f"{out}/demos") / mt10_frames)
     refs = lambda seed, ev: (policy_jobs(out, "fm", Arm("", ("fm",), steps=steps), seed, ev, episodes, "mt50")
                              + policy_jobs(out, "lafm", prior_arm("paper", steps), seed, ev, episodes, "mt50"))
@@ -405,7 +439,7 @@ def mt50_priors_plan(out, screen=PRIOR_SCREEN, confirm=(), mt10_out="runs/mt10",
         for name in confirm:
             jobs += policy_jobs(out, "lafm", prior_arm(name, steps), seed, CONFIRM_EVAL_SEED, episodes, "mt50")
         jobs += refs(seed, CONFIRM_EVAL_SEED)
-    return dedupe(jobs)
+    return dedupe(diagnostics(dedupe(jobs), out))
 
 
 def priors_screen(*dirs):
@@ -479,7 +513,7 @@ def run_plan(jobs, out, parallel, dry_run, archive=None, threads=1):
             print(f"{state} {j.name}: {shlex.join(command(j))}")
         return 0
     done |= {j.name for j in jobs if j.name not in todo}  # not needed: everything downstream is archived
-    for d in ("logs", "runs", "evals", "videos", "offline", "priors"):
+    for d in ("logs", "runs", "evals", "videos", "offline", "priors", "field", "checkpoints"):
         os.makedirs(f"{out}/{d}", exist_ok=True)
     if archive:
         os.makedirs(archive, exist_ok=True)
