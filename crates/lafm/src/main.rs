@@ -218,6 +218,30 @@ struct ServeArgs {
     /// chunk predicted for this step in the episode (reset by openpi's episode control messages).
     #[arg(long)]
     temporal_ensemble: Option<f64>,
+    /// Flow policies: every request's latent action (lafm, fm-lac: steering by code), unless the
+    /// request names one with the `latent_code` key.
+    #[arg(long)]
+    code: Option<u32>,
+    /// Real-time chunking (flow policies): a request with `rtc_executed` (actions run since the
+    /// previous chunk) and `rtc_delay` (actions that run before this one starts) gets a chunk guided
+    /// to continue the previous one (README "Deploying on a robot").
+    #[arg(long)]
+    rtc: bool,
+    /// RTC: the largest guidance weight.
+    #[arg(long, default_value_t = 5.0)]
+    rtc_beta: f64,
+    #[arg(long, value_enum, default_value = "exp")]
+    rtc_schedule: lafm::policy::rtc::Schedule,
+    /// RTC: guide with the decoder's vector-Jacobian product (the paper) or the error alone (LeRobot).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    rtc_jacobian: bool,
+    /// RTC: clamp each entry of the guidance step (normalised action units).
+    #[arg(long)]
+    rtc_clip: Option<f64>,
+    /// RTC: the robot's control rate, to estimate the delay d = ceil(inference time x rate) when a
+    /// request gives no `rtc_delay`.
+    #[arg(long)]
+    control_hz: Option<f64>,
     /// Requests sampled at once.
     #[arg(long, default_value_t = 1)]
     workers: usize,
@@ -369,7 +393,13 @@ enum BenchCmd {
     /// Training steps/s (forward + backward + AdamW) at the preset's batch size.
     Train(BenchArgs),
     /// ms per chunk at batch 1: encoder once + 10 Euler steps.
-    Infer(BenchArgs),
+    Infer {
+        #[command(flatten)]
+        args: BenchArgs,
+        /// Also time the chunk with real-time chunking guidance (both Jacobian variants).
+        #[arg(long)]
+        rtc: bool,
+    },
     /// LAM training steps/s and labelling frames/s on synthetic:moving at the preset's shapes.
     Lam {
         #[command(flatten)]
@@ -605,6 +635,15 @@ fn serve(a: ServeArgs) -> anyhow::Result<ExitCode> {
     if let Some(c) = a.code_infer {
         model.set_code_infer(c)?;
     }
+    if let Some(k) = a.code {
+        model.set_code(k)?;
+    }
+    if a.rtc {
+        let rtc = lafm::policy::rtc::RtcConfig { beta: a.rtc_beta, schedule: a.rtc_schedule, jacobian: a.rtc_jacobian, clip: a.rtc_clip };
+        model.set_rtc(rtc, a.control_hz)?;
+    } else if a.control_hz.is_some() {
+        anyhow::bail!("--control-hz estimates the real-time chunking delay: it needs --rtc");
+    }
     let opts = lafm::serve::ServerOptions {
         api_key: a.api_key,
         max_message_bytes: a.max_message_mb << 20,
@@ -631,8 +670,8 @@ fn bench(cmd: BenchCmd) -> anyhow::Result<ExitCode> {
         BenchCmd::Train(a) => {
             emit(&bench::policy::train(&a.preset.policy(a.method)?, a.iterations, &lafm::train::device(&a.device)?)?, a.preset.json)
         }
-        BenchCmd::Infer(a) => {
-            emit(&bench::policy::infer(&a.preset.policy(a.method)?, a.iterations, &lafm::train::device(&a.device)?)?, a.preset.json)
+        BenchCmd::Infer { args: a, rtc } => {
+            emit(&bench::policy::infer(&a.preset.policy(a.method)?, a.iterations, &lafm::train::device(&a.device)?, rtc)?, a.preset.json)
         }
         BenchCmd::Lam { preset, iterations, label_batch } => {
             emit(&bench::lam::lam(&LamConfig::resolve(&preset.preset, None, &preset.overrides())?, iterations, label_batch)?, preset.json)

@@ -52,9 +52,17 @@ fn bmul(x: &Tensor, s: &Tensor) -> Result<Tensor> {
 pub struct VarStore {
     vars: BTreeMap<String, Var>,
     buffers: BTreeMap<String, Var>,
+    /// Inference only: models see their parameters as detached views of the same storage (loading
+    /// still fills them), so a backward pass through the model computes no parameter gradients.
+    frozen: bool,
 }
 
 impl VarStore {
+    /// A store for inference models ([`VarStore::frozen`]).
+    pub fn frozen() -> Self {
+        Self { frozen: true, ..Self::default() }
+    }
+
     pub fn insert(&mut self, name: String, var: Var) {
         assert!(!self.buffers.contains_key(&name), "parameter {name} registered twice");
         assert!(self.vars.insert(name.clone(), var).is_none(), "parameter {name} registered twice");
@@ -176,7 +184,7 @@ impl<'a> Builder<'a> {
         let t = Tensor::from_vec(values, shape, &self.device)?.to_dtype(self.dtype)?;
         let var = Var::from_tensor(&t)?;
         let full = if self.prefix.is_empty() { name.to_string() } else { format!("{}.{name}", self.prefix) };
-        let t = var.as_tensor().clone();
+        let t = if self.vs.frozen { var.as_tensor().detach() } else { var.as_tensor().clone() };
         self.vs.insert(full, var);
         Ok(t)
     }

@@ -98,6 +98,41 @@ fn openpi_client_drives_the_server() {
     assert!(found["no_api_key"].as_str().unwrap().contains("401"), "{}", found["no_api_key"]);
 }
 
+/// `lafm serve --rtc --code` driven by the stock openpi-client: RTC keys, steering, bad keys that keep
+/// the connection, and a dropped client logged as a disconnect (not a protocol error).
+#[test]
+#[cfg_attr(not(feature = "test-assets"), ignore = "needs a python with openpi-client in LAFM_SIM_PYTHON: --features test-assets")]
+fn openpi_client_drives_real_time_chunking() {
+    let python = common::asset("LAFM_SIM_PYTHON", ".ci/setup-sim.sh");
+    let mut child =
+        lafm_bin().args(["serve", "--port", "0", "--rtc", "--checkpoint"]).arg(checkpoint()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut lines = BufReader::new(child.stderr.take().unwrap()).lines();
+    let first = lines.next().expect("serve printed nothing").unwrap();
+    let url = first.split_whitespace().find(|w| w.starts_with("ws://")).unwrap().to_string();
+    let log = Arc::new(std::sync::Mutex::new(Vec::new()));
+    let sink = log.clone();
+    std::thread::spawn(move || lines.map_while(Result::ok).for_each(|l| sink.lock().unwrap().push(l)));
+    let served = Served(child, url.clone());
+    let script = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/serve_rtc_client.py");
+    let out = Command::new(python).arg(script).arg(&served.1).output().unwrap();
+    assert!(out.status.success(), "serve_rtc_client.py failed:\n{}", String::from_utf8_lossy(&out.stderr));
+    let found: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for (case, needle) in [
+        ("negative", "non-negative integer, got -1"),
+        ("too_large", "larger than the horizon"),
+        ("wrong_type", "non-negative integer, got a string"),
+        ("delay_past_end", "exceed the horizon"),
+        ("code_range", "out of range 0..7"),
+    ] {
+        let text = found["errors"][case].as_str().unwrap();
+        assert!(text.contains(needle), "{case}: '{text}' lacks '{needle}'");
+    }
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let log = log.lock().unwrap().join("\n");
+    assert!(log.contains("disconnected without a close handshake"), "{log}");
+    assert!(!log.to_lowercase().contains("protocol error"), "{log}");
+}
+
 /// LeRobot 0.4.4's ACT checkpoint (tests/fixtures/act_lerobot) as it wrote it (shared).
 fn lerobot_act() -> &'static Path {
     static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
@@ -133,11 +168,11 @@ fn act_checkpoints_are_served_with_and_without_temporal_ensembling() {
     assert_eq!(ens.action_horizon(), 1);
     let state: Vec<f32> = (0..39).map(|i| (i as f32 * 0.37).sin()).collect();
     let bytes = protocol::pack(&chunked.request(&[image(64, 64, 1)], &state, "ACT ignores the prompt"));
-    let flat: Vec<f64> = chunked.handle(&bytes, &mut chunked.session(0)).unwrap().into_iter().map(f64::from).collect();
+    let flat: Vec<f64> = chunked.handle(&bytes, &mut chunked.session(0)).unwrap().actions.into_iter().map(f64::from).collect();
     let chunk: Vec<Vec<f64>> = flat.chunks(4).map(<[f64]>::to_vec).collect();
     assert_eq!(chunk.len(), 10);
     let mut session = ens.session(0);
-    let step = |s: &mut lafm::serve::Session| -> Vec<f64> { ens.handle(&bytes, s).unwrap().into_iter().map(f64::from).collect() };
+    let step = |s: &mut lafm::serve::Session| -> Vec<f64> { ens.handle(&bytes, s).unwrap().actions.into_iter().map(f64::from).collect() };
     for t in 0..3 {
         assert_near(&format!("ensembled step {t}"), &step(&mut session), &ensembled(&chunk, coeff, t));
     }
@@ -233,7 +268,7 @@ fn dataset_keys(spec: &DatasetSpec) -> ServeConfig {
 
 fn act(m: &Model, images: &[RawImage], state: &[f32]) -> Vec<f32> {
     let bytes = protocol::pack(&m.request(images, state, &m.spec().tasks[0]));
-    m.handle(&bytes, &mut m.session(3)).unwrap()
+    m.handle(&bytes, &mut m.session(3)).unwrap().actions
 }
 
 fn spec() -> DatasetSpec {

@@ -11,7 +11,8 @@ use serde::Serialize;
 
 use super::{Stats, device_name, repeat, threads};
 use crate::data::{self, Batch, DatasetSpec, Sample, Split};
-use crate::nn::{Ctx, VarStore};
+use crate::nn::{Ctx, VarStore, randn};
+use crate::policy::rtc::{self, RtcConfig, Schedule, prefix_weights, shift};
 use crate::policy::{Config, Method, ModelConfig, Policy};
 use crate::text;
 use crate::train::TrainConfig;
@@ -64,6 +65,12 @@ pub struct InferReport {
     pub median_s: f64,
     pub min_s: f64,
     pub ms_per_chunk: f64,
+    /// `--rtc`: the same chunk with real-time-chunking guidance (beta 5, s = 5, d = 2), through the
+    /// decoder's vector-Jacobian product and with the identity Jacobian; medians.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rtc_ms_per_chunk: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rtc_identity_ms_per_chunk: Option<f64>,
 }
 
 /// The first `n` samples (cycled) of the configured dataset, its spec and task embeddings.
@@ -76,10 +83,11 @@ pub(super) fn samples(cfg: &Config, n: usize, device: &Device) -> anyhow::Result
 }
 
 /// A freshly initialised policy (pretrained backbone weights loaded if configured) and one batch.
-pub(super) fn setup(cfg: &Config, batch: usize, device: &Device) -> anyhow::Result<(VarStore, Policy, Batch)> {
+/// `frozen`: an inference model, whose parameters take no gradients ([`VarStore::frozen`]).
+pub(super) fn setup(cfg: &Config, batch: usize, device: &Device, frozen: bool) -> anyhow::Result<(VarStore, Policy, Batch)> {
     let (spec, table, samples) = self::samples(cfg, batch, device)?;
     let b = Batch::collate(&samples, &spec, &table, device)?;
-    let mut vs = VarStore::default();
+    let mut vs = if frozen { VarStore::frozen() } else { VarStore::default() };
     let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, device)?;
     crate::policy::backbone::load_pretrained(&vs, &cfg.model.backbone, spec.cameras.len())?;
     Ok((vs, policy, b))
@@ -109,7 +117,7 @@ fn describe(cfg: &Config, policy: &Policy, vs: &VarStore, batch_size: usize, ite
 /// Full training steps (forward, backward, clipping, AdamW) after one warm-up step.
 pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result<TrainReport> {
     let bs = cfg.train.batch_size;
-    let (vs, policy, batch) = setup(cfg, bs, device)?;
+    let (vs, policy, batch) = setup(cfg, bs, device, false)?;
     let mut opt = AdamW::new(&cfg.train, policy.lr_groups(&cfg.train));
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let runs = repeat(iterations, || {
@@ -143,23 +151,42 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     })
 }
 
-/// One chunk at batch 1: the encoder once, then 10 Euler steps of the decoder.
-pub fn infer(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result<InferReport> {
-    let (vs, policy, batch) = setup(cfg, 1, device)?;
+/// One chunk at batch 1: the encoder once, then 10 Euler steps of the decoder; with `rtc`, also
+/// guided by a previous chunk (both Jacobian variants), each the median of `iterations`.
+pub fn infer(cfg: &Config, iterations: usize, device: &Device, rtc: bool) -> anyhow::Result<InferReport> {
+    let (vs, policy, batch) = setup(cfg, 1, device, true)?;
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let times = repeat(iterations, || {
-        let noise = policy.draw_noise(&mut rng, 1, device)?;
-        device.synchronize()?;
-        let t0 = Instant::now();
-        policy.sample(&batch.obs, &noise, 10, false)?.actions.to_vec3::<f32>()?;
-        Ok(t0.elapsed().as_secs_f64())
-    })?;
-    let t = Stats::new(times);
+    let mut time = |guide: Option<bool>| -> anyhow::Result<Stats> {
+        let prev = randn(&mut rng, &[1, policy.spec.horizon, policy.spec.action_dim], device)?;
+        let times = repeat(iterations, || {
+            let noise = policy.draw_noise(&mut rng, 1, device)?;
+            device.synchronize()?;
+            let t0 = Instant::now();
+            match guide {
+                None => drop(policy.sample(&batch.obs, &noise, 10, false)?.actions.to_vec3::<f32>()?),
+                Some(jacobian) => {
+                    let cond = policy.condition(&batch.obs, noise.code_u.as_deref(), None)?;
+                    let eps = policy.source_of(&cond, &noise.zeta)?;
+                    let cfg = RtcConfig { beta: 5.0, schedule: Schedule::Exp, jacobian, clip: None };
+                    let w = prefix_weights(policy.spec.horizon, 5, 2, cfg.schedule);
+                    let sigma = policy.source_std(&cond)?;
+                    rtc::euler(&policy, &cond, &eps, 10, &shift(&prev, 5)?, &w, sigma.as_ref(), &cfg)?.to_vec3::<f32>()?;
+                }
+            }
+            Ok(t0.elapsed().as_secs_f64())
+        })?;
+        Ok(Stats::new(times))
+    };
+    let t = time(None)?;
+    let (guided, identity) =
+        if rtc { (Some(time(Some(true))?.median() * 1e3), Some(time(Some(false))?.median() * 1e3)) } else { (None, None) };
     Ok(InferReport {
         setup: describe(cfg, &policy, &vs, 1, iterations),
         median_s: t.median(),
         min_s: t.min(),
         ms_per_chunk: t.median() * 1e3,
+        rtc_ms_per_chunk: guided,
+        rtc_identity_ms_per_chunk: identity,
     })
 }
 
@@ -201,6 +228,15 @@ impl fmt::Display for InferReport {
             self.ms_per_chunk,
             s.iterations,
             self.min_s * 1e3
-        )
+        )?;
+        if let (Some(g), Some(i)) = (self.rtc_ms_per_chunk, self.rtc_identity_ms_per_chunk) {
+            write!(
+                f,
+                "\n  with real-time chunking guidance: {g:.2} ms ({:.2}x) through the decoder's vector-Jacobian product, {i:.2} ms ({:.2}x) with the identity Jacobian",
+                g / self.ms_per_chunk,
+                i / self.ms_per_chunk
+            )?;
+        }
+        Ok(())
     }
 }

@@ -49,8 +49,8 @@ pub fn serve(cfg: &Config, iterations: usize, request_size: Option<usize>) -> an
     use crate::serve::{Mapping, Model, RawImage, ServeConfig, ServerOptions, client, protocol};
     use std::sync::Arc;
     anyhow::ensure!(iterations >= 2, "--iterations must be >= 2");
-    let (_vs, policy, _) = super::policy::setup(cfg, 1, &Device::Cpu)?;
-    let (_vs2, sampler, batch) = super::policy::setup(cfg, 1, &Device::Cpu)?;
+    let (_vs, policy, _) = super::policy::setup(cfg, 1, &Device::Cpu, true)?;
+    let (_vs2, sampler, batch) = super::policy::setup(cfg, 1, &Device::Cpu, true)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
     let (spec, table, mut samples) = super::policy::samples(cfg, 1, &Device::Cpu)?;
     let sample = samples.remove(0);

@@ -39,11 +39,12 @@ pub struct Loaded {
 }
 
 impl Policy {
-    /// The policy in checkpoint folder `path` (a checkpoint, or a run folder holding one).
+    /// The policy in checkpoint folder `path` (a checkpoint, or a run folder holding one), for
+    /// inference: its parameters get no gradients ([`VarStore::frozen`]).
     pub fn load(path: &Path, device: &Device) -> anyhow::Result<Loaded> {
         let dir = checkpoint::locate(path)?;
         let meta = read_meta(&dir)?;
-        let mut vs = VarStore::default();
+        let mut vs = VarStore::frozen();
         let cfg = &meta.config;
         let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &meta.spec, cfg.train.seed, device)?;
         vs.load(&dir.join("model.safetensors"))?;

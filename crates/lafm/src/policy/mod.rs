@@ -9,6 +9,7 @@ pub mod encoder;
 pub mod flow;
 pub mod priors;
 pub mod resnet;
+pub mod rtc;
 pub mod train;
 
 use candle_core::{D, DType, Device, Result, Tensor};
@@ -270,6 +271,14 @@ impl Policy {
     /// The source sample eps of `cond`'s code (lafm) or zeta itself (N(0, I)).
     pub fn source_of(&self, cond: &Condition, zeta: &Tensor) -> Result<Tensor> {
         self.source(cond.code.as_ref(), zeta)
+    }
+
+    /// The std of `cond`'s source per entry [B, H, A]: the selected prior's sigma (lafm), None for N(0, I).
+    pub fn source_std(&self, cond: &Condition) -> Result<Option<Tensor>> {
+        match (&self.priors, &cond.code) {
+            (Some(p), Some(k)) => p.std_rows(k),
+            _ => Ok(None),
+        }
     }
 
     /// One decoder evaluation v_theta(x, o, tau) (eval mode).

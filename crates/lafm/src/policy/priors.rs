@@ -83,6 +83,14 @@ impl PriorLibrary {
         }
     }
 
+    /// sigma of the selected codes `k` [B] as [B, H, A] (detached; None when sigma is fixed at 1).
+    pub fn std_rows(&self, k: &Tensor) -> Result<Option<Tensor>> {
+        if self.log_sigma.is_none() {
+            return Ok(None);
+        }
+        Ok(Some(self.rows(&self.log_sigma_table()?.exp()?, k)?))
+    }
+
     /// log sigma per code, [C, D] (zeros when sigma is fixed at 1), detached.
     pub fn log_sigma_table(&self) -> Result<Tensor> {
         match (&self.log_sigma, &self.floor) {

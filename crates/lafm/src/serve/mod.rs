@@ -18,13 +18,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-pub use protocol::{ControlAck, RawImage, Request};
+pub use protocol::{ControlAck, Extra, RawImage, Recoverable, Request};
 pub use server::{ServerOptions, serve, spawn};
 
 use crate::data::lerobot::frames::Rgb;
 use crate::data::{DatasetSpec, Observation};
 use crate::policy::act::{Act, LoadedAct, TemporalEnsembler};
-use crate::policy::{Checkpoint, CodeInfer, Method, Policy};
+use crate::policy::rtc::{self, RtcConfig};
+use crate::policy::{Checkpoint, CodeInfer, Method, Policy, flow};
 use crate::text::{self, TextConfig};
 
 /// Which request keys carry which inputs, and the image transforms applied before the model.
@@ -149,6 +150,11 @@ enum Runner {
         prompts: Prompts,
         /// Euler denoising steps per chunk.
         steps: usize,
+        /// Real-time chunking (`--rtc`), with the control rate that turns a measured inference time
+        /// into a delay when a request names none.
+        rtc: Option<(RtcConfig, Option<f64>)>,
+        /// `--code K`: every request's latent action, unless the request names one.
+        code: Option<u32>,
     },
     Act {
         act: Act,
@@ -163,10 +169,13 @@ pub struct Model {
     pub serve: ServeConfig,
 }
 
-/// One connection's state: its noise stream and, with temporal ensembling, the episode's chunks.
+/// One connection's state: its noise stream, with temporal ensembling the episode's chunks, and
+/// for real-time chunking the last chunk (normalised) and how long it took.
 pub struct Session {
     rng: ChaCha8Rng,
     ensembler: Option<TemporalEnsembler>,
+    prev: Option<Tensor>,
+    last_infer_s: Option<f64>,
 }
 
 impl Session {
@@ -175,7 +184,18 @@ impl Session {
         if let Some(e) = &mut self.ensembler {
             e.reset();
         }
+        self.prev = None;
     }
+}
+
+/// One reply: the actions [action_horizon * A] in the dataset's units, the latent action that
+/// selected the prior (lafm) or conditioned the decoder (fm_lac), and the real-time chunking step
+/// taken (executed s, delay d) when the chunk was guided.
+#[derive(Debug)]
+pub struct Answer {
+    pub actions: Vec<f32>,
+    pub code: Option<u32>,
+    pub rtc: Option<(usize, usize)>,
 }
 
 impl Model {
@@ -183,7 +203,7 @@ impl Model {
         ensure!(steps > 0, "--steps must be >= 1");
         serve.validate(&policy.spec)?;
         let prompts = Prompts::new(&policy.spec.tasks, text_table, text)?;
-        Ok(Self { runner: Runner::Flow { policy, prompts, steps }, serve })
+        Ok(Self { runner: Runner::Flow { policy, prompts, steps, rtc: None, code: None }, serve })
     }
 
     /// ACT, with temporal ensembling when `temporal_ensemble` (else the checkpoint's
@@ -243,6 +263,41 @@ impl Model {
         }
     }
 
+    /// Real-time chunking for every request that says what ran since the previous chunk
+    /// (`rtc_executed`); `control_hz` estimates the delay from the inference time when a request
+    /// gives none. Flow policies only.
+    pub fn set_rtc(&mut self, cfg: RtcConfig, control_hz: Option<f64>) -> anyhow::Result<()> {
+        ensure!(cfg.beta >= 0.0 && cfg.beta.is_finite(), "--rtc-beta must be a finite number >= 0, got {}", cfg.beta);
+        if let Some(c) = cfg.clip {
+            ensure!(c > 0.0, "--rtc-clip must be > 0, got {c}");
+        }
+        if let Some(hz) = control_hz {
+            ensure!(hz > 0.0 && hz.is_finite(), "--control-hz must be > 0, got {hz}");
+        }
+        match &mut self.runner {
+            Runner::Flow { rtc, .. } => {
+                *rtc = Some((cfg, control_hz));
+                Ok(())
+            }
+            Runner::Act { .. } => bail!("--rtc: ACT is not a flow policy (real-time chunking guides flow sampling)"),
+        }
+    }
+
+    /// `--code K`: the latent action of every request that names none (lafm, fm_lac).
+    pub fn set_code(&mut self, k: u32) -> anyhow::Result<()> {
+        match &mut self.runner {
+            Runner::Flow { policy, code, .. } => {
+                let c = policy.classifier.as_ref().map(|_| policy.cfg.num_codes);
+                let c =
+                    c.with_context(|| format!("--code: a {} policy has no latent-action code (lafm, fm-lac)", policy.method.cli_name()))?;
+                ensure!((k as usize) < c, "--code {k}: the policy has {c} codes (0..{})", c - 1);
+                *code = Some(k);
+                Ok(())
+            }
+            Runner::Act { .. } => bail!("--code: ACT has no latent-action code (lafm, fm-lac)"),
+        }
+    }
+
     pub fn method(&self) -> Method {
         match &self.runner {
             Runner::Flow { policy, .. } => policy.method,
@@ -271,7 +326,7 @@ impl Model {
             Runner::Act { temporal_ensemble: Some(c), act } => Some(TemporalEnsembler::new(*c, act.cfg.chunk_size)),
             _ => None,
         };
-        Session { rng: ChaCha8Rng::seed_from_u64(seed), ensembler }
+        Session { rng: ChaCha8Rng::seed_from_u64(seed), ensembler, prev: None, last_infer_s: None }
     }
 
     /// The metadata map sent on connect.
@@ -297,7 +352,22 @@ impl Model {
             ("normalized", Value::Boolean(spec.norm.is_some())),
         ];
         match &self.runner {
-            Runner::Flow { steps, .. } => entries.push(("denoising_steps", Value::from(*steps as u64))),
+            Runner::Flow { steps, rtc, code, .. } => {
+                entries.push(("denoising_steps", Value::from(*steps as u64)));
+                entries.push(("latent_code", code.map_or(Value::Nil, |k| Value::from(k as u64))));
+                let rtc = rtc.map_or(Value::Nil, |(c, hz)| {
+                    protocol::str_map(vec![
+                        ("beta", Value::F64(c.beta)),
+                        ("schedule", Value::from(if c.schedule == rtc::Schedule::Exp { "exp" } else { "linear" })),
+                        ("jacobian", Value::Boolean(c.jacobian)),
+                        ("clip", c.clip.map_or(Value::Nil, Value::F64)),
+                        ("control_hz", hz.map_or(Value::Nil, Value::F64)),
+                    ])
+                });
+                entries.push(("rtc", rtc));
+                let keys = [protocol::LATENT_CODE, protocol::RTC_EXECUTED, protocol::RTC_DELAY];
+                entries.push(("optional_keys", Value::Array(keys.iter().map(|&k| Value::from(k)).collect())));
+            }
             Runner::Act { temporal_ensemble, .. } => entries.push(("temporal_ensemble", temporal_ensemble.map_or(Value::Nil, Value::F64))),
         }
         protocol::str_map(entries)
@@ -318,8 +388,8 @@ impl Model {
         Ok(Rgb { width: im.width, height: im.height, data }.to_chw(s, None))
     }
 
-    /// The actions [action_horizon * A] in the dataset's units for a decoded request.
-    pub fn answer(&self, req: &Request, session: &mut Session) -> anyhow::Result<Vec<f32>> {
+    /// The answer to a decoded request.
+    pub fn answer(&self, req: &Request, session: &mut Session) -> anyhow::Result<Answer> {
         let spec = self.spec();
         let dev = Device::Cpu;
         let s = spec.image_size;
@@ -330,25 +400,103 @@ impl Model {
             n.state.normalize(n.mode, &mut state);
         }
         let state = Tensor::from_vec(state, (1, spec.state_dim), &dev)?;
-        let actions = match &self.runner {
-            Runner::Flow { policy, prompts, steps } => {
+        let (actions, code, guided) = match &self.runner {
+            Runner::Flow { policy, prompts, steps, rtc, code } => {
+                let fixed = self.fixed_code(policy, &req.extra, *code)?;
+                let plan = self.rtc_step(&req.extra, rtc.as_ref(), session)?;
                 let text = prompts.embedding(&req.prompt)?;
                 let dim = text.len();
                 let obs = Observation { images, state, text: Tensor::from_vec(text, (1, dim), &dev)? };
                 let noise = policy.draw_noise(&mut session.rng, 1, &dev)?;
-                policy.sample(&obs, &noise, *steps, false)?.actions
+                let t0 = std::time::Instant::now();
+                let cond = policy.condition(&obs, noise.code_u.as_deref(), fixed.as_ref().map(std::slice::from_ref))?;
+                let eps = policy.source_of(&cond, &noise.zeta)?;
+                let guided = match (plan, &session.prev, rtc) {
+                    (Some((s, d)), Some(prev), Some((cfg, _))) => {
+                        let y = rtc::shift(prev, s)?;
+                        let w = rtc::prefix_weights(spec.horizon, s, d, cfg.schedule);
+                        let sigma = policy.source_std(&cond)?;
+                        Some((rtc::euler(policy, &cond, &eps, *steps, &y, &w, sigma.as_ref(), cfg)?, (s, d)))
+                    }
+                    _ => None,
+                };
+                let (chunk, step) = match guided {
+                    Some((c, step)) => (c, Some(step)),
+                    None => (flow::euler(&eps, *steps, false, |x, tau| policy.velocity(&cond, x, tau))?.0, None),
+                };
+                session.last_infer_s = Some(t0.elapsed().as_secs_f64());
+                if rtc.is_some() {
+                    session.prev = Some(chunk.clone());
+                }
+                let code = cond.code.map(|k| k.to_vec1::<u32>().map(|v| v[0])).transpose()?;
+                (chunk, code, step)
             }
             Runner::Act { act, .. } => {
+                if req.extra != Extra::default() {
+                    return Err(Recoverable("latent_code / rtc_* keys: ACT has neither a latent code nor flow sampling".into()).into());
+                }
                 let obs = Observation { images, state, text: Tensor::zeros((1, 1), candle_core::DType::F32, &dev)? };
                 let chunk = act.sample(&obs)?;
-                if let Some(e) = &mut session.ensembler { e.update(&chunk)? } else { chunk }
+                (if let Some(e) = &mut session.ensembler { e.update(&chunk)? } else { chunk }, None, None)
             }
         };
         let mut actions = actions.flatten_all()?.to_vec1::<f32>()?;
         if let Some(n) = &spec.norm {
             n.action.unnormalize(n.mode, &mut actions);
         }
-        Ok(actions)
+        Ok(Answer { actions, code, rtc: guided })
+    }
+
+    /// The request's `latent_code`, else the server's `--code`, checked against the policy's codes.
+    fn fixed_code(&self, policy: &Policy, extra: &Extra, server: Option<u32>) -> anyhow::Result<Option<u32>> {
+        let Some(k) = extra.latent_code.or(server.map(u64::from)) else { return Ok(None) };
+        let Some(_) = &policy.classifier else {
+            return Err(Recoverable(format!(
+                "'{}': a {} policy has no latent-action code",
+                protocol::LATENT_CODE,
+                policy.method.cli_name()
+            ))
+            .into());
+        };
+        let c = policy.cfg.num_codes as u64;
+        if k >= c {
+            return Err(Recoverable(format!("'{}': code {k} is out of range 0..{}", protocol::LATENT_CODE, c - 1)).into());
+        }
+        Ok(Some(k as u32))
+    }
+
+    /// (s, d) of a guided chunk: `rtc_executed` and `rtc_delay` (or the delay estimated from the
+    /// last inference time and `--control-hz`), checked against the horizon; None for plain sampling
+    /// (no `--rtc`, no `rtc_executed`, or no previous chunk in this episode).
+    fn rtc_step(&self, extra: &Extra, rtc: Option<&(RtcConfig, Option<f64>)>, session: &Session) -> anyhow::Result<Option<(usize, usize)>> {
+        let h = self.spec().horizon as u64;
+        let bad = |m: String| -> anyhow::Error { Recoverable(m).into() };
+        let Some((_, hz)) = rtc else {
+            if extra.rtc_executed.is_some() || extra.rtc_delay.is_some() {
+                return Err(bad("rtc_executed / rtc_delay: this server runs without real-time chunking (lafm serve --rtc)".into()));
+            }
+            return Ok(None);
+        };
+        let Some(s) = extra.rtc_executed else {
+            if extra.rtc_delay.is_some() {
+                return Err(bad("rtc_delay needs rtc_executed (the actions run since the previous chunk)".into()));
+            }
+            return Ok(None);
+        };
+        if s > h {
+            return Err(bad(format!("rtc_executed {s} is larger than the horizon H = {h}")));
+        }
+        let d = match (extra.rtc_delay, hz, session.last_infer_s) {
+            (Some(d), _, _) => d,
+            (None, Some(hz), Some(t)) => (t * hz).ceil() as u64,
+            (None, _, _) => 0,
+        };
+        if d + s > h {
+            return Err(bad(format!(
+                "rtc_delay {d} + rtc_executed {s} exceed the horizon H = {h}: the previous chunk has no action left for the delay"
+            )));
+        }
+        Ok(session.prev.as_ref().map(|_| (s as usize, d as usize)))
     }
 
     /// A request in this server's keys (what a client sends).
@@ -366,7 +514,7 @@ impl Model {
     }
 
     /// Decodes one request and answers it.
-    pub fn handle(&self, bytes: &[u8], session: &mut Session) -> anyhow::Result<Vec<f32>> {
+    pub fn handle(&self, bytes: &[u8], session: &mut Session) -> anyhow::Result<Answer> {
         let req = protocol::parse_request(bytes, &self.serve, self.spec())?;
         self.answer(&req, session)
     }

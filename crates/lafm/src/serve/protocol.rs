@@ -14,7 +14,37 @@ pub struct Request {
     pub images: Vec<RawImage>,
     pub state: Vec<f32>,
     pub prompt: String,
+    /// Optional keys of lafm's own: [`LATENT_CODE`], [`RTC_EXECUTED`], [`RTC_DELAY`].
+    pub extra: Extra,
 }
+
+/// Request key fixing the latent action (lafm, fm_lac) instead of the classifier's argmax: an int.
+pub const LATENT_CODE: &str = "latent_code";
+/// Request key (real-time chunking): actions s executed since the previous chunk was made, an int.
+pub const RTC_EXECUTED: &str = "rtc_executed";
+/// Request key (real-time chunking): actions d that run before this chunk can start, an int.
+pub const RTC_DELAY: &str = "rtc_delay";
+
+/// The optional request keys, as sent.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Extra {
+    pub latent_code: Option<u64>,
+    pub rtc_executed: Option<u64>,
+    pub rtc_delay: Option<u64>,
+}
+
+/// A request error that leaves the connection open: the client gets the message as a text frame
+/// (openpi-client raises it) and may send the next request (bad optional keys).
+#[derive(Debug)]
+pub struct Recoverable(pub String);
+
+impl std::fmt::Display for Recoverable {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for Recoverable {}
 
 /// An HWC uint8 RGB image.
 #[derive(Clone, Debug)]
@@ -204,7 +234,18 @@ pub fn parse_request(bytes: &[u8], cfg: &ServeConfig, spec: &DatasetSpec) -> any
         Value::Binary(b) => String::from_utf8(b.clone()).context("prompt is not UTF-8")?,
         other => bail!("'{}': expected a prompt string, got {}", cfg.prompt_key, kind(other)),
     };
-    Ok(Request { images, state, prompt })
+    let int = |name: &str| -> anyhow::Result<Option<u64>> {
+        match lookup(m, name) {
+            None | Some(Value::Nil) => Ok(None),
+            Some(Value::Integer(i)) => match i.as_u64() {
+                Some(u) => Ok(Some(u)),
+                None => Err(Recoverable(format!("'{name}': must be a non-negative integer, got {i}")).into()),
+            },
+            Some(other) => Err(Recoverable(format!("'{name}': must be a non-negative integer, got {}", kind(other))).into()),
+        }
+    };
+    let extra = Extra { latent_code: int(LATENT_CODE)?, rtc_executed: int(RTC_EXECUTED)?, rtc_delay: int(RTC_DELAY)? };
+    Ok(Request { images, state, prompt, extra })
 }
 
 fn image(a: &NdArray) -> anyhow::Result<RawImage> {

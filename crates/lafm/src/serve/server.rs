@@ -151,6 +151,12 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
             Some(Ok(Message::Text(_))) => return fail(ws, "a request must be a binary msgpack frame, got a text frame", false).await,
             Some(Ok(_)) => continue,
             Some(Err(WsError::Capacity(e))) => return fail(ws, &format!("request rejected: {e} (serve --max-message-mb)"), true).await,
+            Some(Err(e)) if dropped(&e) => {
+                if sh.opts.verbose {
+                    eprintln!("serve: {peer} disconnected without a close handshake (connection {id})");
+                }
+                return Ok(());
+            }
             Some(Err(e)) => return Err(e).context("reading a request"),
         };
         if let Some(ack) = protocol::control_ack(&bytes) {
@@ -166,8 +172,15 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
         let result = tokio::task::block_in_place(|| sh.model.handle(&bytes, &mut session));
         drop(permit);
         let infer_ms = t0.elapsed().as_secs_f64() * 1e3;
-        let actions = match result {
+        let answer = match result {
             Ok(a) => a,
+            Err(e) if e.downcast_ref::<protocol::Recoverable>().is_some() => {
+                if sh.opts.verbose {
+                    eprintln!("serve: {peer}: bad request (connection kept): {e:#}");
+                }
+                ws.send(Message::Text(format!("{e:#}").into())).await?;
+                continue;
+            }
             Err(e) => {
                 if sh.opts.verbose {
                     eprintln!("serve: {peer}: bad request: {e:#}");
@@ -180,12 +193,31 @@ async fn connection(stream: TcpStream, peer: SocketAddr, sh: &Shared) -> anyhow:
         if let Some(p) = prev_total_ms {
             timing.push(("prev_total_ms", rmpv::Value::F64(p)));
         }
-        let reply = protocol::str_map(vec![
-            ("actions", protocol::f32_array(&[sh.model.action_horizon(), spec.action_dim], &actions)),
+        let mut reply = vec![
+            ("actions", protocol::f32_array(&[sh.model.action_horizon(), spec.action_dim], &answer.actions)),
             ("server_timing", protocol::str_map(timing)),
-        ]);
+        ];
+        if let Some(k) = answer.code {
+            reply.push(("latent_code", rmpv::Value::from(k as u64)));
+        }
+        if let Some((s, d)) = answer.rtc {
+            reply.push(("rtc", protocol::str_map(vec![("executed", rmpv::Value::from(s as u64)), ("delay", rmpv::Value::from(d as u64))])));
+        }
+        let reply = protocol::str_map(reply);
         ws.send(Message::Binary(protocol::pack(&reply).into())).await?;
         prev_total_ms = Some(start.elapsed().as_secs_f64() * 1e3);
+    }
+}
+
+/// A peer that went away without a close handshake (openpi's LIBERO example does, at exit).
+fn dropped(e: &WsError) -> bool {
+    use tokio_tungstenite::tungstenite::error::ProtocolError;
+    match e {
+        WsError::Protocol(ProtocolError::ResetWithoutClosingHandshake) | WsError::ConnectionClosed | WsError::AlreadyClosed => true,
+        WsError::Io(io) => {
+            matches!(io.kind(), std::io::ErrorKind::ConnectionReset | std::io::ErrorKind::BrokenPipe | std::io::ErrorKind::UnexpectedEof)
+        }
+        _ => false,
     }
 }
 
