@@ -75,6 +75,28 @@ enum Command {
     /// The latent action model (paper §2.3, App. B): train, label a dataset, inspect.
     #[command(subcommand)]
     Lam(LamCmd),
+    /// Export a trained policy for other runtimes.
+    #[command(subcommand)]
+    Export(ExportCmd),
+}
+
+#[derive(Subcommand)]
+enum ExportCmd {
+    /// ONNX graphs (policy.onnx: observation + noise -> chunk; encoder.onnx; velocity.onnx) and
+    /// policy.json, for onnxruntime / TensorRT (README "Deploy with ONNX").
+    Onnx {
+        /// A lafm checkpoint or run folder.
+        #[arg(long)]
+        checkpoint: PathBuf,
+        /// A new folder (never overwritten).
+        #[arg(long)]
+        out: PathBuf,
+        #[arg(long, default_value_t = lafm::export::graph::MIN_OPSET)]
+        opset: i64,
+        /// Euler steps unrolled in policy.onnx.
+        #[arg(long, default_value_t = 10)]
+        steps: usize,
+    },
 }
 
 #[derive(Subcommand)]
@@ -616,6 +638,11 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         }
         Command::Analyze(cmd) => analyze(cmd),
         Command::Serve(a) => serve(a),
+        Command::Export(ExportCmd::Onnx { checkpoint, out, opset, steps }) => {
+            let files = lafm::export::onnx(&checkpoint, &out, opset, steps)?;
+            println!("wrote {} into {}", files.join(", "), out.display());
+            Ok(ExitCode::SUCCESS)
+        }
         Command::Quickstart { out, steps, lam_steps } => {
             install_interrupt_handler()?;
             let opts = lafm::quickstart::Options { out: out.clone(), steps, lam_steps, show_progress: true };

@@ -15,11 +15,13 @@ pub trait ImageBackbone: Send + Sync {
     fn out_channels(&self) -> usize;
     /// h * w for the configured input size.
     fn num_tokens(&self) -> usize;
+    /// The concrete backbone (the ONNX exporter writes each kind's graph).
+    fn as_any(&self) -> &dyn std::any::Any;
 }
 
 /// `tiny` backbone: 3x3 stride-2 convolutions with GELU (`convs.{i}`).
 pub struct ConvStem {
-    convs: Vec<Conv2d>,
+    pub(crate) convs: Vec<Conv2d>,
     tokens: usize,
 }
 
@@ -51,6 +53,10 @@ impl ImageBackbone for ConvStem {
 
     fn num_tokens(&self) -> usize {
         self.tokens
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }
 

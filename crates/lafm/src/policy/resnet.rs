@@ -38,11 +38,11 @@ impl BnKind {
 
 /// torchvision `BasicBlock`: conv3x3 → BN → ReLU → conv3x3 → BN, + identity or `downsample`.
 pub struct BasicBlock {
-    conv1: Conv2d,
-    bn1: BatchNorm2d,
-    conv2: Conv2d,
-    bn2: BatchNorm2d,
-    downsample: Option<(Conv2d, BatchNorm2d)>,
+    pub(crate) conv1: Conv2d,
+    pub(crate) bn1: BatchNorm2d,
+    pub(crate) conv2: Conv2d,
+    pub(crate) bn2: BatchNorm2d,
+    pub(crate) downsample: Option<(Conv2d, BatchNorm2d)>,
 }
 
 impl BasicBlock {
@@ -74,10 +74,10 @@ impl BasicBlock {
 }
 
 pub struct ResNet18 {
-    conv1: Conv2d,
-    bn1: BatchNorm2d,
+    pub(crate) conv1: Conv2d,
+    pub(crate) bn1: BatchNorm2d,
     /// `layer1` .. `layer4`, two blocks each.
-    layers: Vec<Vec<BasicBlock>>,
+    pub(crate) layers: Vec<Vec<BasicBlock>>,
     mean: Tensor,
     std: Tensor,
     tokens: usize,
@@ -132,6 +132,10 @@ impl ImageBackbone for ResNet18 {
 
     fn num_tokens(&self) -> usize {
         self.tokens
+    }
+
+    fn as_any(&self) -> &dyn std::any::Any {
+        self
     }
 }
 
