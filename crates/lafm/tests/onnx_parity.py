@@ -29,6 +29,10 @@ def session(name):
 
 
 found = {}
+if json.load(open(os.path.join(export, "policy.json")))["method"] == "act":
+    out = session("policy.onnx").run(None, inputs)[0]
+    print(json.dumps({"actions": float(np.abs(out - expect["actions"]).max())}))
+    sys.exit(0)
 enc = session("encoder.onnx")
 enc_out = dict(zip([o.name for o in enc.get_outputs()], enc.run(None, {k: v for k, v in inputs.items() if k != "noise"})))
 if "latent_code" in expect:
@@ -46,5 +50,19 @@ out = dict(zip([o.name for o in pol.get_outputs()], pol.run(None, inputs)))
 found["actions"] = float(np.abs(out["actions"] - expect["actions"]).max())
 if "latent_code" in expect:
     found["policy_latent_code"] = 0.0 if np.array_equal(out["latent_code"], expect["latent_code"]) else "codes differ"
+manifest = json.load(open(os.path.join(export, "policy.json")))
+if os.path.exists(os.path.join(export, "text.onnx")):
+    from tokenizers import Tokenizer
+
+    tok = Tokenizer.from_file(os.path.join(export, "tokenizer.json"))
+    tok.enable_truncation(manifest["text"]["max_tokens"])
+    tok.enable_padding()
+    tasks = manifest["text"]["task_embeddings"]
+    enc = tok.encode_batch(list(tasks))
+    ids = np.array([e.ids for e in enc], dtype=np.int64)
+    mask = np.array([e.attention_mask for e in enc], dtype=np.int64)
+    emb = session("text.onnx").run(None, {"input_ids": ids, "attention_mask": mask})[0]
+    found["text"] = float(np.abs(emb - np.array(list(tasks.values()), dtype=np.float32)).max())
+    found["text_padded"] = bool((mask == 0).any())
 found["sizes_mb"] = {f: round(os.path.getsize(os.path.join(export, f)) / 2**20, 2) for f in ("policy.onnx", "encoder.onnx", "velocity.onnx")}
 print(json.dumps(found))

@@ -49,8 +49,13 @@ fn heads(g: &mut Graph, x: &str, h: usize, d: usize) -> anyhow::Result<String> {
 
 /// Keys and values of `memory`, split into heads (computed once per chunk for cross-attention).
 pub fn keys_values(g: &mut Graph, name: &str, a: &MultiheadAttention, memory: &str) -> anyhow::Result<(String, String)> {
+    kv_of(g, name, a, memory, memory)
+}
+
+/// Keys of `key` and values of `value`, split into heads (ACT adds positions to keys only).
+pub fn kv_of(g: &mut Graph, name: &str, a: &MultiheadAttention, key: &str, value: &str) -> anyhow::Result<(String, String)> {
     let d = a.out_proj.weight.dim(0)?;
-    let (k, v) = (proj(g, name, a, memory, 1)?, proj(g, name, a, memory, 2)?);
+    let (k, v) = (proj(g, name, a, key, 1)?, proj(g, name, a, value, 2)?);
     Ok((heads(g, &k, a.heads, d)?, heads(g, &v, a.heads, d)?))
 }
 

@@ -6,6 +6,7 @@
 pub mod graph;
 pub mod layers;
 pub mod policy;
+pub mod text;
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -78,6 +79,45 @@ fn write_folder(out: &Path, files: &[(String, Vec<u8>)], manifest: &Manifest) ->
     })
 }
 
+/// The camera and state inputs every policy graph takes.
+fn observation_ports(spec: &DatasetSpec) -> Vec<Port> {
+    let b = serde_json::json!("batch");
+    let n = |v: usize| serde_json::json!(v);
+    let mut inputs: Vec<Port> = spec
+        .cameras
+        .iter()
+        .map(|c| port(c, "uint8", &[b.clone(), n(spec.image_size), n(spec.image_size), n(3)], "RGB image, HWC, at the model's size"))
+        .collect();
+    inputs.push(port(policy::STATE, "float32", &[b, n(spec.state_dim)], "raw (un-normalised) state"));
+    inputs
+}
+
+/// ACT (lafm's or a LeRobot checkpoint): one graph, observation to chunk at z = 0.
+fn act(a: &crate::policy::act::LoadedAct, out: &Path, opset: i64) -> anyhow::Result<Vec<String>> {
+    let spec = &a.spec;
+    let chunk = [serde_json::json!("batch"), serde_json::json!(spec.horizon), serde_json::json!(spec.action_dim)];
+    let files = vec![("policy.onnx".to_string(), a.act.onnx(opset)?)];
+    let manifest = Manifest {
+        method: "act".into(),
+        files: vec!["policy.onnx".into(), "policy.json".into()],
+        opset,
+        denoising_steps: None,
+        inputs: observation_ports(spec),
+        outputs: vec![port("actions", "float32", &chunk, "the action chunk at z = 0, un-normalised (dataset units)")],
+        cameras: spec.cameras.clone(),
+        image_size: spec.image_size,
+        horizon: spec.horizon,
+        action_dim: spec.action_dim,
+        state_dim: spec.state_dim,
+        fps: a.run.as_ref().and_then(|r| fps_of(&r.dataset)),
+        normalization: spec.norm.clone(),
+        text: serde_json::json!({"kind": "none", "how": "ACT ignores the task text, as in LeRobot"}),
+        notes: vec!["images are not resized in the graph: resize to image_size first".into()],
+    };
+    write_folder(out, &files, &manifest)?;
+    Ok(manifest.files)
+}
+
 /// The frames per second of the dataset a checkpoint names, when it is a readable LeRobot folder.
 fn fps_of(dataset: &str) -> Option<f64> {
     crate::data::lerobot::LeRobotDataset::open(Path::new(dataset)).ok().map(|d| d.fps)
@@ -87,7 +127,7 @@ fn fps_of(dataset: &str) -> Option<f64> {
 pub fn onnx(checkpoint: &Path, out: &Path, opset: i64, steps: usize) -> anyhow::Result<Vec<String>> {
     let loaded = match Checkpoint::load(checkpoint, &Device::Cpu)? {
         Checkpoint::Flow(l) => l,
-        Checkpoint::Act(a) => bail!("{}: ACT checkpoints have no ONNX export yet (flow policies: lafm, fm, fm-lac)", a.dir.display()),
+        Checkpoint::Act(a) => return act(&a, out, opset),
     };
     let p = &loaded.policy;
     let spec: &DatasetSpec = &p.spec;
@@ -95,12 +135,7 @@ pub fn onnx(checkpoint: &Path, out: &Path, opset: i64, steps: usize) -> anyhow::
     let b = serde_json::json!("batch");
     let n = |v: usize| serde_json::json!(v);
     let chunk = [b.clone(), n(spec.horizon), n(spec.action_dim)];
-    let mut inputs: Vec<Port> = spec
-        .cameras
-        .iter()
-        .map(|c| port(c, "uint8", &[b.clone(), n(spec.image_size), n(spec.image_size), n(3)], "RGB image, HWC, at the model's size"))
-        .collect();
-    inputs.push(port(policy::STATE, "float32", &[b.clone(), n(spec.state_dim)], "raw (un-normalised) state"));
+    let mut inputs = observation_ports(spec);
     inputs.push(port(policy::TEXT, "float32", &[b.clone(), n(loaded.meta.config.model.text.dim)], "frozen text embedding of the task"));
     inputs.push(port(policy::NOISE, "float32", &chunk, "zeta ~ N(0, I); lafm scales and shifts it by the selected prior"));
     let mut outputs = vec![port("actions", "float32", &chunk, "the action chunk, un-normalised (dataset units)")];
@@ -125,9 +160,30 @@ pub fn onnx(checkpoint: &Path, out: &Path, opset: i64, steps: usize) -> anyhow::
             "how": "bag of words: each lower-cased whitespace-separated word maps to a fixed N(0, I) vector seeded by its FNV-1a hash; the sum is L2-normalised (lafm text embed)",
             "task_embeddings": tasks,
         }),
-        TextKind::Bert => serde_json::json!({"kind": "bert", "path": cfg.model.text.path, "task_embeddings": tasks}),
+        TextKind::Bert => serde_json::json!({}),
     };
-    let files = vec![("policy.onnx".to_string(), policy), ("encoder.onnx".to_string(), encoder), ("velocity.onnx".to_string(), velocity)];
+    let mut files =
+        vec![("policy.onnx".to_string(), policy), ("encoder.onnx".to_string(), encoder), ("velocity.onnx".to_string(), velocity)];
+    let text = match cfg.model.text.kind {
+        TextKind::Hash => text,
+        TextKind::Bert => {
+            let t = &cfg.model.text;
+            let dir = t.path.as_deref().context("model.text.kind = bert without model.text.path")?;
+            let bert = crate::text::bert::BertText::load(dir, t.pooling, t.normalize)?;
+            files.push(("text.onnx".into(), text::graph(&bert, opset)?));
+            let tok = dir.join("tokenizer.json");
+            files.push(("tokenizer.json".into(), fs::read(&tok).with_context(|| format!("reading {}", tok.display()))?));
+            serde_json::json!({
+                "kind": "bert",
+                "model": dir,
+                "graph": "text.onnx: input_ids, attention_mask (int64 [batch, tokens], tokenizer.json with its special tokens, truncated to max_tokens) -> embedding",
+                "max_tokens": bert.max_len,
+                "pooling": format!("{:?}", bert.pooling).to_lowercase(),
+                "normalize": bert.normalize,
+                "task_embeddings": tasks,
+            })
+        }
+    };
     let manifest = Manifest {
         method: cfg.method.cli_name().into(),
         files: files.iter().map(|f| f.0.clone()).chain(["policy.json".to_string()]).collect(),

@@ -24,7 +24,7 @@ pub const TEXT: &str = "text_embedding";
 pub const NOISE: &str = "noise";
 
 /// `x` normalised (`inverse`: un-normalised) with per-dimension statistics, as `FeatureStats` does.
-fn normalise(g: &mut Graph, x: &str, n: &Normalization, action: bool, inverse: bool) -> anyhow::Result<String> {
+pub(crate) fn normalise(g: &mut Graph, x: &str, n: &Normalization, action: bool, inverse: bool) -> anyhow::Result<String> {
     let s = if action { &n.action } else { &n.state };
     let dev = Device::Cpu;
     let v = |x: Vec<f32>| Tensor::new(x, &dev);

@@ -172,9 +172,9 @@ impl Encoder {
 pub struct BertText {
     pub model: Encoder,
     tokenizer: tokenizers::Tokenizer,
-    pooling: Pooling,
-    normalize: bool,
-    max_len: usize,
+    pub(crate) pooling: Pooling,
+    pub(crate) normalize: bool,
+    pub(crate) max_len: usize,
     identity: String,
 }
 

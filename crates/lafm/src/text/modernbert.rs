@@ -191,7 +191,7 @@ impl ModernBert {
     }
 
     /// Rotary (cos, sin) tables [L, head_dim] for positions 0..l, HF's default RoPE (f32 like torch).
-    fn rope(l: usize, hd: usize, theta: f64) -> candle_core::Result<(Tensor, Tensor)> {
+    pub(crate) fn rope(l: usize, hd: usize, theta: f64) -> candle_core::Result<(Tensor, Tensor)> {
         let inv: Vec<f32> = (0..hd / 2).map(|i| 1.0 / (theta as f32).powf((2 * i) as f32 / hd as f32)).collect();
         let (mut cos, mut sin) = (Vec::with_capacity(l * hd), Vec::with_capacity(l * hd));
         for p in 0..l {

@@ -16,6 +16,7 @@
 
 pub mod ensemble;
 pub mod lerobot;
+mod onnx;
 pub mod train;
 
 use std::collections::BTreeMap;
