@@ -545,7 +545,12 @@ fn pin_thread_count() {
 fn main() -> ExitCode {
     tune_allocator();
     pin_thread_count();
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    if let Err(e) = lafm::nn::isa::ensure() {
+        eprintln!("error: {e}");
+        return ExitCode::FAILURE;
+    }
+    match run(cli) {
         Ok(code) => code,
         Err(e) => {
             eprintln!("error: {e:#}");

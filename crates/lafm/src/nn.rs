@@ -6,6 +6,7 @@
 
 use std::collections::BTreeMap;
 use std::path::Path;
+use std::sync::OnceLock;
 
 use anyhow::{Context, bail};
 use candle_core::{D, DType, Device, Result, Tensor, Var};
@@ -13,6 +14,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
+pub mod isa;
 pub mod kernels;
 
 thread_local! {
@@ -23,6 +25,7 @@ thread_local! {
 /// primitive candle ops CUDA runs. `LAFM_PRIMITIVE_OPS=1` or [`primitive_ops`] sends CPU down the
 /// primitive path too, so the tests cover what CUDA executes.
 pub fn fused(device: &Device) -> bool {
+    let _ = isa::ensure();
     device.is_cpu() && !PRIMITIVE.with(|p| p.get())
 }
 
@@ -304,6 +307,21 @@ pub fn cross_entropy(logits: &Tensor, labels: &Tensor) -> Result<Tensor> {
 pub struct Linear {
     pub weight: Tensor,
     pub bias: Option<Tensor>,
+    /// An inference model's `weight` transposed once, on first use (see [`frozen_t`]).
+    pub weight_t: OnceLock<Tensor>,
+}
+
+/// The transpose [in, out] of a frozen weight (not a variable: an inference model's, whose values
+/// are set before its first forward and never change), made once into `cache`; None for trainable
+/// weights. Batch-1 inference streams it through gemm without packing it per call (issue 39).
+fn frozen_t<'a>(w: &Tensor, cache: &'a OnceLock<Tensor>) -> Result<Option<&'a Tensor>> {
+    if w.is_variable() || !fused(w.device()) {
+        return Ok(None);
+    }
+    if cache.get().is_none() {
+        let _ = cache.set(w.t()?.contiguous()?);
+    }
+    Ok(cache.get())
 }
 
 /// How a new layer's parameters start.
@@ -322,12 +340,29 @@ impl Linear {
             Init::Default => (b.uniform("weight", &[out, inp], bound)?, b.uniform("bias", &[out], bound)?),
             Init::Zero => (b.constant("weight", &[out, inp], 0.0)?, b.constant("bias", &[out], 0.0)?),
         };
-        Ok(Self { weight, bias: Some(bias) })
+        Ok(Self::from_parts(weight, Some(bias)))
+    }
+
+    pub fn from_parts(weight: Tensor, bias: Option<Tensor>) -> Self {
+        Self { weight, bias, weight_t: OnceLock::new() }
     }
 
     pub fn forward(&self, x: &Tensor) -> Result<Tensor> {
-        linear(x, &self.weight, self.bias.as_ref())
+        match (frozen_t(&self.weight, &self.weight_t)?, &self.bias) {
+            (Some(wt), Some(b)) => linear_t(x, wt, b),
+            _ => linear(x, &self.weight, self.bias.as_ref()),
+        }
     }
+}
+
+/// [`linear`] with the weight given transposed, `wt` [in, out] (CPU; see [`frozen_t`]).
+fn linear_t(x: &Tensor, wt: &Tensor, b: &Tensor) -> Result<Tensor> {
+    let dims = x.dims().to_vec();
+    let inp = *dims.last().expect("linear input has no dims");
+    let y = kernels::linear_t(&x.reshape((x.elem_count() / inp, inp))?, wt, b)?;
+    let mut out = dims;
+    *out.last_mut().unwrap() = wt.dim(1)?;
+    y.reshape(out)
 }
 
 /// Applies weight [out, in] (and bias) to the last dimension of `x`.
@@ -411,6 +446,8 @@ pub struct MultiheadAttention {
     pub out_proj: Linear,
     pub heads: usize,
     pub dropout: f64,
+    /// An inference model's transposed projection slices (q, k, v, k+v, q+k+v), made on first use.
+    pub proj_t: [OnceLock<Tensor>; 5],
 }
 
 impl MultiheadAttention {
@@ -421,14 +458,28 @@ impl MultiheadAttention {
         let in_proj_bias = b.constant("in_proj_bias", &[3 * dim], 0.0)?;
         let mut ob = b.pp("out_proj");
         let out_proj =
-            Linear { weight: ob.uniform("weight", &[dim, dim], 1.0 / (dim as f64).sqrt())?, bias: Some(ob.constant("bias", &[dim], 0.0)?) };
-        Ok(Self { in_proj_weight, in_proj_bias, out_proj, heads, dropout })
+            Linear::from_parts(ob.uniform("weight", &[dim, dim], 1.0 / (dim as f64).sqrt())?, Some(ob.constant("bias", &[dim], 0.0)?));
+        Ok(Self { in_proj_weight, in_proj_bias, out_proj, heads, dropout, proj_t: Default::default() })
     }
 
     /// Projection `i` (0: q, 1: k, 2: v) of `x`, or of `n` of them at once.
     fn proj(&self, x: &Tensor, i: usize, n: usize) -> Result<Tensor> {
         let d = x.dim(D::Minus1)?;
-        linear(x, &self.in_proj_weight.narrow(0, i * d, n * d)?, Some(&self.in_proj_bias.narrow(0, i * d, n * d)?))
+        let (w, b) = (self.in_proj_weight.narrow(0, i * d, n * d)?, self.in_proj_bias.narrow(0, i * d, n * d)?);
+        let slot = match (i, n) {
+            (0, 1) => 0,
+            (1, 1) => 1,
+            (2, 1) => 2,
+            (1, 2) => 3,
+            _ => 4,
+        };
+        if !self.in_proj_weight.is_variable() && fused(x.device()) {
+            if self.proj_t[slot].get().is_none() {
+                let _ = self.proj_t[slot].set(w.t()?.contiguous()?);
+            }
+            return linear_t(x, self.proj_t[slot].get().expect("set above"), &b);
+        }
+        linear(x, &w, Some(&b))
     }
 
     /// Self-attention: one matmul for q, k and v.

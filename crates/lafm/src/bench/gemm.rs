@@ -20,7 +20,11 @@ pub struct Product {
     pub k: usize,
     pub n: usize,
     pub count: usize,
+    /// With the process's kernel choice ([`crate::nn::isa`]).
     pub median_s: f64,
+    /// On an AVX-512 host: the same product with every product forced to AVX2, and to AVX-512.
+    pub avx2_s: Option<f64>,
+    pub avx512_s: Option<f64>,
 }
 
 #[derive(Serialize)]
@@ -28,12 +32,15 @@ pub struct GemmReport {
     pub preset: String,
     pub batch_size: usize,
     pub threads: usize,
+    /// The kernel choice and, with `auto`, the crossover measurement behind it.
+    pub isa: Option<crate::nn::isa::Choice>,
     pub products: Vec<Product>,
 }
 
 /// Forward `x w`, input gradient `g wᵀ` and weight gradient `xᵀ g` of a `[rows, inp] → [rows, out]` map.
 fn triple(name: &str, rows: usize, inp: usize, out: usize, count: usize) -> [Product; 3] {
-    let p = |suffix: &str, m, k, n| Product { name: format!("{name} {suffix}"), m, k, n, count, median_s: 0.0 };
+    let p =
+        |suffix: &str, m, k, n| Product { name: format!("{name} {suffix}"), m, k, n, count, median_s: 0.0, avx2_s: None, avx512_s: None };
     [p("fwd", rows, inp, out), p("dx", rows, out, inp), p("dw", inp, rows, out)]
 }
 
@@ -68,21 +75,34 @@ pub fn products(cfg: &Config, batch: usize) -> Vec<Product> {
 
 pub fn gemm(cfg: &Config, batch: usize, iterations: usize) -> anyhow::Result<GemmReport> {
     anyhow::ensure!(iterations > 0, "--iterations must be >= 1");
+    use gemm_common::isa::{Mode, mode, set_mode};
+    let isa = crate::nn::isa::ensure().clone().map_err(anyhow::Error::msg)?;
     let mut products = products(cfg, batch);
+    let chosen = mode();
     for p in &mut products {
         let a = Tensor::randn(0f32, 1f32, (p.m, p.k), &Device::Cpu)?;
         let b = Tensor::randn(0f32, 1f32, (p.k, p.n), &Device::Cpu)?;
-        a.matmul(&b)?;
-        let t = (0..iterations)
-            .map(|_| {
-                let t0 = Instant::now();
-                a.matmul(&b)?;
-                Ok(t0.elapsed().as_secs_f64())
-            })
-            .collect::<candle_core::Result<Vec<_>>>()?;
-        p.median_s = Stats::new(t).median();
+        let time = || -> candle_core::Result<f64> {
+            a.matmul(&b)?;
+            let t = (0..iterations)
+                .map(|_| {
+                    let t0 = Instant::now();
+                    a.matmul(&b)?;
+                    Ok(t0.elapsed().as_secs_f64())
+                })
+                .collect::<candle_core::Result<Vec<_>>>()?;
+            Ok(Stats::new(t).median())
+        };
+        p.median_s = time()?;
+        if crate::nn::isa::has_avx512() {
+            set_mode(Mode::Avx2);
+            p.avx2_s = Some(time()?);
+            set_mode(Mode::Avx512);
+            p.avx512_s = Some(time()?);
+            set_mode(chosen);
+        }
     }
-    Ok(GemmReport { preset: cfg.preset.clone(), batch_size: batch, threads: threads(), products })
+    Ok(GemmReport { preset: cfg.preset.clone(), batch_size: batch, threads: threads(), isa: Some(isa), products })
 }
 
 /// Total seconds per step and GFLOP/s over all products.
@@ -95,11 +115,27 @@ pub fn totals(products: &[Product]) -> (f64, f64) {
 impl fmt::Display for GemmReport {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         writeln!(f, "bench gemm preset={} batch={} threads={} (candle matmul on gemm)", self.preset, self.batch_size, self.threads)?;
+        if let Some(c) = &self.isa {
+            writeln!(f, "  kernels: {}", crate::nn::isa::describe())?;
+            for (layout, m) in ["weight as stored", "weight pre-transposed"].iter().zip(&c.measured) {
+                for (side, a, b) in m {
+                    writeln!(
+                        f,
+                        "    probe, linear 512 -> 512, {layout}, {side:>3} rows: AVX2 {a:.3} ms, AVX-512 {b:.3} ms (AVX2 / AVX-512 {:.2})",
+                        a / b
+                    )?;
+                }
+            }
+        }
         for p in &self.products {
             let gflops = 2.0 * (p.m * p.k * p.n) as f64 / p.median_s / 1e9;
+            let per_kernel = match (p.avx2_s, p.avx512_s) {
+                (Some(a), Some(b)) => format!("  AVX2 {:>8.3} ms  AVX-512 {:>8.3} ms", a * 1e3, b * 1e3),
+                _ => String::new(),
+            };
             writeln!(
                 f,
-                "  {:<26} {:>6} x {:>5} x {:>5}  x{:<3} {:>8.3} ms  {gflops:6.1} GFLOP/s",
+                "  {:<26} {:>6} x {:>5} x {:>5}  x{:<3} {:>8.3} ms  {gflops:6.1} GFLOP/s{per_kernel}",
                 p.name,
                 p.m,
                 p.k,

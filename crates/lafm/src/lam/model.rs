@@ -127,8 +127,7 @@ impl Lam {
         let dec_norm = LayerNorm::new(&mut dc.pp("norm"), d, 1e-5)?;
         // Small initial output: the prediction starts near the copy of o_t.
         let mut hb = dc.pp("head");
-        let head =
-            Linear { weight: hb.normal("weight", &[pix, d], 0.01 / (d as f64).sqrt())?, bias: Some(hb.constant("bias", &[pix], 0.0)?) };
+        let head = Linear::from_parts(hb.normal("weight", &[pix, d], 0.01 / (d as f64).sqrt())?, Some(hb.constant("bias", &[pix], 0.0)?));
         let codebook_var = vs.get("vq.codebook").expect("just registered").clone();
         Ok(Self {
             cfg: c.clone(),

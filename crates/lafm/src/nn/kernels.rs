@@ -324,6 +324,11 @@ pub fn matmul_t(x: &Tensor, w: &Tensor) -> Result<Tensor> {
 /// copy) and starts from the bias rows. Backward: dx = g w, dw = gᵀ x, db = Σ_rows g.
 struct LinearOp;
 
+/// The same product with the weight given transposed, `wt [in, out]` contiguous (an inference
+/// model's pre-transposed copy, [`crate::nn::Linear`]): gemm streams it without packing, which is
+/// what batch-1 inference is bound by. Backward: dx = g wtᵀ, dwt = xᵀ g, db = Σ_rows g.
+struct LinearTOp;
+
 fn linear_impl<T: Real>(
     xs: &CpuStorage,
     xl: &Layout,
@@ -331,9 +336,16 @@ fn linear_impl<T: Real>(
     wl: &Layout,
     bs: &CpuStorage,
     bl: &Layout,
+    transposed: bool,
 ) -> Result<(CpuStorage, Shape)> {
     let (x, w, b) = (data::<T>(xs, xl, "linear")?, data::<T>(ws, wl, "linear")?, data::<T>(bs, bl, "linear")?);
-    let ((rows, inp), (out, win)) = (xl.shape().dims2()?, wl.shape().dims2()?);
+    let (rows, inp) = xl.shape().dims2()?;
+    let (out, win) = if transposed {
+        let (i, o) = wl.shape().dims2()?;
+        (o, i)
+    } else {
+        wl.shape().dims2()?
+    };
     if win != inp || b.len() != out {
         bail!("linear: x {:?}, w {:?}, b {:?} do not match", xl.dims(), wl.dims(), bl.dims());
     }
@@ -345,7 +357,10 @@ fn linear_impl<T: Real>(
     let par = if threads > 1 { gemm::Parallelism::Rayon(threads) } else { gemm::Parallelism::None };
     let (one, inp_s, out_s) = (T::f(1.0), inp as isize, out as isize);
     // (m, n, dst col/row strides, lhs, its strides, rhs, its strides) of dst = lhs · rhs.
-    let (m, n, dcs, drs, l, lcs, lrs, r, rcs, rrs) = if rows <= 256 {
+    let (m, n, dcs, drs, l, lcs, lrs, r, rcs, rrs) = if transposed {
+        // y [rows, out] = x [rows, in] · wt [in, out].
+        (rows, out, 1, out_s, x, 1, inp_s, w, 1, out_s)
+    } else if rows <= 256 {
         // yᵀ [out, rows] = w [out, in] · xᵀ [in, rows]: gemm packs the small operand (issue 9).
         (out, rows, out_s, 1, w, 1, inp_s, x, inp_s, 1)
     } else {
@@ -358,7 +373,7 @@ fn linear_impl<T: Real>(
 }
 
 impl CustomOp3 for LinearOp {
-    op3_fwd!("linear", |_, s1, l1, s2, l2, s3, l3| linear_impl(s1, l1, s2, l2, s3, l3));
+    op3_fwd!("linear", |_, s1, l1, s2, l2, s3, l3| linear_impl(s1, l1, s2, l2, s3, l3, false));
 
     fn bwd(
         &self,
@@ -372,9 +387,29 @@ impl CustomOp3 for LinearOp {
     }
 }
 
+impl CustomOp3 for LinearTOp {
+    op3_fwd!("linear-t", |_, s1, l1, s2, l2, s3, l3| linear_impl(s1, l1, s2, l2, s3, l3, true));
+
+    fn bwd(
+        &self,
+        x: &Tensor,
+        wt: &Tensor,
+        _b: &Tensor,
+        _res: &Tensor,
+        g: &Tensor,
+    ) -> Result<(Option<Tensor>, Option<Tensor>, Option<Tensor>)> {
+        Ok((Some(g.matmul(&wt.t()?)?), Some(x.t()?.matmul(g)?), Some(sum_to(g, &[wt.dim(1)?])?)))
+    }
+}
+
 /// `x [rows, in] @ w [out, in]ᵀ + b [out]` (CPU tensors; see [`crate::nn::linear`]).
 pub fn linear(x: &Tensor, w: &Tensor, b: &Tensor) -> Result<Tensor> {
     x.contiguous()?.apply_op3(&w.contiguous()?, &b.contiguous()?, LinearOp)
+}
+
+/// `x [rows, in] @ wt [in, out] + b [out]` with the weight already transposed (CPU tensors).
+pub fn linear_t(x: &Tensor, wt: &Tensor, b: &Tensor) -> Result<Tensor> {
+    x.contiguous()?.apply_op3(&wt.contiguous()?, &b.contiguous()?, LinearTOp)
 }
 
 // ---------------------------------------------------------------------------------------------

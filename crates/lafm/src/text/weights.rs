@@ -39,7 +39,7 @@ impl Weights {
 
     pub(super) fn linear(&mut self, name: &str, inp: usize, out: usize, bias: bool) -> Linear {
         let weight = self.get(&format!("{name}.weight"), &[out, inp]);
-        Linear { weight, bias: bias.then(|| self.get(&format!("{name}.bias"), &[out])) }
+        Linear::from_parts(weight, bias.then(|| self.get(&format!("{name}.bias"), &[out])))
     }
 
     pub(super) fn norm(&mut self, name: &str, dim: usize, eps: f64, bias: bool) -> LayerNorm {

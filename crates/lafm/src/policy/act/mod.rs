@@ -153,7 +153,7 @@ fn xavier(out: usize, inp: usize) -> f64 {
 fn xavier_linear(b: &mut Builder, inp: usize, out: usize) -> Result<Linear> {
     let weight = b.uniform("weight", &[out, inp], xavier(out, inp))?;
     let bias = b.uniform("bias", &[out], 1.0 / (inp as f64).sqrt())?;
-    Ok(Linear { weight, bias: Some(bias) })
+    Ok(Linear::from_parts(weight, Some(bias)))
 }
 
 /// `nn.MultiheadAttention` after LeRobot's Xavier pass (in_proj and out_proj weights).
@@ -161,8 +161,8 @@ fn xavier_attention(b: &mut Builder, d: usize, heads: usize, p: f64) -> Result<M
     let in_proj_weight = b.uniform("in_proj_weight", &[3 * d, d], xavier(3 * d, d))?;
     let in_proj_bias = b.constant("in_proj_bias", &[3 * d], 0.0)?;
     let mut ob = b.pp("out_proj");
-    let out_proj = Linear { weight: ob.uniform("weight", &[d, d], xavier(d, d))?, bias: Some(ob.constant("bias", &[d], 0.0)?) };
-    Ok(MultiheadAttention { in_proj_weight, in_proj_bias, out_proj, heads, dropout: p })
+    let out_proj = Linear::from_parts(ob.uniform("weight", &[d, d], xavier(d, d))?, Some(ob.constant("bias", &[d], 0.0)?));
+    Ok(MultiheadAttention { in_proj_weight, in_proj_bias, out_proj, heads, dropout: p, proj_t: Default::default() })
 }
 
 /// One residual sub-block `x + dropout(f(norm(x)))` with `pre_norm`, else post-norm
