@@ -29,6 +29,9 @@ pub struct OfflineReport {
     /// Action L1 over the items whose predicted code is (`hit`) or is not (`miss`) the LAM label.
     pub action_l1_code_hit: Option<f64>,
     pub action_l1_code_miss: Option<f64>,
+    /// `--modes COLUMN`: the mode metrics at the decision points ([`modes`]).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub modes: Vec<ModeReport>,
 }
 
 /// ACT's offline report: the chunk at z = 0 against the held-out actions.
@@ -67,7 +70,8 @@ impl std::fmt::Display for Report {
 
 /// [`offline`] (flow policies) or [`offline_act`] (ACT, of lafm or LeRobot) on the validation
 /// split of `dataset` (default: the one the checkpoint was trained on; a LeRobot checkpoint names
-/// none), with the checkpoint's code choice at inference unless `code_infer` says otherwise.
+/// none), with the checkpoint's code choice at inference unless `code_infer` says otherwise; flow
+/// policies also get the mode metrics with `modes_of = Some((column, samples))`.
 pub fn offline_any(
     ckpt: &Path,
     dataset: Option<&str>,
@@ -75,12 +79,16 @@ pub fn offline_any(
     batch_size: usize,
     seed: u64,
     code_infer: Option<CodeInfer>,
+    modes_of: Option<(&str, usize)>,
 ) -> anyhow::Result<Report> {
     anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
     let a = match Checkpoint::load(ckpt, &Device::Cpu)? {
-        Checkpoint::Flow(l) => return Ok(Report::Flow(offline_policy(l, dataset, steps, batch_size, seed, code_infer)?)),
+        Checkpoint::Flow(mut l) => {
+            return Ok(Report::Flow(offline_policy_modes(&mut l, dataset, steps, batch_size, seed, code_infer, modes_of)?));
+        }
         Checkpoint::Act(a) => a,
     };
+    anyhow::ensure!(modes_of.is_none(), "--modes: ACT's chunk is deterministic (z = 0); the mode metrics are for flow policies");
     anyhow::ensure!(code_infer.is_none(), "--code-infer: ACT has no latent-action code (flow policies only)");
     let (name, data) = match &a.run {
         Some(run) => (dataset.unwrap_or(&run.dataset).to_string(), run.data.clone()),
@@ -103,13 +111,32 @@ pub fn offline_policy(
     seed: u64,
     code_infer: Option<CodeInfer>,
 ) -> anyhow::Result<OfflineReport> {
+    offline_policy_modes(&mut loaded, dataset, steps, batch_size, seed, code_infer, None)
+}
+
+/// [`offline_policy`] plus, with `modes = Some((column, samples))`, the mode metrics ([`modes`]).
+pub fn offline_policy_modes(
+    loaded: &mut Loaded,
+    dataset: Option<&str>,
+    steps: usize,
+    batch_size: usize,
+    seed: u64,
+    code_infer: Option<CodeInfer>,
+    modes_of: Option<(&str, usize)>,
+) -> anyhow::Result<OfflineReport> {
     anyhow::ensure!(batch_size > 0, "--batch-size must be >= 1");
     if let Some(c) = code_infer {
         loaded.policy.cfg.code_infer = c;
     }
     let cfg = &loaded.meta.config;
-    let data = data::open(dataset.unwrap_or(&cfg.dataset), Split::Val, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data)?;
-    offline(&loaded, data.as_ref(), steps, batch_size, seed)
+    let name = dataset.unwrap_or(&cfg.dataset);
+    let open = |split| data::open(name, split, cfg.model.backbone.image_size, cfg.model.horizon, &cfg.data);
+    let data = open(Split::Val)?;
+    let mut report = offline(loaded, data.as_ref(), steps, batch_size, seed)?;
+    if let Some((column, samples)) = modes_of {
+        report.modes = modes(loaded, open(Split::Train)?.as_ref(), data.as_ref(), column, samples, steps, seed)?;
+    }
+    Ok(report)
 }
 
 /// `x` (rows of `dim` values) from the units of `from` to those of `to` (None: raw units).
@@ -171,6 +198,14 @@ impl std::fmt::Display for OfflineReport {
         if let (Some(h), Some(m)) = (self.action_l1_code_hit, self.action_l1_code_miss) {
             write!(f, "\naction_l1 when the code is right {h:.4}, wrong {m:.4}")?;
         }
+        for r in &self.modes {
+            let at = if r.kind == 0 { "episode start" } else { "second decision" };
+            write!(
+                f,
+                "\nmodes at the {at} ({} points x {} samples): TV distance {:.3}, averaging {:.3} (held-out demos {:.3})",
+                r.decision_points, r.samples_per_point, r.tv_distance, r.averaging, r.averaging_demos
+            )?;
+        }
         Ok(())
     }
 }
@@ -223,6 +258,7 @@ pub fn offline(m: &Loaded, data: &dyn Dataset, steps: usize, batch_size: usize, 
         ce_accuracy: has_cls.then(|| hits as f64 / n as f64),
         action_l1_code_hit: (has_cls && by_code[0].1 > 0.0).then(|| by_code[0].0 / by_code[0].1),
         action_l1_code_miss: (has_cls && by_code[1].1 > 0.0).then(|| by_code[1].0 / by_code[1].1),
+        modes: Vec::new(),
     })
 }
 
@@ -250,4 +286,141 @@ pub fn nmi(a: &[usize], b: &[usize]) -> f64 {
     }
     let denom = h(&pa) + h(&pb);
     if denom > 0.0 { 2.0 * mi / denom } else { 0.0 }
+}
+
+/// Mode metrics at the decision points of one kind (issue 35): `samples` chunks per held-out
+/// decision point, each assigned to the nearest per-strategy mean chunk of its task (from the
+/// training split's decision points of that kind).
+#[derive(Debug, Serialize)]
+pub struct ModeReport {
+    /// 0: the first frame of an episode; 1: where the strategy column first changes.
+    pub kind: usize,
+    pub decision_points: usize,
+    pub samples_per_point: usize,
+    /// Total-variation distance between the sampled strategies and the demonstrations' (per task,
+    /// averaged over tasks weighted by their held-out decision points).
+    pub tv_distance: f64,
+    /// Fraction of samples farther from every strategy mean than that strategy's own demos are
+    /// (their 95th-percentile distance): averaging between strategies, or neither.
+    pub averaging: f64,
+    /// The same fraction for the held-out demonstrations themselves (the reference: about 0.05).
+    pub averaging_demos: f64,
+}
+
+/// Per (task, kind): each strategy's mean chunk, its 95th-percentile radius, its demo count.
+struct Strategies {
+    means: Vec<(u32, Vec<f32>, f64, usize)>,
+}
+
+impl Strategies {
+    /// (nearest strategy, far from every strategy's demos) of `chunk`.
+    fn assign(&self, chunk: &[f32]) -> (u32, bool) {
+        let d = |m: &[f32]| chunk.iter().zip(m).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>().sqrt();
+        let dists: Vec<f64> = self.means.iter().map(|(_, m, _, _)| d(m)).collect();
+        let best = dists.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1)).map_or(0, |(i, _)| i);
+        let far = self.means.iter().zip(&dists).all(|((_, _, r, _), &x)| x > *r);
+        (self.means[best].0, far)
+    }
+}
+
+/// Builds the per-strategy means of `points` (indices into `data`) by (task, kind).
+fn strategies(
+    data: &dyn Dataset,
+    points: &[data::DecisionPoint],
+) -> anyhow::Result<std::collections::BTreeMap<(usize, usize), Strategies>> {
+    let mut by: std::collections::BTreeMap<(usize, usize), std::collections::BTreeMap<u32, Vec<Vec<f32>>>> = Default::default();
+    for p in points {
+        by.entry((p.task, p.kind)).or_default().entry(p.strategy).or_default().push(data.target(p.index)?.actions);
+    }
+    Ok(by
+        .into_iter()
+        .map(|(key, per)| {
+            let means = per
+                .into_iter()
+                .map(|(s, chunks)| {
+                    let n = chunks.len();
+                    let mut mean = vec![0f32; chunks[0].len()];
+                    for c in &chunks {
+                        mean.iter_mut().zip(c).for_each(|(m, x)| *m += x / n as f32);
+                    }
+                    let mut d: Vec<f64> =
+                        chunks.iter().map(|c| c.iter().zip(&mean).map(|(a, b)| ((a - b) as f64).powi(2)).sum::<f64>().sqrt()).collect();
+                    d.sort_by(f64::total_cmp);
+                    let r = d[((d.len() as f64 * 0.95).ceil() as usize).clamp(1, d.len()) - 1];
+                    (s, mean, r, n)
+                })
+                .collect();
+            (key, Strategies { means })
+        })
+        .collect())
+}
+
+/// [`ModeReport`]s of a flow policy on `val` with the strategy means of `train`, at `steps` Euler steps.
+pub fn modes(
+    m: &Loaded,
+    train: &dyn Dataset,
+    val: &dyn Dataset,
+    column: &str,
+    samples: usize,
+    steps: usize,
+    seed: u64,
+) -> anyhow::Result<Vec<ModeReport>> {
+    anyhow::ensure!(samples >= 1 && steps >= 1, "--mode-samples and --steps must be >= 1");
+    let refs = strategies(train, &train.decision_points(column)?)?;
+    let points = val.decision_points(column)?;
+    let spec = val.spec();
+    let device = Device::Cpu;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut out = Vec::new();
+    for kind in 0..2 {
+        let mine: Vec<&data::DecisionPoint> = points.iter().filter(|p| p.kind == kind && refs.contains_key(&(p.task, kind))).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        // Per task: sampled and demo strategy counts.
+        let mut counts: std::collections::BTreeMap<
+            usize,
+            (std::collections::BTreeMap<u32, f64>, std::collections::BTreeMap<u32, f64>, usize),
+        > = Default::default();
+        let (mut far, mut far_demo, mut total) = (0usize, 0usize, 0usize);
+        for p in &mine {
+            let st = &refs[&(p.task, kind)];
+            let sample = val.get(p.index)?;
+            let batch = Batch::collate(&vec![sample; samples], spec, &m.text_table, &device)?;
+            let noise = m.policy.draw_noise(&mut rng, samples, &device)?;
+            let chunks = m.policy.sample(&batch.obs, &noise, steps, false)?.actions.flatten_all()?.to_vec1::<f32>()?;
+            let entry = counts.entry(p.task).or_default();
+            entry.2 += 1;
+            for c in chunks.chunks(spec.horizon * spec.action_dim) {
+                let (s, f) = st.assign(c);
+                *entry.0.entry(s).or_default() += 1.0;
+                far += usize::from(f);
+                total += 1;
+            }
+            let (_, f) = st.assign(&val.target(p.index)?.actions);
+            far_demo += usize::from(f);
+            // The demonstrations' distribution at this task's decision points of this kind (training split).
+            for (s, _, _, n) in &st.means {
+                *entry.1.entry(*s).or_default() += *n as f64;
+            }
+        }
+        let mut tv = 0.0;
+        for (sampled, demos, n) in counts.values() {
+            let (ts, td) = (sampled.values().sum::<f64>(), demos.values().sum::<f64>());
+            let keys: std::collections::BTreeSet<u32> = sampled.keys().chain(demos.keys()).copied().collect();
+            let d: f64 =
+                keys.iter().map(|k| (sampled.get(k).unwrap_or(&0.0) / ts - demos.get(k).unwrap_or(&0.0) / td).abs()).sum::<f64>() / 2.0;
+            tv += d * *n as f64 / mine.len() as f64;
+        }
+        out.push(ModeReport {
+            kind,
+            decision_points: mine.len(),
+            samples_per_point: samples,
+            tv_distance: tv,
+            averaging: far as f64 / total as f64,
+            averaging_demos: far_demo as f64 / mine.len() as f64,
+        });
+    }
+    anyhow::ensure!(!out.is_empty(), "no held-out decision point by '{column}' has a task with training decision points");
+    Ok(out)
 }

@@ -54,6 +54,13 @@ enum Command {
         /// Code choice at inference (default: the checkpoint's `model.code_infer`).
         #[arg(long, value_enum)]
         code_infer: Option<CodeInfer>,
+        /// Mode metrics at the decision points of this per-frame strategy column (e.g. `style` of
+        /// `metaworld generate --style multimodal`; `label` for synthetic:modes).
+        #[arg(long)]
+        modes: Option<String>,
+        /// Chunks sampled per decision point for the mode metrics.
+        #[arg(long, default_value_t = 64)]
+        mode_samples: usize,
         /// Print the report as JSON.
         #[arg(long)]
         json: bool,
@@ -605,8 +612,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
             };
             Ok(outcome(o, &out, "train"))
         }
-        Command::EvalOffline { checkpoint, dataset, steps, batch_size, seed, code_infer, json } => {
-            emit(&lafm::eval::offline_any(&checkpoint, dataset.as_deref(), steps, batch_size, seed, code_infer)?, json)
+        Command::EvalOffline { checkpoint, dataset, steps, batch_size, seed, code_infer, modes, mode_samples, json } => {
+            let modes = modes.as_deref().map(|c| (c, mode_samples));
+            emit(&lafm::eval::offline_any(&checkpoint, dataset.as_deref(), steps, batch_size, seed, code_infer, modes)?, json)
         }
         Command::Bench(cmd) => bench(cmd),
         Command::Lam(cmd) => lam(cmd),

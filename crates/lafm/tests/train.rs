@@ -229,6 +229,29 @@ fn bad_input_gives_one_clear_error() {
     assert_eq!(std::fs::read(ck.join("model.safetensors")).unwrap(), model, "nothing was overwritten");
 }
 
+/// The mode metrics on `synthetic:modes`, whose answer is known: held-out demonstrations lie inside
+/// their strategy's 95th-percentile radius about 95 % of the time, and an untrained policy's chunks
+/// (its source noise: the decoder starts at zero) lie outside every one; a missing column is named.
+#[test]
+fn mode_metrics_see_averaging_and_name_a_missing_column() {
+    let tmp = tempfile::tempdir().unwrap();
+    let never = AtomicBool::new(false);
+    let cfg = small(&["train.steps=1"]);
+    train::run(&cfg, &run_opts(tmp.path(), false, &never)).unwrap();
+    let mut l = Policy::load(tmp.path(), &Device::Cpu).unwrap();
+    let r = lafm::eval::offline_policy_modes(&mut l, None, 10, 256, 0, None, Some(("label", 8))).unwrap();
+    let m = &r.modes[0];
+    assert_eq!((m.kind, m.decision_points, m.samples_per_point), (0, 512, 8));
+    assert!((0.0..0.12).contains(&m.averaging_demos), "held-out demos inside their strategy: {m:?}");
+    assert!(m.averaging > 0.9, "an untrained policy's noise chunks follow no strategy: {m:?}");
+    let e = lafm::eval::offline_policy_modes(&mut l, None, 10, 256, 0, None, Some(("style", 8))).unwrap_err();
+    assert!(format!("{e:#}").contains("its strategy column is 'label'"), "{e:#}");
+    let fixture = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lerobot/v30_video");
+    let ds = data::open(fixture.to_str().unwrap(), Split::Train, 16, 10, &Default::default()).unwrap();
+    let e = ds.decision_points("style").unwrap_err();
+    assert!(format!("{e:#}").contains("no integer column 'style'"), "{e:#}");
+}
+
 /// Both methods learn `synthetic:modes` (docs/results/synthetic_modes.md: held-out L1 0.085-0.087
 /// after 1500 steps, LAFM's transport cost ~0.6x FM's); an untrained policy's L1 is ~0.8.
 #[test]
@@ -241,9 +264,13 @@ fn lafm_and_fm_learn_synthetic_modes() {
         let cfg = Config::resolve("tiny", None, &[format!("method=\"{method}\"")]).unwrap();
         let run = tmp.path().join(method);
         train::run(&cfg, &run_opts(&run, false, &never)).unwrap();
-        let r = lafm::eval::offline_policy(Policy::load(&run, &Device::Cpu).unwrap(), None, 10, 256, 0, None).unwrap();
-        eprintln!("{method}: action L1 {:.4}, transport cost {:.2}", r.action_l1, r.transport_cost);
+        let mut l = Policy::load(&run, &Device::Cpu).unwrap();
+        let r = lafm::eval::offline_policy_modes(&mut l, None, 10, 256, 0, None, Some(("label", 16))).unwrap();
+        eprintln!("{method}: action L1 {:.4}, transport cost {:.2}, modes {:?}", r.action_l1, r.transport_cost, r.modes);
         assert!(r.action_l1 < 0.1, "{method} did not learn: held-out action L1 {}", r.action_l1);
+        // The mode is visible, so a policy that learned samples the demonstrations' modes and stays inside them.
+        let m = &r.modes[0];
+        assert!(m.tv_distance < 0.1 && m.averaging < 0.25, "{method}: {m:?}");
         reports.push(r);
     }
     let (l, f) = (&reports[0], &reports[1]);

@@ -58,8 +58,25 @@ pub struct Target {
     pub latent_action: Option<u32>,
 }
 
+/// An observation where a demonstration chose among several strategies (issue 35): the first frame
+/// of an episode (`kind` 0) and the first frame where its strategy column changes (`kind` 1).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecisionPoint {
+    /// Sample index in the split.
+    pub index: usize,
+    pub task: usize,
+    pub kind: usize,
+    /// The strategy the demonstration took there.
+    pub strategy: u32,
+}
+
 /// Random-access examples. Implementations must be deterministic for a given index.
 pub trait Dataset: Send + Sync {
+    /// The decision points of this split by the per-frame integer column `column` (a recorded
+    /// strategy, e.g. `style`); datasets without episodes say so.
+    fn decision_points(&self, column: &str) -> anyhow::Result<Vec<DecisionPoint>> {
+        anyhow::bail!("decision points by '{column}': this dataset has no episodes or strategy columns")
+    }
     fn spec(&self) -> &DatasetSpec;
     fn len(&self) -> usize;
     fn get(&self, index: usize) -> anyhow::Result<Sample>;

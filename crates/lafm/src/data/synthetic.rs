@@ -50,6 +50,14 @@ impl Dataset for Modes {
         &self.spec
     }
 
+    /// Every sample is one decision among the K modes (`label`: the mode); task 0, kind 0.
+    fn decision_points(&self, column: &str) -> anyhow::Result<Vec<super::DecisionPoint>> {
+        anyhow::ensure!(column == "label", "synthetic:modes: its strategy column is 'label' (the mode), not '{column}'");
+        (0..self.len())
+            .map(|i| Ok(super::DecisionPoint { index: i, task: 0, kind: 0, strategy: self.target(i)?.latent_action.unwrap_or(0) }))
+            .collect()
+    }
+
     fn len(&self) -> usize {
         match self.split {
             Split::Train => TRAIN_LEN,

@@ -116,6 +116,33 @@ impl Dataset for LeRobotSamples {
         &self.spec
     }
 
+    fn decision_points(&self, column: &str) -> anyhow::Result<Vec<crate::data::DecisionPoint>> {
+        let ds = &self.ds;
+        let col = ds.columns.integer.get(column).with_context(|| {
+            let have: Vec<&str> = ds.columns.integer.keys().map(String::as_str).collect();
+            format!("{}: no integer column '{column}' (integer columns: {})", ds.root.display(), have.join(", "))
+        })?;
+        let mut out = Vec::new();
+        let mut i = 0;
+        while i < self.frames.len() {
+            let g = self.frames[i];
+            let ep = ds.episode_of(g).expect("split frames lie in episodes");
+            let end = i + (ep.to - g).min(self.frames.len() - i);
+            let task = ds.columns.task_index[g] as usize;
+            let value = |j: usize| -> anyhow::Result<u32> {
+                let v = col[self.frames[j]];
+                u32::try_from(v)
+                    .map_err(|_| anyhow::anyhow!("{}: column '{column}' has value {v} at frame {}", ds.root.display(), self.frames[j]))
+            };
+            out.push(crate::data::DecisionPoint { index: i, task, kind: 0, strategy: value(i)? });
+            if let Some(j) = (i + 1..end).find(|&j| col[self.frames[j]] != col[self.frames[i]]) {
+                out.push(crate::data::DecisionPoint { index: j, task, kind: 1, strategy: value(j)? });
+            }
+            i = end;
+        }
+        Ok(out)
+    }
+
     fn len(&self) -> usize {
         self.frames.len()
     }
