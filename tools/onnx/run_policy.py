@@ -3,6 +3,7 @@ text encoder). Requirements: tools/onnx/requirements.txt.
 
     run_policy.py EXPORT --dataset LEROBOT_V3_DIR [--frame 0] [--seed 0]   # one dataset frame -> actions (JSON)
     run_policy.py EXPORT --serve [--port 8000]                            # the openpi websocket protocol
+    run_policy.py EXPORT --bench 20 [--threads 2]                         # ms per chunk at batch 1 (median)
 
 The observation is what `lafm serve` receives: uint8 HWC images per camera (any size: resized here as
 lafm resizes), the raw state, the task prompt. Flow policies also take noise zeta ~ N(0, I).
@@ -19,9 +20,10 @@ import onnxruntime as ort
 
 
 class Policy:
-    def __init__(self, export):
+    def __init__(self, export, threads=0):
         self.meta = json.load(open(os.path.join(export, "policy.json")))
         opts = ort.SessionOptions()
+        opts.intra_op_num_threads = threads
         self.session = ort.InferenceSession(os.path.join(export, "policy.onnx"), opts, providers=["CPUExecutionProvider"])
         self.text, self.tokenizer = None, None
         if os.path.exists(os.path.join(export, "text.onnx")):
@@ -134,11 +136,27 @@ def main():
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--serve", action="store_true")
     ap.add_argument("--port", type=int, default=8000)
+    ap.add_argument("--bench", type=int, metavar="N", help="time N chunks at batch 1 on a random observation")
+    ap.add_argument("--threads", type=int, default=0, help="onnxruntime intra-op threads (0: its default)")
     a = ap.parse_args()
-    policy = Policy(a.export)
+    policy = Policy(a.export, a.threads)
     policy.rng = np.random.default_rng(a.seed)
     if a.serve:
         return serve(policy, a.port)
+    if a.bench:
+        s = policy.meta["image_size"]
+        images = {c: policy.rng.integers(0, 256, (s, s, 3), dtype=np.uint8) for c in policy.meta["cameras"]}
+        state = policy.rng.standard_normal(policy.meta["state_dim"]).astype(np.float32)
+        prompt = next(iter(policy.meta["text"].get("task_embeddings", {"": None})))
+        policy.infer(images, state, prompt)
+        times = []
+        for _ in range(a.bench):
+            t0 = time.perf_counter()
+            policy.infer(images, state, prompt)
+            times.append((time.perf_counter() - t0) * 1e3)
+        print(json.dumps({"ms_per_chunk_median": float(np.median(times)), "ms_best": float(min(times)), "chunks": a.bench,
+                          "threads": a.threads, "onnxruntime": ort.__version__}))
+        return
     if not a.dataset:
         ap.error("give --dataset (one frame end to end) or --serve")
     images, state, task = dataset_frame(a.dataset, a.frame)
