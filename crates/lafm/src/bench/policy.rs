@@ -71,6 +71,49 @@ pub struct InferReport {
     pub rtc_ms_per_chunk: Option<f64>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rtc_identity_ms_per_chunk: Option<f64>,
+    /// Bytes of weights one chunk reads: the encoder's once, the cross-attention keys/values once,
+    /// the rest of the decoder (not its adaLN, cached per tau) once per Euler step.
+    pub weight_bytes_per_chunk: f64,
+    /// weight_bytes_per_chunk / the median chunk time, and this host's copy bandwidth (a 1 GiB
+    /// buffer copied with the same threads, best of 5; read + write counted as in STREAM's copy).
+    pub weight_gb_per_s: f64,
+    pub copy_gb_per_s: f64,
+}
+
+/// The host's memory-copy bandwidth in GB/s (read + write), copying 1 GiB in parallel chunks.
+pub fn copy_bandwidth() -> f64 {
+    use rayon::prelude::*;
+    let n = 1usize << 28;
+    let src = vec![1f32; n];
+    let mut dst = vec![0f32; n];
+    let chunk = n / 64;
+    (0..6)
+        .map(|_| {
+            let t0 = Instant::now();
+            crate::nn::on_pool(|| dst.par_chunks_mut(chunk).zip(src.par_chunks(chunk)).for_each(|(d, s)| d.copy_from_slice(s)));
+            2.0 * (n * 4) as f64 / t0.elapsed().as_secs_f64() / 1e9
+        })
+        .skip(1)
+        .fold(0.0, f64::max)
+}
+
+/// The weight bytes one 10-step chunk reads (see [`InferReport::weight_bytes_per_chunk`]).
+fn weight_bytes(vs: &VarStore, steps: usize) -> f64 {
+    let (mut once, mut per_step) = (0usize, 0usize);
+    for (name, v) in vs.iter() {
+        let n = v.elem_count();
+        if !name.starts_with("decoder.") {
+            once += n;
+        } else if name.contains("adaLN_modulation") || name.contains("t_embedder") {
+            // computed once per tau and cached
+        } else if name.contains("cross_attn.in_proj") {
+            once += n * 2 / 3; // k, v of the memory once per chunk; q per step
+            per_step += n / 3;
+        } else {
+            per_step += n;
+        }
+    }
+    4.0 * (once + steps * per_step) as f64
 }
 
 /// The first `n` samples (cycled) of the configured dataset, its spec and task embeddings.
@@ -187,6 +230,9 @@ pub fn infer(cfg: &Config, iterations: usize, device: &Device, rtc: bool) -> any
         ms_per_chunk: t.median() * 1e3,
         rtc_ms_per_chunk: guided,
         rtc_identity_ms_per_chunk: identity,
+        weight_bytes_per_chunk: weight_bytes(&vs, 10),
+        weight_gb_per_s: weight_bytes(&vs, 10) / t.median() / 1e9,
+        copy_gb_per_s: copy_bandwidth(),
     })
 }
 
@@ -222,12 +268,16 @@ impl fmt::Display for InferReport {
         let s = &self.setup;
         write!(
             f,
-            "bench infer {s} device={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms)",
+            "bench infer {s} device={} threads={}: {:.2} ms per chunk (encoder once + 10 Euler steps, batch 1; median of {}, best {:.2} ms); weights read {:.0} MB per chunk at {:.1} GB/s, host copy bandwidth {:.1} GB/s ({:.0} %)",
             s.device,
             s.threads,
             self.ms_per_chunk,
             s.iterations,
-            self.min_s * 1e3
+            self.min_s * 1e3,
+            self.weight_bytes_per_chunk / 1e6,
+            self.weight_gb_per_s,
+            self.copy_gb_per_s,
+            100.0 * self.weight_gb_per_s / self.copy_gb_per_s
         )?;
         if let (Some(g), Some(i)) = (self.rtc_ms_per_chunk, self.rtc_identity_ms_per_chunk) {
             write!(
