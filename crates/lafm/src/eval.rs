@@ -2,6 +2,7 @@
 //! source actually sampled, the same under N(0, I) for reference, and CE accuracy; for ACT (which
 //! has neither a source nor a code) action L1 only.
 
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use anyhow::Context;
@@ -307,6 +308,12 @@ pub struct ModeReport {
     pub averaging_demos: f64,
 }
 
+/// Action chunks (H x A rows).
+type Chunks = Vec<Vec<f32>>;
+
+/// Per task: sampled strategy counts, the demonstrations' counts, held-out decision points.
+type Tally = (BTreeMap<u32, f64>, BTreeMap<u32, f64>, usize);
+
 /// Per (task, kind): each strategy's mean chunk, its 95th-percentile radius, its demo count.
 struct Strategies {
     means: Vec<(u32, Vec<f32>, f64, usize)>,
@@ -328,7 +335,7 @@ fn strategies(
     data: &dyn Dataset,
     points: &[data::DecisionPoint],
 ) -> anyhow::Result<std::collections::BTreeMap<(usize, usize), Strategies>> {
-    let mut by: std::collections::BTreeMap<(usize, usize), std::collections::BTreeMap<u32, Vec<Vec<f32>>>> = Default::default();
+    let mut by: BTreeMap<(usize, usize), BTreeMap<u32, Chunks>> = BTreeMap::new();
     for p in points {
         by.entry((p.task, p.kind)).or_default().entry(p.strategy).or_default().push(data.target(p.index)?.actions);
     }
@@ -378,10 +385,7 @@ pub fn modes(
             continue;
         }
         // Per task: sampled and demo strategy counts.
-        let mut counts: std::collections::BTreeMap<
-            usize,
-            (std::collections::BTreeMap<u32, f64>, std::collections::BTreeMap<u32, f64>, usize),
-        > = Default::default();
+        let mut counts: BTreeMap<usize, Tally> = BTreeMap::new();
         let (mut far, mut far_demo, mut total) = (0usize, 0usize, 0usize);
         for p in &mine {
             let st = &refs[&(p.task, kind)];

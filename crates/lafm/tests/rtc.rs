@@ -88,10 +88,11 @@ fn beta_zero_is_plain_sampling_bit_for_bit_and_guidance_inpaints_the_prefix() {
         assert_eq!(sigma.is_some(), method == "lafm");
         for jacobian in [true, false] {
             let cfg = |beta| RtcConfig { beta, schedule: Schedule::Exp, jacobian, clip: None };
-            let zero = rtc::euler(&p, &cond, &eps, 10, &y, &w, sigma.as_ref(), &cfg(0.0)).unwrap();
+            let guide = rtc::Guide { y: &y, w: &w, sigma: sigma.as_ref() };
+            let zero = rtc::euler(&p, &cond, &eps, 10, &guide, &cfg(0.0)).unwrap();
             let bits = |t: &Tensor| t.flatten_all().unwrap().to_vec1::<f32>().unwrap().iter().map(|x| x.to_bits()).collect::<Vec<_>>();
             assert_eq!(bits(&zero), bits(&plain), "{method}: beta = 0 is plain sampling");
-            let guided = rtc::euler(&p, &cond, &eps, 10, &y, &w, sigma.as_ref(), &cfg(5.0)).unwrap();
+            let guided = rtc::euler(&p, &cond, &eps, 10, &guide, &cfg(5.0)).unwrap();
             let gap = |a: &Tensor| (a.narrow(1, 0, d).unwrap() - y.narrow(1, 0, d).unwrap()).unwrap().abs().unwrap().mean_all().unwrap();
             let (g, u) = (gap(&guided).to_scalar::<f32>().unwrap(), gap(&plain).to_scalar::<f32>().unwrap());
             assert!(g < 0.5 * u, "{method} jacobian={jacobian}: the committed prefix moves toward the previous chunk ({g} vs {u})");

@@ -213,7 +213,8 @@ pub fn infer(cfg: &Config, iterations: usize, device: &Device, rtc: bool) -> any
                     let cfg = RtcConfig { beta: 5.0, schedule: Schedule::Exp, jacobian, clip: None };
                     let w = prefix_weights(policy.spec.horizon, 5, 2, cfg.schedule);
                     let sigma = policy.source_std(&cond)?;
-                    rtc::euler(&policy, &cond, &eps, 10, &shift(&prev, 5)?, &w, sigma.as_ref(), &cfg)?.to_vec3::<f32>()?;
+                    rtc::euler(&policy, &cond, &eps, 10, &rtc::Guide { y: &shift(&prev, 5)?, w: &w, sigma: sigma.as_ref() }, &cfg)?
+                        .to_vec3::<f32>()?;
                 }
             }
             Ok(t0.elapsed().as_secs_f64())

@@ -108,30 +108,29 @@ pub fn correction(p: &Policy, cond: &Condition, x: &Tensor, tau: f64, y: &Tensor
     Ok((v.detach(), g))
 }
 
-/// Euler integration from `eps` in `steps` steps, guided toward `y` (the previous chunk shifted by
-/// [`shift`]) with prefix weights `w` [H] ([`prefix_weights`]):
-/// A^{tau+dt} = A^tau + dt v + dt w_tau g. `sigma` [B, H, A]: the source's std (LAFM), None for N(0, I).
-/// With beta = 0 this is [`super::flow::euler`] bit for bit.
-pub fn euler(
-    p: &Policy,
-    cond: &Condition,
-    eps: &Tensor,
-    steps: usize,
-    y: &Tensor,
-    w: &[f32],
-    sigma: Option<&Tensor>,
-    cfg: &RtcConfig,
-) -> Result<Tensor> {
+/// What guides one chunk: the previous chunk shifted by [`shift`] (`y`), the prefix weights [H]
+/// ([`prefix_weights`]) and the source's std [B, H, A] (LAFM's prior; None for N(0, I)).
+#[derive(Clone, Copy)]
+pub struct Guide<'a> {
+    pub y: &'a Tensor,
+    pub w: &'a [f32],
+    pub sigma: Option<&'a Tensor>,
+}
+
+/// Euler integration from `eps` in `steps` steps, guided by `guide`:
+/// A^{tau+dt} = A^tau + dt v + dt w_tau g. With beta = 0 this is [`super::flow::euler`] bit for bit.
+pub fn euler(p: &Policy, cond: &Condition, eps: &Tensor, steps: usize, guide: &Guide, cfg: &RtcConfig) -> Result<Tensor> {
+    let Guide { y, w, sigma } = *guide;
     let (_, h, _) = eps.dims3()?;
     if w.len() != h {
         candle_core::bail!("rtc: {} prefix weights for a horizon of {h}", w.len())
     }
-    let w = Tensor::from_slice(w, (1, h, 1), eps.device())?;
+    let wt = Tensor::from_slice(w, (1, h, 1), eps.device())?;
     let dt = 1.0 / steps as f64;
     let mut x = eps.clone();
     for i in 0..steps {
         let tau = i as f64 * dt;
-        let (v, g) = correction(p, cond, &x, tau, y, &w, cfg.jacobian)?;
+        let (v, g) = correction(p, cond, &x, tau, y, &wt, cfg.jacobian)?;
         let mut step = (weight(tau, cfg.beta, sigma, &x)? * g)?;
         if let Some(c) = cfg.clip {
             step = step.clamp(-c as f32, c as f32)?;

@@ -416,7 +416,7 @@ impl Model {
                         let y = rtc::shift(prev, s)?;
                         let w = rtc::prefix_weights(spec.horizon, s, d, cfg.schedule);
                         let sigma = policy.source_std(&cond)?;
-                        Some((rtc::euler(policy, &cond, &eps, *steps, &y, &w, sigma.as_ref(), cfg)?, (s, d)))
+                        Some((rtc::euler(policy, &cond, &eps, *steps, &rtc::Guide { y: &y, w: &w, sigma: sigma.as_ref() }, cfg)?, (s, d)))
                     }
                     _ => None,
                 };

@@ -45,16 +45,17 @@ fn encoder_layer(g: &mut Graph, name: &str, l: &EncoderLayer, x: &str, pos: &str
     residual(g, &format!("{name}.norm2"), &l.norm2, l.pre_norm, &x, d, |g, x| feed_forward(g, name, &l.ff, x))
 }
 
+/// `pos`: the queries' and the memory's positions.
 fn decoder_layer(
     g: &mut Graph,
     name: &str,
     l: &DecoderLayer,
     x: &str,
     memory: &str,
-    qpos: &str,
-    mpos: &str,
+    pos: (&str, &str),
     d: usize,
 ) -> anyhow::Result<String> {
+    let (qpos, mpos) = pos;
     let x = residual(g, &format!("{name}.norm1"), &l.norm1, l.pre_norm, x, d, |g, x| {
         let qk = g.add(x, qpos);
         let kv = kv_of(g, &format!("{name}.self_attn"), &l.self_attn, &qk, x)?;
@@ -134,7 +135,7 @@ impl Act {
         let rows = g.concat(&[&batch, &shape], 0);
         let mut y = g.op("ConstantOfShape", &[&rows], &[]);
         for (i, l) in self.decoder.iter().enumerate() {
-            y = decoder_layer(&mut g, &format!("model.decoder.layers.{i}"), l, &y, &x, &qpos, &pos, d)?;
+            y = decoder_layer(&mut g, &format!("model.decoder.layers.{i}"), l, &y, &x, (&qpos, &pos), d)?;
         }
         let y = layers::layer_norm(&mut g, "model.decoder.norm", &self.decoder_norm, &y, d)?;
         let a = linear(&mut g, "model.action_head", &self.action_head, &y)?;
