@@ -1,6 +1,7 @@
 """The project's one Python LeRobot dataset writer (SPEC §4), on pyarrow + PyAV, no lerobot package:
 codebase v3.0 (many episodes per data / video file) and v2.1 (one parquet and mp4 per episode),
-float vector features, PNG `image` and mp4 `video` camera features (H.264 or AV1, per camera).
+float vector features, int64 per-frame labels, PNG `image` and mp4 `video` camera features (H.264 or
+AV1, per camera).
 
 Episodes stream in one at a time (`Writer.add_episode`), so a simulator can record datasets larger
 than memory; `finish` writes the metadata and renames the hidden `<out>.partial` folder into place.
@@ -126,7 +127,9 @@ class VideoFile:
 
 class Writer:
     """A dataset written episode by episode. `features` maps a name to ("float32", (D,)) or
-    ("float32", (D,), names) for vectors and ("image" | "video", (H, W, 3)) for cameras; every video
+    ("float32", (D,), names) for vectors, ("int64", (1,)) for a per-frame integer (a plain int64 parquet
+    column, as `lafm lam label` writes `latent_action`; data [T] integers) and ("image" | "video",
+    (H, W, 3)) for cameras; every video
     feature needs a codec in `video_codecs` (h264, av1); `codec_options` overrides encoder options per
     codec. v3.0 puts `episodes_per_file` episodes in each data / video file (default: all in one)."""
 
@@ -142,8 +145,10 @@ class Writer:
                 raise ValueError(f"video feature {name}: codec {self.video_codecs.get(name)!r}, use one of {', '.join(CODECS)}")
             if kind in CAMERA_KINDS and (len(shape) != 3 or shape[2] != 3):
                 raise ValueError(f"camera feature {name}: shape {shape}, want (H, W, 3)")
-            if kind not in CAMERA_KINDS + ("float32",):
-                raise ValueError(f"feature {name}: kind '{kind}', use float32, image or video")
+            if kind == "int64" and tuple(shape) != (1,):
+                raise ValueError(f"int64 feature {name}: shape {shape}, want (1,) (one integer per frame)")
+            if kind not in CAMERA_KINDS + ("float32", "int64"):
+                raise ValueError(f"feature {name}: kind '{kind}', use float32, int64, image or video")
         self.out, self.fps, self.version, self.robot_type = out, fps, version, robot_type
         self.features = {k: (v[0], tuple(v[1]), v[2] if len(v) > 2 else None) for k, v in features.items()}
         self.codec_options = codec_options or {}
@@ -153,7 +158,7 @@ class Writer:
             shutil.rmtree(self.tmp)
         os.makedirs(os.path.join(self.tmp, "meta"))
         self.tasks, self.episodes, self.frames = [], [], 0
-        self.vectors = {k: [] for k, (kind, _, _) in self.features.items() if kind == "float32"}
+        self.vectors = {k: [] for k, (kind, _, _) in self.features.items() if kind in ("float32", "int64")}
         self.hist = {k: np.zeros((3, 256), np.int64) for k, (kind, _, _) in self.features.items() if kind in CAMERA_KINDS}
         self.episode_stats = []  # v2.1: episodes_stats.jsonl lines
         self.file_index, self.file_rows, self.file_episodes, self.file_frames, self.videos = 0, [], 0, 0, {}
@@ -169,6 +174,10 @@ class Writer:
         t = len(data[next(iter(self.features))])
         for name, (kind, shape, _) in self.features.items():
             x = np.asarray(data[name])
+            if kind == "int64":
+                if x.shape != (t,) or not np.issubdtype(x.dtype, np.integer):
+                    raise ValueError(f"episode {len(self.episodes)}: {name} is {x.dtype}{list(x.shape)}, want integers [{t}]")
+                continue
             want = (t, *shape)
             if x.shape != want or (kind in CAMERA_KINDS and x.dtype != np.uint8):
                 raise ValueError(f"episode {len(self.episodes)}: {name} is {x.dtype}{list(x.shape)}, want {'uint8' if kind in CAMERA_KINDS else 'float'}{list(want)}")
@@ -180,8 +189,8 @@ class Writer:
             entry |= {"data/chunk_index": 0, "data/file_index": self.file_index, "dataset_from_index": start, "dataset_to_index": start + t}
         stats = {}
         for name, (kind, _, _) in self.features.items():
-            if kind == "float32":
-                x = np.asarray(data[name], np.float32)
+            if kind in ("float32", "int64"):
+                x = np.asarray(data[name], np.float32 if kind == "float32" else np.int64)
                 self.vectors[name].append(x)
                 stats[name] = vector_stats(x)
             else:
@@ -227,6 +236,8 @@ class Writer:
         for name, (kind, shape, _) in self.features.items():
             if kind == "float32":
                 cols[name] = pa.array(list(np.asarray(data[name], np.float32)), type=pa.list_(pa.float32(), shape[0]))
+            elif kind == "int64":
+                cols[name] = pa.array(np.asarray(data[name], np.int64))
             elif kind == "image":
                 cols[name] = pa.array([{"bytes": png(im), "path": None} for im in data[name]],
                                       type=pa.struct([("bytes", pa.binary()), ("path", pa.string())]))
@@ -235,7 +246,10 @@ class Writer:
         cols["episode_index"] = pa.array(np.full(t, ep, np.int64))
         cols["index"] = pa.array(np.arange(start, start + t, dtype=np.int64))
         cols["task_index"] = pa.array(np.full(t, task_index, np.int64))
-        return pa.table(cols)
+        table = pa.table(cols)
+        labels = [k for k, (kind, _, _) in self.features.items() if kind == "int64"]
+        # Labels are non-nullable, as `lafm lam label` writes them.
+        return table.cast(pa.schema([f.with_nullable(False) if f.name in labels else f for f in table.schema])) if labels else table
 
     def write_table(self, table, path):
         os.makedirs(os.path.dirname(path), exist_ok=True)

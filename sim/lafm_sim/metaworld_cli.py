@@ -1,5 +1,7 @@
-"""`metaworld generate`: scripted-expert demos as a LeRobot v3.0 dataset; `metaworld eval`: success
-rates of a policy served by `lafm serve`, driven through the real openpi-client."""
+"""`metaworld generate`: scripted-expert demos as a LeRobot v3.0 dataset (`--style multimodal`: several
+strategies per episode); `metaworld eval`: success rates of a policy served by `lafm serve`, driven
+through the real openpi-client (with chunk-execution modes and strategy metrics); `metaworld mm-check`:
+the multimodal experts measured."""
 
 import argparse
 import json
@@ -11,6 +13,8 @@ import time
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 import numpy as np  # noqa: E402
+
+from .multimodal import WALL  # noqa: E402
 
 MT10 = ["reach-v3", "push-v3", "pick-place-v3", "door-open-v3", "drawer-open-v3", "drawer-close-v3",
         "button-press-topdown-v3", "peg-insert-side-v3", "window-open-v3", "window-close-v3"]
@@ -92,15 +96,18 @@ INSTRUCTIONS = {
     "sweep-v3": "sweep the puck off the edge of the table",
 }
 assert sorted(INSTRUCTIONS) == sorted(MT50) and len(set(INSTRUCTIONS.values())) == 50
-TASK_SETS = {"mt10": MT10, "mt50": MT50, "mt50-rest": [t for t in MT50 if t not in MT10]} | GROUPS
+TASK_SETS = {"mt10": MT10, "mt50": MT50, "mt50-rest": [t for t in MT50 if t not in MT10], "wall": WALL} | GROUPS
 FPS = 80  # MetaWorld control rate: frame_skip 5 x 2.5 ms.
 STATE_NAMES = [f"obs_{i}" for i in range(39)]
 ACTION_NAMES = ["dx", "dy", "dz", "gripper"]
 
 
 def parse_tasks(spec):
-    """A task set name (mt10, mt50, mt50-rest: the 40 MT50 tasks outside MT10, or a difficulty group) or a comma list."""
-    tasks = TASK_SETS.get(spec) or [t.strip() for t in spec.split(",") if t.strip()]
+    """A comma list of task names and task set names (mt10, mt50, mt50-rest: the 40 MT50 tasks outside MT10,
+    wall, or a difficulty group), in order, each task once."""
+    tasks = []
+    for item in (x.strip() for x in spec.split(",")):
+        tasks += [t for t in TASK_SETS.get(item, [item] if item else []) if t not in tasks]
     unknown = [t for t in tasks if t not in INSTRUCTIONS]
     if unknown:
         sys.exit(f"error: unknown task(s) {', '.join(unknown)} (known: {', '.join(MT50)}, or one of {', '.join(TASK_SETS)})")
@@ -181,34 +188,48 @@ def make_benchmark(name, seed):
 def generate(args):
     import metaworld.policies
 
+    from . import multimodal
     from .lerobot import Writer
 
     tasks = parse_tasks(args.tasks)
+    styled = args.style == "multimodal"
+    if styled:
+        for name in tasks:
+            multimodal.decisions(name)  # every task needs a multimodal expert
     cameras = [c.strip() for c in args.cameras.split(",") if c.strip()]
     keys = {c: f"observation.images.{c}" for c in cameras}
     kind = "video" if args.image_format == "mp4" else "image"
     features = {"observation.state": ("float32", (39,), STATE_NAMES), "action": ("float32", (4,), ACTION_NAMES)}
     features |= {k: (kind, (args.size, args.size, 3)) for k in keys.values()}
+    if styled:
+        features["style"] = ("int64", (1,))  # the strategy of the most recent decision, per frame
     writer = Writer(args.out, FPS, features, video_codecs={k: args.vcodec for k in keys.values()} if kind == "video" else None, robot_type="sawyer")
     bench_name = benchmark_name(tasks, args.benchmark)
     bench = make_benchmark(bench_name, args.seed)
     attempts = args.max_attempts or 3 * args.episodes
     kept, dropped, steps, t0 = 0, 0, 0, time.time()
-    per_task, variations = {}, []
+    per_task, variations, style_summary = {}, [], {}
     for name in tasks:
         sim = Sim(bench, name, cameras, args.size)
         expert = metaworld.policies.ENV_POLICY_MAP[name]()
-        ok = 0
+        ok, lengths = 0, {}
         for attempt in range(attempts):
             if ok == args.episodes:
                 break
             variation, reset_seed = attempt % len(sim.tasks), args.seed * 100003 + attempt
             obs = sim.reset(variation, reset_seed)
             start = sim.current_rand_vec()
-            states, actions, frames, success = [], [], {c: [] for c in cameras}, False
-            for _ in range(sim.env.max_path_length):
+            if styled:
+                draw = multimodal.draw(name, args.seed, attempt)
+                steered = multimodal.Expert(name, draw["strategies"], draw["speed"], draw["noise_seed"])
+            states, actions, styles, frames, success = [], [], [], {c: [] for c in cameras}, False
+            for t in range(sim.env.max_path_length):
                 imgs = sim.images()
-                action = np.clip(expert.get_action(obs), -1.0, 1.0).astype(np.float32)
+                if styled:
+                    action = steered.act(obs, t)
+                    styles.append(steered.style)
+                else:
+                    action = np.clip(expert.get_action(obs), -1.0, 1.0).astype(np.float32)
                 states.append(obs.astype(np.float32))
                 actions.append(action)
                 for c in cameras:
@@ -220,11 +241,17 @@ def generate(args):
                 if truncated:
                     break
             steps += len(states)
+            if styled:
+                label = multimodal.label(name, draw["strategies"])
+                lengths.setdefault(label, []).append(len(states) if success else None)
             if success:
-                writer.add_episode(INSTRUCTIONS[name], {"observation.state": np.stack(states), "action": np.stack(actions)}
-                                   | {keys[c]: np.stack(f) for c, f in frames.items()})
-                variations.append({"episode_index": kept, "task": name, "variation": variation, "reset_seed": reset_seed,
-                                   "rand_vec": start})
+                data = {"observation.state": np.stack(states), "action": np.stack(actions)} | {keys[c]: np.stack(f) for c, f in frames.items()}
+                record = {"episode_index": kept, "task": name, "variation": variation, "reset_seed": reset_seed, "rand_vec": start}
+                if styled:
+                    data["style"] = np.array(styles, dtype=np.int64)
+                    record["style"] = draw | {"label": label, "decision_steps": steered.started}
+                writer.add_episode(INSTRUCTIONS[name], data)
+                variations.append(record)
                 kept, ok = kept + 1, ok + 1
             else:
                 dropped += 1
@@ -233,11 +260,18 @@ def generate(args):
         if ok < args.episodes:
             print(f"warning: {name}: only {ok} of {args.episodes} episodes succeeded in {attempts} attempts", file=sys.stderr)
         per_task[name] = ok
+        if styled:
+            style_summary[name] = multimodal.length_summary(lengths)
         sim.close()
-    writer.finish({"metaworld.json": {"benchmark": bench_name, "benchmark_seed": args.seed, "episodes": variations}})
+    meta = {"benchmark": bench_name, "benchmark_seed": args.seed, "episodes": variations}
+    if styled:
+        meta["style"] = multimodal.describe(tasks) | {"per_task": style_summary}
+    writer.finish({"metaworld.json": meta})
     hours = (time.time() - t0) / 3600
     summary = {"out": args.out, "episodes_kept": kept, "episodes_dropped": dropped, "frames": writer.frames, "kept_per_task": per_task,
                "seconds": round(hours * 3600, 1), "episodes_per_hour": round((kept + dropped) / hours, 1), "steps_per_s": round(steps / (hours * 3600), 1)}
+    if styled:
+        summary["style_per_task"] = style_summary
     print(json.dumps(summary, indent=2))
     print(f"kept {kept} successful episodes, dropped {dropped} failed ones")
 
@@ -268,14 +302,53 @@ def claim_videos(folder, tasks, resuming):
             os.remove(f)
 
 
+# Settings the results of earlier versions lack: a .partial they wrote resumes as if they had these.
+EVAL_DEFAULTS = {"latent_code": None, "mode": "sync", "latency": 0, "strategies": False, "strategy_calibration": None}
+CALIBRATION = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "mm_check.json")
+
+
+def strategy_thresholds(path, tasks):
+    """{task: distance threshold} from `metaworld mm-check`'s JSON (its calibration: the 95th percentile of
+    noisy expert episodes' distances to their own reference), made with the current multimodal parameters."""
+    from . import multimodal
+
+    if not os.path.exists(path):
+        sys.exit(f"error: --strategies: no calibration {path} (write it with `metaworld mm-check --out {path}`)")
+    with open(path) as f:
+        calib = json.load(f)
+    if calib["params"] != json.loads(json.dumps(multimodal.PARAMS)):
+        sys.exit(f"error: --strategies: {path} was measured with other multimodal parameters: rerun `metaworld mm-check`")
+    missing = [t for t in tasks if t not in calib["tasks"]]
+    if missing:
+        sys.exit(f"error: --strategies: {path} has no calibration of {', '.join(missing)}")
+    return {t: calib["tasks"][t]["calibration"]["threshold"] for t in tasks}
+
+
+def strategy_summary(episodes, threshold):
+    """Per task: how many episodes followed each strategy (the nearest reference; 'none' beyond threshold)."""
+    labels = ["none" if e["follows_no_strategy"] else e["strategy"] for e in episodes]
+    hist = {k: labels.count(k) for k in sorted(set(labels))}
+    return {"threshold": threshold, "histogram": hist, "fractions": {k: round(v / len(labels), 3) for k, v in hist.items()},
+            "follows_no_strategy": round(labels.count("none") / len(labels), 3),
+            "mean_switches": round(float(np.mean([e["strategy_switches"] for e in episodes])), 3)}
+
+
 def eval_policy(args):
     from openpi_client import websocket_client_policy
 
+    from . import chunking, multimodal
     from .video import EpisodeVideo
 
     tasks = parse_tasks(args.tasks)
     if os.path.exists(args.out):
         sys.exit(f"error: {args.out} exists (results are never overwritten)")
+    if args.code is not None and args.code < 0:
+        sys.exit(f"error: --code {args.code} must be >= 0")
+    thresholds = None
+    if args.strategies:
+        for name in tasks:
+            multimodal.decisions(name)  # every task needs a multimodal expert
+        thresholds = strategy_thresholds(args.strategy_calibration, tasks)
     bench_name = benchmark_name(tasks, args.benchmark)
     demos = None
     if args.disjoint_from:
@@ -293,21 +366,25 @@ def eval_policy(args):
     cameras = [k[len(prefix):] for k in keys]
     horizon = int(meta["action_horizon"])
     execute = args.execute or horizon
-    if not 1 <= execute <= horizon:
-        sys.exit(f"error: --execute {execute} must be in 1..{horizon} (the server's action horizon)")
+    problem = chunking.check_schedule(horizon, execute, args.latency, args.mode)
+    if problem:
+        sys.exit(f"error: {problem}")
     settings = {"tasks": tasks, "benchmark": bench_name, "benchmark_seed": args.benchmark_seed, "episodes_per_task": args.episodes,
-                "execute": execute, "max_steps": args.max_steps, "disjoint_from": args.disjoint_from}
+                "execute": execute, "max_steps": args.max_steps, "disjoint_from": args.disjoint_from,
+                "latent_code": args.code, "mode": args.mode, "latency": args.latency, "strategies": args.strategies,
+                "strategy_calibration": args.strategy_calibration if args.strategies else None}
     partial, results = args.out + ".partial", {}
     if os.path.exists(partial):  # resume: tasks already finished under the same settings are kept
         with open(partial) as f:
             saved = json.load(f)
-        if saved["settings"] != settings:
+        if EVAL_DEFAULTS | saved["settings"] != settings:
             sys.exit(f"error: {partial} was written with other settings ({saved['settings']}); remove it or use them")
         results = saved["tasks"]
         print(f"resuming {args.out}: {len(results)} of {len(tasks)} tasks done", flush=True)
     if args.video:
         claim_videos(args.video, [t for t in tasks if t not in results], resuming=os.path.exists(partial))
     bench = make_benchmark(bench_name, args.benchmark_seed)
+    fixed = {"latent_code": args.code} if args.code is not None else {}
     t0 = time.time()
     for name in tasks:
         if name in results:
@@ -327,40 +404,69 @@ def eval_policy(args):
         episodes = []
         for ep in range(args.episodes):
             reset_seed = args.benchmark_seed * 100003 + 7919 + ep
+            # The multimodal expert's hand paths from this start state, one per strategy (before the rollout's reset).
+            refs = {multimodal.label(name, c): multimodal.reference(sim, name, ep, reset_seed, c)[0]
+                    for c in multimodal.combos(name)} if args.strategies else None
             obs = sim.reset(ep, reset_seed)
             start = sim.current_rand_vec()
             video = EpisodeVideo(args.video, f"{name}_ep{ep:02d}", FPS, len(cameras)) if args.video and ep < args.video_episodes else None
-            success, step, limit = False, 0, args.max_steps or sim.env.max_path_length
+            limit = args.max_steps or sim.env.max_path_length
+            run = {"obs": obs, "step": 0, "success": False, "hands": [obs[:3].copy()], "requests": 0, "codes": {}, "guided": 0}
+
+            def infer(extra):
+                request = {k: img for k, img in zip(keys, (sim.images()[c] for c in cameras))}
+                request |= {meta["state_key"]: run["obs"].astype(np.float32), meta["prompt_key"]: INSTRUCTIONS[name]} | fixed | extra
+                reply = client.infer(request)
+                run["requests"] += 1
+                if "latent_code" in reply:
+                    run["codes"][str(reply["latent_code"])] = run["codes"].get(str(reply["latent_code"]), 0) + 1
+                run["guided"] += "rtc" in reply
+                return reply["actions"]
+
+            def act(action):
+                run["obs"], _, _, truncated, info = sim.env.step(np.clip(action, -1.0, 1.0))
+                run["step"] += 1
+                run["hands"].append(run["obs"][:3].copy())
+                if video:
+                    video.add(sim.video_frame())
+                run["success"] = bool(info["success"])
+                return run["success"] or truncated or run["step"] >= limit
+
             try:
                 if video:
                     video.add(sim.video_frame())
-                while step < limit and not success:
-                    request = {k: img for k, img in zip(keys, (sim.images()[c] for c in cameras))}
-                    request |= {meta["state_key"]: obs.astype(np.float32), meta["prompt_key"]: INSTRUCTIONS[name]}
-                    chunk = np.asarray(client.infer(request)["actions"])
-                    for action in chunk[:execute]:
-                        obs, _, _, truncated, info = sim.env.step(np.clip(action, -1.0, 1.0))
-                        step += 1
-                        if video:
-                            video.add(sim.video_frame())
-                        if info["success"]:
-                            success = True
-                            break
-                        if truncated or step >= limit:
-                            break
+                if args.mode == "rtc":  # openpi's episode boundary: the server forgets the last episode's chunk
+                    client.infer({"__ctrl__": "episode_start"})
+                executed, switch = chunking.run_chunks(infer, act, execute, args.latency, args.mode)
             except BaseException:
                 if video:
                     video.abort()
                 raise
+            success, step = run["success"], run["step"]
             episodes.append({"success": success, "length": step, "variation": ep, "reset_seed": reset_seed,
                              "rand_vec": start})
             if video:
                 episodes[-1]["video"] = os.path.basename(video.close(success))
-            print(f"{name} episode {ep}: {'success' if success else 'failure'} after {step} steps", flush=True)
+            e = episodes[-1]
+            e["requests"] = run["requests"]
+            e["smoothness"] = chunking.smoothness(executed, switch)
+            if run["codes"]:
+                e["latent_codes"] = run["codes"]
+            if args.mode == "rtc":
+                e["rtc_guided"] = run["guided"]
+            if refs:
+                a = multimodal.assign(np.stack(run["hands"]), refs, thresholds[name])
+                e |= {"strategy": a["strategy"], "strategy_distance": round(a["distance"], 4),
+                      "follows_no_strategy": a["follows_no_strategy"], "strategy_switches": a["switches"]}
+            print(f"{name} episode {ep}: {'success' if success else 'failure'} after {step} steps"
+                  + (f", strategy {e['strategy']} ({e['strategy_distance']:.3f} m)" if refs else ""), flush=True)
         sim.close()
         results[name] = {"success_rate": float(np.mean([e["success"] for e in episodes])),
                          "mean_length": float(np.mean([e["length"] for e in episodes])),
-                         "min_rand_vec_distance_to_demos": min_dist, "episodes": episodes}
+                         "min_rand_vec_distance_to_demos": min_dist, "episodes": episodes,
+                         "smoothness": chunking.pooled([e["smoothness"] for e in episodes])}
+        if args.strategies:
+            results[name]["strategies"] = strategy_summary(episodes, thresholds[name])
         with open(partial + ".tmp", "w") as f:
             json.dump({"settings": settings, "tasks": results}, f)
         os.replace(partial + ".tmp", partial)
@@ -375,6 +481,35 @@ def eval_policy(args):
         r = results[name]
         print(f"{name:28s} success {r['success_rate']:.2f}  mean length {r['mean_length']:.1f}")
     print(f"mean success {report['mean_success_rate']:.3f}; wrote {args.out}")
+
+
+def mm_check(args):
+    """`metaworld mm-check`: the multimodal experts measured (multimodal.check_task), one JSON."""
+    from . import multimodal
+
+    tasks = parse_tasks(args.tasks)
+    for name in tasks:
+        multimodal.decisions(name)
+    if os.path.exists(args.out):
+        sys.exit(f"error: {args.out} exists (results are never overwritten)")
+    out = {"params": multimodal.PARAMS, "seed": args.seed, "episodes_per_strategy": args.episodes, "tasks": {}}
+    benches, t0 = {}, time.time()
+    for name in tasks:
+        bench_name = args.benchmark or ("mt10" if name in MT10 else "mt50")
+        if bench_name not in benches:
+            benches[bench_name] = make_benchmark(bench_name, args.seed)
+        t = time.time()
+        r = {"benchmark": bench_name} | multimodal.check_task(benches[bench_name], name, args.episodes, args.seed)
+        out["tasks"][name] = r | {"seconds": round(time.time() - t, 1)}
+        chunk = r["chunks"][0]["conditional"]["min_distance_over_spread"]
+        print(f"{name:24s} kept {r['kept_fraction']:.2f}  clean success {min(v['clean']['success'] for v in r['strategies'].values()):.2f} (worst strategy)"
+              f"  cap ok {r['cap_200']['ok']}  frame-0 chunks: distance / noise {chunk}  threshold {r['calibration']['threshold']:.3f} m"
+              + (f"  averaged (all) {r['averaged']['replays'][max(r['averaged']['replays'], key=len)]['success']:.2f}" if "averaged" in r else ""), flush=True)
+    out["seconds"] = round(time.time() - t0, 1)
+    with open(args.out + ".tmp", "w") as f:
+        json.dump(out, f, indent=1)
+    os.replace(args.out + ".tmp", args.out)
+    print(f"wrote {args.out}")
 
 
 def main(argv=None):
@@ -392,6 +527,9 @@ def main(argv=None):
     g.add_argument("--seed", type=int, default=0, help="benchmark seed the start states are drawn from")
     g.add_argument("--image-format", choices=["mp4", "png"], default="mp4")
     g.add_argument("--vcodec", choices=["h264", "av1"], default="h264")
+    g.add_argument("--style", choices=["deterministic", "multimodal"], default="deterministic",
+                   help="deterministic: MetaWorld's scripted experts; multimodal: K strategies per decision (lafm_sim/multimodal.py), "
+                        "a per-frame int64 column `style`, a speed factor and OU noise, all recorded in meta/metaworld.json")
     e = sub.add_parser("eval", help="success rates of a policy behind `lafm serve`")
     e.add_argument("--server", default="ws://127.0.0.1:8000")
     e.add_argument("--api-key")
@@ -407,6 +545,21 @@ def main(argv=None):
     e.add_argument("--video", metavar="DIR", help="write one mp4 per episode (the cameras side by side, 128 px each)")
     e.add_argument("--video-episodes", type=int, default=1, help="with --video: the first N episodes of each task")
     e.add_argument("--out", required=True, help="results JSON; progress is kept in OUT.partial and a rerun resumes from it")
+    e.add_argument("--code", type=int, metavar="K", help="send latent_code = K with every request: the server fixes the latent action to K")
+    e.add_argument("--mode", choices=["sync", "naive", "rtc"], default="sync",
+                   help="chunk execution (lafm_sim/chunking.py): sync waits for each chunk; naive and rtc run --latency D actions of the "
+                        "old chunk while the new one is inferred, rtc also sends rtc_executed / rtc_delay so the server guides it")
+    e.add_argument("--latency", type=int, default=0, metavar="D", help="simulated inference latency in control steps (naive, rtc)")
+    e.add_argument("--strategies", action="store_true",
+                   help="multimodal tasks: which strategy of the multimodal expert each episode's hand path follows, and switches")
+    e.add_argument("--strategy-calibration", default=CALIBRATION, metavar="FILE",
+                   help="`metaworld mm-check` JSON with the distance thresholds of --strategies (default: sim/mm_check.json)")
+    c = sub.add_parser("mm-check", help="measure the multimodal experts: success, lengths, chunk separation, averaged-path replays")
+    c.add_argument("--tasks", default="mt10,wall", help=f"task set names ({sets}) and task names, comma-separated")
+    c.add_argument("--episodes", type=int, default=10, help="start states per strategy (tuple) and task")
+    c.add_argument("--seed", type=int, default=0, help="benchmark seed of the start states")
+    c.add_argument("--benchmark", choices=["mt10", "mt50"], help="whose task variations (default: mt10 for MT10 tasks, else mt50)")
+    c.add_argument("--out", required=True, help="results JSON (e.g. sim/mm_check.json, which `eval --strategies` reads)")
     args = p.parse_args(argv)
     if args.episodes < 1:
         sys.exit("error: --episodes must be >= 1")
@@ -414,6 +567,8 @@ def main(argv=None):
         if os.path.exists(args.out):
             sys.exit(f"error: {args.out} exists: choose a new --out (datasets are never overwritten)")
         generate(args)
+    elif args.command == "mm-check":
+        mm_check(args)
     else:
         eval_policy(args)
 
