@@ -120,7 +120,8 @@ def command(job):
     a, lafm = job.args, lafm_bin()
     if job.kind == "demos":
         return [f"{SIM}/metaworld", "generate", "--tasks", a["tasks"], "--episodes", str(a["episodes"]), "--cameras", CAMERA,
-                "--size", str(SIZE), "--seed", "0", "--out", a["out"]] + (["--benchmark", a["benchmark"]] if a.get("benchmark") else [])
+                "--size", str(SIZE), "--seed", "0", "--out", a["out"]] + (["--benchmark", a["benchmark"]] if a.get("benchmark") else []) \
+            + (["--style", a["style"]] if a.get("style") else [])
     if job.kind in ("lam", "train"):
         sub = ["lam", "train"] if job.kind == "lam" else ["train"]
         if os.path.exists(os.path.join(a["out"], "checkpoint")):
@@ -137,6 +138,8 @@ def command(job):
         return [sys.executable, os.path.abspath(__file__), "serve-eval", json.dumps(a)]
     if job.kind == "offline":
         code = f" --code-infer {a['code_infer']}" if a.get("code_infer") else ""
+        code += f" --steps {a['steps']}" if a.get("steps") else ""
+        code += f" --modes {a['modes']}" if a.get("modes") else ""
         return ["sh", "-c", f"{shlex.quote(lafm)} eval-offline --checkpoint {shlex.quote(a['run'])}{code} --json > {shlex.quote(a['result'])}.tmp"
                 f" && mv {shlex.quote(a['result'])}.tmp {shlex.quote(a['result'])}"]
     if job.kind == "priors":
@@ -483,6 +486,91 @@ def run_priors(out, archive, parallel, threads, read_only):
     return run_plan(plan(arms, confirm), out, parallel, False, archive, threads)
 
 
+# Issue 35 (docs/results/metaworld_mm.md, pre-registered there) and issue 36 (docs/results/rtc_metaworld.md): multimodal
+# demonstrations. LAFM arms fit their priors to the data (issue 34's primary arm, `moments`); the strategy-label
+# reference trains on the recorded strategy (C = K = 3) instead of the LAM's codes.
+MM_ARMS = {
+    "moments": ("train.prior_lr_scale=1", "model.prior_fit=\"moments\""),
+    "style": ("train.prior_lr_scale=1", "model.prior_fit=\"moments\"", "data.label_column=\"style\"", "model.num_codes=3"),
+    "paper": ("train.prior_lr_scale=1",),
+}
+MM_STEPS = (1, 2, 4, 10)  # Euler steps every policy is evaluated at (evaluation only)
+MM_EPISODES = 50
+MM_SEEDS, MM_FEW = range(5), range(3)
+# Real-time chunking cells (issue 36): (name, mode, latency D, execute S, jacobian); sync is latency-free.
+RTC_CELLS = [("sync", "sync", 0, 5, True), ("naive_d2", "naive", 2, 5, True), ("rtc_d2", "rtc", 2, 5, True),
+             ("naive_d4", "naive", 4, 5, True), ("rtc_d4", "rtc", 4, 5, True), ("rtcid_d4", "rtc", 4, 5, False),
+             ("naive_d4_s6", "naive", 4, 6, True), ("rtc_d4_s6", "rtc", 4, 6, True)]
+
+
+def mm_study(out, prefix, tasks, benchmark, ref_frames, methods, multimodal=True):
+    """One demo set of issue 35: demos, LAM, labels, then every (method, arm, seeds) of `methods`, trained for the
+    passes over the data of MT10's 9000-step runs (`ref_frames` frames) and evaluated at each Euler-step count on
+    benchmark seed 2000 (50 episodes per task; with --strategies on multimodal demos)."""
+    base = f"{out}/{prefix}"
+    demos = {"tasks": tasks, "episodes": 20, "out": f"{base}/demos"} | ({"style": "multimodal"} if multimodal else {}) \
+        | ({"benchmark": benchmark} if benchmark else {})
+    jobs = [Job("demos", "demos", demos)] + label_jobs(base, "labelled")
+    info = f"{base}/demos/meta/info.json"
+    if not os.path.exists(info):
+        return prefixed(jobs, prefix + "/")
+    steps = max(9000, round(9000 * json.load(open(info))["total_frames"] / ref_frames))
+    for method, arm, seeds in methods:
+        for seed in seeds:
+            a = Arm(arm or "", (method,), MM_ARMS.get(arm, ()), steps=steps)
+            js = policy_jobs(base, method, a if arm else Arm("", (method,), steps=steps), seed, CONFIRM_EVAL_SEED, MM_EPISODES, tasks)
+            name = run_name(method, arm, seed)
+            train = next(j for j in js if j.kind == "train")
+            if arm == "style":  # the strategy column's C, not the LAM's
+                train.args.pop("codes_from", None)
+            jobs.append(train)
+            jobs += [j for j in js if j.kind == "priors"]
+            for k in MM_STEPS:
+                ev = dict(next(j for j in js if j.kind == "eval").args, result=f"{base}/evals/{name}_k{k}.json", steps=k,
+                          strategies=multimodal)
+                if benchmark:
+                    ev["benchmark"] = benchmark
+                jobs.append(Job(f"eval {name}_k{k}", "eval", ev, [train.name]))
+                off = {"run": train.args["out"], "result": f"{base}/offline/{name}_k{k}.json", "steps": k}
+                if multimodal:
+                    off["modes"] = "style"
+                jobs.append(Job(f"offline {name}_k{k}", "offline", off, [train.name]))
+    return prefixed(diagnostics(dedupe(jobs), base), prefix + "/")
+
+
+def mm_plan(out, mt10_frames=None):
+    """Issues 35 and 36: MT10-MM (FM, LAFM moments and strategy-label LAFM x 5 seeds; LAFM paper-faithful and FM+LAC
+    x 3), the same MT10 tasks on deterministic demos (FM and LAFM moments x 5, seeds 10..14 as MT10's confirmation),
+    Wall-MM (FM, LAFM moments, strategy-label LAFM x 5), steering the strategy-label policy by code, and the
+    real-time-chunking cells on MT10-MM's FM and LAFM moments seeds 0..2."""
+    summary = os.path.join(ROOT, "experiments", "results", "mt10", "summaries.json")
+    ref = mt10_frames or json.load(open(summary))["demos"]["frames"]
+    main = [("fm", None, MM_SEEDS), ("lafm", "moments", MM_SEEDS), ("lafm", "style", MM_SEEDS), ("lafm", "paper", MM_FEW),
+            ("fm_lac", None, MM_FEW)]
+    jobs = mm_study(out, "mt10mm", "mt10", None, ref, main)
+    jobs += mm_study(out, "det", "mt10", None, ref, [("fm", None, range(10, 15)), ("lafm", "moments", range(10, 15))], multimodal=False)
+    jobs += mm_study(out, "wallmm", "wall", "mt50", ref, [("fm", None, MM_SEEDS), ("lafm", "moments", MM_SEEDS), ("lafm", "style", MM_SEEDS)])
+    base = f"{out}/mt10mm"
+    if any(j.name == "mt10mm/train lafm_style_s0" for j in jobs):
+        for seed in MM_FEW:  # steering: command each strategy's code
+            for k in range(3):
+                name = f"lafm_style_s{seed}"
+                ev = {"run": f"{base}/runs/{name}", "result": f"{base}/evals/{name}_code{k}.json", "seed": seed, "benchmark_seed": CONFIRM_EVAL_SEED,
+                      "episodes": 20, "tasks": "mt10", "demos": f"{base}/demos", "code": k, "strategies": True}
+                jobs.append(Job(f"mt10mm/eval {name}_code{k}", "eval", ev, [f"mt10mm/train {name}"]))
+        for method, arm in (("fm", None), ("lafm", "moments")):
+            for seed in MM_FEW:
+                name = run_name(method, arm, seed)
+                for cell, mode, d, s_, jac in RTC_CELLS:
+                    ev = {"run": f"{base}/runs/{name}", "result": f"{base}/rtc/{name}_{cell}.json", "seed": seed,
+                          "benchmark_seed": CONFIRM_EVAL_SEED, "episodes": MM_EPISODES, "tasks": "mt10", "demos": f"{base}/demos",
+                          "mode": mode, "latency": d, "execute": s_, "jacobian": jac, "strategies": True}
+                    jobs.append(Job(f"mt10mm/rtc {name}_{cell}", "eval", ev, [f"mt10mm/train {name}"]))
+    # Train everything first (two demo sets' 10-step evaluations early), then the other step counts, steering, RTC.
+    order = lambda j: (0 if j.kind in ("demos", "lam", "label", "train") else 1 if j.name.endswith("_k10") else 2 if "/rtc " not in j.name else 3)
+    return sorted(dedupe(jobs), key=order)
+
+
 def dedupe(jobs):
     seen, out = set(), []
     for j in jobs:
@@ -513,7 +601,7 @@ def run_plan(jobs, out, parallel, dry_run, archive=None, threads=1):
             print(f"{state} {j.name}: {shlex.join(command(j))}")
         return 0
     done |= {j.name for j in jobs if j.name not in todo}  # not needed: everything downstream is archived
-    for d in ("logs", "runs", "evals", "videos", "offline", "priors", "field", "checkpoints"):
+    for d in ("logs", "runs", "evals", "videos", "offline", "priors", "field", "checkpoints", "rtc"):
         os.makedirs(f"{out}/{d}", exist_ok=True)
     if archive:
         os.makedirs(archive, exist_ok=True)
@@ -603,6 +691,10 @@ def serve_eval(spec):
     serve = [lafm_bin(), "serve", "--checkpoint", a["run"], "--port", str(port), "--seed", str(a["seed"]), "--quiet"]
     if a.get("code_infer"):
         serve += ["--code-infer", a["code_infer"]]
+    if a.get("steps"):
+        serve += ["--steps", str(a["steps"])]
+    if a.get("mode") == "rtc":
+        serve += ["--rtc", "--rtc-jacobian", "true" if a.get("jacobian", True) else "false"]
     server = subprocess.Popen(serve)
     try:
         for _ in range(300):
@@ -619,6 +711,14 @@ def serve_eval(spec):
               "--out", a["result"]]
         if a.get("video"):
             ev += ["--video", a["video"], "--video-episodes", str(a["episodes"])]
+        if a.get("benchmark"):
+            ev += ["--benchmark", a["benchmark"]]
+        if a.get("code") is not None:
+            ev += ["--code", str(a["code"])]
+        if a.get("mode"):
+            ev += ["--mode", a["mode"], "--latency", str(a.get("latency", 0)), "--execute", str(a["execute"])]
+        if a.get("strategies"):
+            ev += ["--strategies"]
         sys.exit(subprocess.run(ev).returncode)
     finally:
         server.terminate()
@@ -668,8 +768,21 @@ def main():
         record_chosen(archive, a.chosen or None, status or a.dry_run)
     elif name == "mt50_priors":
         return run_priors(out, archive, a.jobs, a.threads, status or a.dry_run)
+    elif name == "mm":
+        jobs = mm_plan(out)
+        if not status and not a.dry_run and not any(j.kind == "train" for j in jobs):
+            rc = run_plan(jobs, out, a.jobs, False, archive, a.threads)  # the demos fix the training lengths: then plan again
+            if rc:
+                return rc
+            jobs = mm_plan(out)
+        if not status and not a.dry_run and any(j.kind == "train" for j in jobs) and not all(
+                os.path.exists(f"{out}/{p}/demos/meta/info.json") for p in ("mt10mm", "det", "wallmm")):
+            rc = run_plan([j for j in jobs if j.kind == "demos"], out, a.jobs, False, archive, a.threads)
+            if rc:
+                return rc
+            jobs = mm_plan(out)
     else:
-        sys.exit(f"error: unknown plan {name} (mt10, mt50, mt50_priors)")
+        sys.exit(f"error: unknown plan {name} (mt10, mt50, mt50_priors, mm)")
     if name == "mt50" and not status and not a.dry_run and not any(j.kind == "train" for j in jobs):
         rc = run_plan(jobs, out, a.jobs, False, archive, a.threads)  # MT50's training length needs its demos: then plan again
         if rc:

@@ -1,0 +1,194 @@
+#!/usr/bin/env python3
+"""Results pages of issues 35 (multimodal demonstrations) and 36 (real-time chunking): the pre-registered
+designs, and the results computed from the job graph `experiments/metaworld_run.py mm`.
+
+    experiments/mm_report.py OUT [--archive experiments/results/mm] [--results docs/results]
+        -> OUT/metaworld_mm.{md,json}, OUT/rtc_metaworld.{md,json} (and copies in --results)
+
+Verdicts come from the numbers: the paired hierarchical bootstrap of metaworld_report (seeds per method,
+start states per task shared); the interaction is bootstrapped the same way over its four groups.
+"""
+
+import argparse
+import glob
+import json
+import os
+import shutil
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+import metaworld_report as mr  # noqa: E402
+import metaworld_run as driver  # noqa: E402
+
+MM_DESIGN = """## Pre-registered design
+
+Written into this page before the first policy of this study was trained. Nothing is tuned on the evaluation seeds.
+
+- **Why.** The scripted MetaWorld experts are deterministic functions of the state, so p(A | o) is a point and
+  LAFM's claim (several valid motor futures, phase-dependent variance) is never tested. These demos have it.
+- **Demonstrations** (`metaworld generate --style multimodal`, benchmark seed 0, 20 successful episodes per task):
+  K = 3 strategies per decision, drawn uniformly (stratified) and recorded per frame as the int64 column `style`:
+  on MT10, approach via-points 10 cm left of / right of / above the straight path to the expert's first target, and
+  on pick-place and peg-insert-side a second decision on the carry; on the 4 wall tasks (`reach-wall`, `push-wall`,
+  `pick-place-wall`, `button-press-wall`) over the wall vs around its left or right end (push-wall and pick-place-wall
+  also decide the approach). Per episode a speed factor (0.6-1.4, narrower where 0.6 would break the 200-step cap)
+  and Ornstein-Uhlenbeck noise in free space (none within 5 cm of the object or goal). Measured before training
+  (`sim/mm_check.json`): the strategies' chunks from the same start state are 2.5-8.5 x the noise apart; replaying
+  the per-step mean of the strategies' actions fails on every wall task (left + right: 0 %, all three: 0-10 %);
+  the longest episode is 189 steps, under the 200-step evaluation cap used for every comparison.
+- **Arms** (the tiny preset, one 32 px camera, batch 64, `train.prior_lr_scale = 1`, each demo set trained for the
+  passes over the data of MT10's 9000-step runs):
+  - MT10-MM: `fm`, `lafm_moments` (LAFM with `model.prior_fit = "moments"`, issue 34's primary arm) and `lafm_style`
+    (the strategy-label reference: the same LAFM trained on `style` instead of the LAM's codes, C = K = 3), 5 policy
+    seeds (0..4); `lafm_paper` (paper-faithful) and `fm_lac`, 3 seeds.
+  - The same 10 tasks on deterministic demos (20 per task, as MT10's): `fm` and `lafm_moments`, seeds 10..14.
+  - Wall-MM: `fm`, `lafm_moments`, `lafm_style`, 5 seeds.
+- **Evaluation**: benchmark seed 2000 (MT10's confirmation seed; Wall-MM: MT50's), variations 0..49 of each task (50
+  episodes per task per seed), disjoint from the demos, the same start states for every arm and both demo styles;
+  every policy at 1, 2, 4 and 10 Euler steps (`lafm serve --steps`). Rollout strategy metrics (`metaworld eval
+  --strategies`: nearest noise-free strategy path, the fraction that follows none, switches); offline mode metrics
+  (`lafm eval-offline --modes style`: 64 chunks per held-out decision point, total-variation distance from the
+  demos' strategy histogram, fraction outside every strategy).
+- **The questions, named in advance**: the **interaction** (LAFM − FM on MT10-MM) − (LAFM − FM on deterministic
+  demos), LAFM = `lafm_moments`, with its 95 % interval from a bootstrap that resamples the seeds of each of the four
+  groups and the start states per task (shared), per Euler-step count; and **LAFM − FM on Wall-MM** (the paired
+  hierarchical bootstrap). Target: LAFM ≥ FM + 3 points on Wall-MM and a positive interaction, significant.
+- **Steering**: `lafm_style` seeds 0..2 evaluated with `--code k` for k = 0, 1, 2 (20 episodes per task): the
+  confusion table of commanded code vs executed strategy.
+"""
+
+RTC_DESIGN = """## Pre-registered design
+
+Written into this page before the first policy it evaluates was trained.
+
+- **Policies**: MT10-MM's `fm` and `lafm_moments`, seeds 0..2 (`docs/results/metaworld_mm.md`), 10 Euler steps.
+- **Protocol**: benchmark seed 2000, 50 episodes per task per seed, the MT10-MM start states; latency simulated in
+  control steps (deterministic, independent of this machine's speed): each cycle the policy is queried, D actions of
+  the old chunk run during "inference", then the new chunk from its index D; S actions per cycle.
+  - `sync`: the simulator waits, S = 5 (the upper bound, D = 0).
+  - `naive` and `rtc` at D = 2 and D = 4 with S = 5; at D = 4 also `rtc` without the Jacobian (`--rtc-jacobian false`)
+    and S = H − D = 6 for `naive` and `rtc`. RTC: `lafm serve --rtc --rtc-beta 5 --rtc-schedule exp`.
+- **Per cell**: success rate, and smoothness: mean ‖a_t − a_{t−1}‖ at chunk switches against within chunks.
+- **The test, named in advance**: `rtc` vs `naive` at each D > 0, the paired hierarchical bootstrap. Target: at
+  D ≥ 2 rtc beats naive beyond noise, stays within noise of sync, and its switch discontinuity is at most half of
+  naive's.
+"""
+
+
+def load(p):
+    with open(p) as f:
+        return json.load(f)
+
+
+def files(dirs, pattern):
+    found = {}
+    for d in reversed([d for d in dirs if d]):
+        for f in glob.glob(os.path.join(d, pattern)):
+            found[os.path.relpath(f, d)] = f
+    return found
+
+
+def collect(out, archive):
+    raw = {"evals": {}, "offline": {}, "rtc": {}}
+    for prefix in ("mt10mm", "det", "wallmm"):
+        for kind in ("evals", "offline", "rtc"):
+            for rel, f in files([out, archive], f"{prefix}/{kind}/*.json").items():
+                raw[kind][f"{prefix}/{os.path.basename(f)[:-5]}"] = load(f)
+    return raw
+
+
+def group(raw, study, key, seeds, k):
+    """{seed: eval} of run group `key` (e.g. lafm_moments) of `study` at k Euler steps."""
+    return {s: raw["evals"][f"{study}/{key}_s{s}_k{k}"] for s in seeds if f"{study}/{key}_s{s}_k{k}" in raw["evals"]}
+
+
+def interaction(a1, b1, a0, b0, iterations=mr.B, seed=0):
+    """(a1 − b1) − (a0 − b0) over [seeds, tasks, states] arrays sharing tasks and start states; 95 % interval."""
+    A1, B1, A0, B0 = (np.stack(x) for x in (a1, b1, a0, b0))
+    rng = np.random.default_rng(seed)
+    t, v = A1.shape[1:]
+    tasks = np.arange(t)[None, :, None]
+    diffs = np.empty(iterations)
+    for i in range(iterations):
+        cols = rng.integers(0, v, (1, t, v))
+        m = [X[rng.integers(0, len(X), len(X))][:, tasks[0], cols[0]].mean() for X in (A1, B1, A0, B0)]
+        diffs[i] = (m[0] - m[1]) - (m[2] - m[3])
+    d = (A1.mean() - B1.mean()) - (A0.mean() - B0.mean())
+    lo, hi = np.quantile(diffs, [mr.ALPHA / 2, 1 - mr.ALPHA / 2])
+    return {"diff": float(d), "lo": float(lo), "hi": float(hi)}
+
+
+def render_mm(raw):
+    L = ["# Multimodal demonstrations: LAFM vs FM where averaging fails (issue 35)", "", MM_DESIGN]
+    done = len([k for k in raw["evals"] if k.startswith(("mt10mm/", "det/", "wallmm/"))])
+    L += ["## Results", "", f"{done} evaluations in."]
+    rows = []
+    for study, key, seeds in [("mt10mm", "fm", driver.MM_SEEDS), ("mt10mm", "lafm_moments", driver.MM_SEEDS), ("mt10mm", "lafm_style", driver.MM_SEEDS),
+                              ("mt10mm", "lafm_paper", driver.MM_FEW), ("mt10mm", "fm_lac", driver.MM_FEW), ("det", "fm", range(10, 15)),
+                              ("det", "lafm_moments", range(10, 15)), ("wallmm", "fm", driver.MM_SEEDS), ("wallmm", "lafm_moments", driver.MM_SEEDS),
+                              ("wallmm", "lafm_style", driver.MM_SEEDS)]:
+        cells = []
+        for k in driver.MM_STEPS:
+            g = group(raw, study, key, seeds, k)
+            cells.append(mr.fmt([e["mean_success_rate"] for e in g.values()]) + f" ({len(g)})" if g else "–")
+        rows.append(f"| {study} | {key} | " + " | ".join(cells) + " |")
+    L += ["", "| demos | run | 1 step | 2 steps | 4 steps | 10 steps |", "|---|---|---|---|---|---|"] + rows + [""]
+    for k in driver.MM_STEPS:
+        parts = [group(raw, "mt10mm", "lafm_moments", driver.MM_SEEDS, k), group(raw, "mt10mm", "fm", driver.MM_SEEDS, k),
+                 group(raw, "det", "lafm_moments", range(10, 15), k), group(raw, "det", "fm", range(10, 15), k)]
+        if all(len(p) >= mr.MIN_SEEDS for p in parts):
+            tasks = list(next(iter(parts[0].values()))["tasks"])
+            arrs = [list(mr.successes(p, tasks).values()) for p in parts]
+            it = interaction(*arrs)
+            word = "positive" if it["lo"] > 0 else "negative" if it["hi"] < 0 else "within noise"
+            L.append(f"- Interaction at {k} step(s): {it['diff'] * 100:+.1f} points (95 % interval {it['lo'] * 100:+.1f} to {it['hi'] * 100:+.1f}): {word}.")
+        a, b = group(raw, "wallmm", "lafm_moments", driver.MM_SEEDS, k), group(raw, "wallmm", "fm", driver.MM_SEEDS, k)
+        if len(a) >= mr.MIN_SEEDS and len(b) >= mr.MIN_SEEDS:
+            tasks = list(next(iter(a.values()))["tasks"])
+            t = mr.paired_bootstrap(list(mr.successes(a, tasks).values()), list(mr.successes(b, tasks).values()))
+            L.append(f"- Wall-MM at {k} step(s): {mr.verdict(t, 'LAFM', 'FM')}: {mr.describe(t)}.")
+    L += ["", "Reproduce: `LAFM=BIN python3 experiments/metaworld_run.py mm --jobs 1 --threads 1`, then "
+          "`sim/.venv/bin/python experiments/mm_report.py runs/mm --results docs/results`.", ""]
+    return "\n".join(L) + "\n"
+
+
+def render_rtc(raw):
+    L = ["# Real-time chunking in MetaWorld with simulated latency (issue 36)", "", RTC_DESIGN, "## Results", ""]
+    L += ["| run | " + " | ".join(c[0] for c in driver.RTC_CELLS) + " |", "|---|" + "---|" * len(driver.RTC_CELLS)]
+    for key in ("fm", "lafm_moments"):
+        cells = []
+        for c in driver.RTC_CELLS:
+            vals = [raw["rtc"].get(f"mt10mm/{key}_s{s}_{c[0]}") for s in driver.MM_FEW]
+            vals = [v["mean_success_rate"] for v in vals if v]
+            cells.append(mr.fmt(vals) + f" ({len(vals)})" if vals else "–")
+        L.append(f"| {key} | " + " | ".join(cells) + " |")
+    L += ["", "Reproduce: as docs/results/metaworld_mm.md (the `mt10mm/rtc` jobs of the same graph).", ""]
+    return "\n".join(L) + "\n"
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("out")
+    ap.add_argument("--archive", default=os.path.join(HERE, "results", "mm"))
+    ap.add_argument("--results")
+    a = ap.parse_args()
+    raw = collect(a.out, a.archive)
+    os.makedirs(a.out, exist_ok=True)
+    for name, md in (("metaworld_mm", render_mm(raw)), ("rtc_metaworld", render_rtc(raw))):
+        base = os.path.join(a.out, name)
+        with open(base + ".md", "w") as f:
+            f.write(md)
+        with open(base + ".json", "w") as f:
+            json.dump(raw if name == "metaworld_mm" else {"rtc": raw["rtc"]}, f, indent=1)
+        if a.results:
+            os.makedirs(a.results, exist_ok=True)
+            for ext in (".md", ".json"):
+                shutil.copy(base + ext, a.results)
+        print(md)
+
+
+if __name__ == "__main__":
+    main()
