@@ -291,7 +291,11 @@ def render(raw):
     """The main page: per-task success, the test of each method against FM, offline metrics."""
     plan, tasks = raw["plan"], task_list(raw)
     main_seed = MAIN_SEED
-    lines = [f"# LAFM vs FM on MetaWorld {plan.upper()}", ""] + protocol()
+    lines = [f"# LAFM vs FM on MetaWorld {plan.upper()}", ""]
+    if plan == "mt50":
+        lines += ["Follow-up: the learned priors collapse here; priors that cannot collapse are studied under the same protocol in "
+                  "[metaworld_mt50_priors.md](metaworld_mt50_priors.md) (issue 34).", ""]
+    lines += protocol()
     planned = raw.get("planned_evals", [])
     if planned:
         have = {f"{k}_s{seed}" for k, runs in raw["evals"].items() for seed in runs}
