@@ -84,3 +84,59 @@ class Order(unittest.TestCase):
 
 if __name__ == "__main__":
     unittest.main()
+
+
+class Priors(unittest.TestCase):
+    def test_the_pick_confirms_moments_and_a_challenger_only_above_it(self):
+        self.assertEqual(driver.priors_pick({"moments": 0.80, "floor": 0.79, "codesample": 0.78}), ["moments"])
+        self.assertEqual(driver.priors_pick({"moments": 0.80, "floor": 0.82, "codesample": 0.81}), ["moments", "floor"])
+        self.assertEqual(driver.priors_pick({"moments": 0.80, "floor": 0.80, "codesample": 0.80}), ["moments"])
+        self.assertEqual(driver.priors_pick({"moments": 0.80, "floor": 0.81, "codesample": 0.79, "kldetached": 0.83}),
+                         ["moments", "kldetached"])
+
+    def test_kldetached_joins_the_mt50_screen_only_if_it_beat_moments_on_mt10(self):
+        with tempfile.TemporaryDirectory() as out:
+            os.makedirs(f"{out}/mt10/evals")
+            os.makedirs(f"{out}/evals")
+            self.assertEqual(driver.priors_screen(out), (None, None))
+            for name, v in (("moments", 0.7), ("kldetached", 0.6)):
+                json.dump({"mean_success_rate": v}, open(f"{out}/mt10/evals/lafm_{name}_s0.json", "w"))
+            self.assertEqual(driver.priors_screen(out), (driver.PRIOR_SCREEN, None))
+            json.dump({"mean_success_rate": 0.8}, open(f"{out}/mt10/evals/lafm_kldetached_s0.json", "w"))
+            arms, _ = driver.priors_screen(out)
+            self.assertIn("kldetached", arms)
+
+    def test_the_confirmation_trains_new_seeds_on_the_reserved_benchmark_seed(self):
+        with tempfile.TemporaryDirectory() as out:
+            os.makedirs(f"{out}/demos/meta")
+            json.dump({"total_frames": 37408}, open(f"{out}/demos/meta/info.json", "w"))
+            jobs = driver.mt50_priors_plan(out, driver.PRIOR_SCREEN, ["moments"])
+            evals = {j.name: j.args for j in jobs if j.kind == "eval" and not j.name.startswith("mt10/")}
+            self.assertEqual(evals["eval lafm_moments_s10"]["benchmark_seed"], driver.CONFIRM_EVAL_SEED)
+            self.assertEqual(evals["eval lafm_moments_s0"]["benchmark_seed"], driver.EVAL_SEED)
+            self.assertIn("eval fm_s14", evals)
+            self.assertIn("eval lafm_paper_s14", evals)
+            self.assertNotIn("eval lafm_floor_s10", evals)
+            steps = {j.args["steps"] for j in jobs if j.kind == "train" and not j.name.startswith("mt10/")}
+            self.assertEqual(steps, {22273})
+            self.assertTrue(any(j.kind == "field" for j in jobs) and any(j.kind == "keep" for j in jobs))
+
+
+class Multimodal(unittest.TestCase):
+    def test_every_policy_is_evaluated_at_every_step_count_on_the_same_start_states(self):
+        with tempfile.TemporaryDirectory() as out:
+            for p in ("mt10mm", "det", "wallmm"):
+                os.makedirs(f"{out}/{p}/demos/meta")
+                json.dump({"total_frames": 15116}, open(f"{out}/{p}/demos/meta/info.json", "w"))
+            jobs = driver.mm_plan(out, mt10_frames=15116)
+            trains = [j for j in jobs if j.kind == "train"]
+            self.assertEqual(len(trains), 5 * 3 + 3 * 2 + 5 * 2 + 5 * 3)
+            self.assertTrue(all(j.args["steps"] == 9000 for j in trains))
+            evals = [j for j in jobs if j.kind == "eval" and "_k" in j.name]
+            self.assertEqual(len(evals), 4 * len(trains))
+            self.assertEqual({j.args["benchmark_seed"] for j in jobs if j.kind == "eval"}, {driver.CONFIRM_EVAL_SEED})
+            style = next(j for j in trains if j.name == "mt10mm/train lafm_style_s0")
+            self.assertIn('data.label_column="style"', style.args["argv"])
+            self.assertNotIn("codes_from", style.args)
+            order = [j.kind for j in jobs]
+            self.assertLess(max(i for i, k in enumerate(order) if k == "train"), min(i for i, j in enumerate(jobs) if "/rtc " in j.name))
