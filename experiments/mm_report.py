@@ -56,6 +56,10 @@ Written into this page before the first policy of this study was trained. Nothin
   demos), LAFM = `lafm_moments`, with its 95 % interval from a bootstrap that resamples the seeds of each of the four
   groups and the start states per task (shared), per Euler-step count; and **LAFM − FM on Wall-MM** (the paired
   hierarchical bootstrap). Target: LAFM ≥ FM + 3 points on Wall-MM and a positive interaction, significant.
+- **Pictures and videos of the strategies** (noise-free, start state 0; `metaworld mm-videos --tasks mt10,wall`): the
+  hand paths from above and the side per task, e.g. [reach-wall](metaworld_mm_strategies/reach-wall-v3_paths.png),
+  [pick-place-wall](metaworld_mm_strategies/pick-place-wall-v3_paths.png), and one mp4 per strategy in
+  [metaworld_mm_strategies/](metaworld_mm_strategies/).
 - **Steering**: `lafm_style` seeds 0..2 evaluated with `--code k` for k = 0, 1, 2 (20 episodes per task): the
   confusion table of commanded code vs executed strategy.
 """

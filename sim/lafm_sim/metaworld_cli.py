@@ -483,6 +483,54 @@ def eval_policy(args):
     print(f"mean success {report['mean_success_rate']:.3f}; wrote {args.out}")
 
 
+def mm_videos(args):
+    """`metaworld mm-videos`: per task, one rollout video per strategy (noise-free, speed 1, start state 0 of
+    benchmark seed --seed) and `<task>_paths.png`, the strategies' hand paths seen from above (x, y) and from the side (x, z)."""
+    from PIL import Image, ImageDraw
+
+    from . import multimodal
+    from .video import EpisodeVideo, slug
+
+    tasks = parse_tasks(args.tasks)
+    colours = [(220, 60, 40), (40, 120, 220), (40, 170, 80), (160, 80, 200), (230, 160, 30), (0, 0, 0), (140, 90, 40), (0, 170, 170), (240, 100, 180)]
+    for name in tasks:
+        bench = make_benchmark(args.benchmark or ("mt10" if name in MT10 else "mt50"), args.seed)
+        sim = Sim(bench, name, ["corner2"], 128)
+        paths = {}
+        for combo in multimodal.combos(name)[: args.max_per_task]:
+            expert = multimodal.Expert(name, combo)
+            obs = sim.reset(0, args.seed * 100003)
+            label = multimodal.label(name, combo)
+            video = EpisodeVideo(args.out, f"{name}_{slug(label)}", FPS, 1)
+            video.add(sim.video_frame())
+            hands, success = [obs[:3].copy()], False
+            for t in range(sim.env.max_path_length):
+                obs, _, _, truncated, info = sim.env.step(expert.act(obs, t))
+                hands.append(obs[:3].copy())
+                video.add(sim.video_frame())
+                if info["success"] or truncated:
+                    success = bool(info["success"])
+                    break
+            video.close(success)
+            paths[label] = np.array(hands)
+            print(f"{name} {label}: {'success' if success else 'failure'} after {len(hands) - 1} steps", flush=True)
+        sim.close()
+        allp = np.concatenate(list(paths.values()))
+        lo, hi = allp.min(0) - 0.02, allp.max(0) + 0.02
+        img = Image.new("RGB", (820, 440), "white")
+        d = ImageDraw.Draw(img)
+        for panel, (i, j, title) in enumerate([(0, 1, "top view (x, y)"), (0, 2, "side view (x, z)")]):
+            x0 = 20 + panel * 400
+            d.rectangle([x0, 30, x0 + 380, 410], outline=(0, 0, 0))
+            d.text((x0 + 5, 10), f"{name}: {title}", fill=(0, 0, 0))
+            px = lambda p: (x0 + 10 + 360 * (p[i] - lo[i]) / (hi[i] - lo[i]), 400 - 360 * (p[j] - lo[j]) / (hi[j] - lo[j]))
+            for k, (label, path) in enumerate(paths.items()):
+                c = colours[k % len(colours)]
+                d.line([px(p) for p in path], fill=c, width=2)
+                d.text((x0 + 10, 40 + 14 * k), label, fill=c)
+        img.save(os.path.join(args.out, f"{name}_paths.png"))
+
+
 def mm_check(args):
     """`metaworld mm-check`: the multimodal experts measured (multimodal.check_task), one JSON."""
     from . import multimodal
@@ -560,8 +608,14 @@ def main(argv=None):
     c.add_argument("--seed", type=int, default=0, help="benchmark seed of the start states")
     c.add_argument("--benchmark", choices=["mt10", "mt50"], help="whose task variations (default: mt10 for MT10 tasks, else mt50)")
     c.add_argument("--out", required=True, help="results JSON (e.g. sim/mm_check.json, which `eval --strategies` reads)")
+    v = sub.add_parser("mm-videos", help="one video per strategy and a picture of the strategies' hand paths, per task")
+    v.add_argument("--tasks", default="mt10,wall", help=f"task set names ({sets}) and task names, comma-separated")
+    v.add_argument("--seed", type=int, default=0, help="benchmark seed of the start state (variation 0)")
+    v.add_argument("--benchmark", choices=["mt10", "mt50"])
+    v.add_argument("--max-per-task", type=int, default=9, help="strategy tuples per task")
+    v.add_argument("--out", required=True, help="folder for the mp4s and PNGs")
     args = p.parse_args(argv)
-    if args.episodes < 1:
+    if getattr(args, "episodes", 1) < 1:
         sys.exit("error: --episodes must be >= 1")
     if args.command == "generate":
         if os.path.exists(args.out):
@@ -569,6 +623,8 @@ def main(argv=None):
         generate(args)
     elif args.command == "mm-check":
         mm_check(args)
+    elif args.command == "mm-videos":
+        mm_videos(args)
     else:
         eval_policy(args)
 

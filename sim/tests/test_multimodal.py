@@ -99,3 +99,15 @@ def test_assign_counts_switches_but_not_references_that_coincide():
     two = {"c": line + 0.2 * np.hstack([np.zeros_like(t), bump, np.zeros_like(t)]), "d": line - 0.2 * np.hstack([np.zeros_like(t), bump, np.zeros_like(t)])}
     a = mm.assign(two["d"], two, 0.02)
     assert a["strategy"] == "d" and a["switches"] == 0
+
+
+def test_mm_videos_writes_one_video_per_strategy_and_the_paths(tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-m", "lafm_sim.metaworld_cli", "mm-videos", "--tasks", "reach-wall-v3", "--out", str(tmp_path)],
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["reach-wall-v3_left_success.mp4", "reach-wall-v3_over_success.mp4", "reach-wall-v3_paths.png",
+                     "reach-wall-v3_right_success.mp4"], names
