@@ -140,8 +140,8 @@ def command(job):
         code = f" --code-infer {a['code_infer']}" if a.get("code_infer") else ""
         code += f" --steps {a['steps']}" if a.get("steps") else ""
         code += f" --modes {a['modes']}" if a.get("modes") else ""
-        return ["sh", "-c", f"{shlex.quote(lafm)} eval-offline --checkpoint {shlex.quote(a['run'])}{code} --json > {shlex.quote(a['result'])}.tmp"
-                f" && mv {shlex.quote(a['result'])}.tmp {shlex.quote(a['result'])}"]
+        return ["sh", "-c", f"mkdir -p {shlex.quote(os.path.dirname(a['result']))} && {shlex.quote(lafm)} eval-offline --checkpoint "
+                f"{shlex.quote(a['run'])}{code} --json > {shlex.quote(a['result'])}.tmp && mv {shlex.quote(a['result'])}.tmp {shlex.quote(a['result'])}"]
     if job.kind == "priors":
         return [lafm, "analyze", "priors", "--checkpoint", a["run"], "--out", a["out"]]
     if job.kind == "field":
@@ -397,11 +397,10 @@ def diagnostics(jobs, out):
     extra = []
     for j in jobs:
         if j.kind == "train" and "/act_s" not in j.args["out"]:
-            name, run = j.name[len("train "):], j.args["out"]
-            rel = os.path.relpath(os.path.dirname(os.path.dirname(run)), out)  # the study folder, relative to out
-            base = out if rel == "." else f"{out}/{rel}"
-            extra += [Job(j.name.replace("train ", "field ", 1), "field", {"run": run, "out": f"{base}/field/{name.split('/')[-1]}"}, [j.name]),
-                      Job(j.name.replace("train ", "keep ", 1), "keep", {"run": run, "out": f"{base}/checkpoints/{name.split('/')[-1]}"}, [j.name])]
+            run = j.args["out"]
+            name, base = os.path.basename(run), os.path.dirname(os.path.dirname(run))  # the run, its study folder
+            extra += [Job(j.name.replace("train ", "field ", 1), "field", {"run": run, "out": f"{base}/field/{name}"}, [j.name]),
+                      Job(j.name.replace("train ", "keep ", 1), "keep", {"run": run, "out": f"{base}/checkpoints/{name}"}, [j.name])]
     return jobs + extra
 
 
