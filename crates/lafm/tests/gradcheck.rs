@@ -500,3 +500,18 @@ fn fused_cpu_kernels_match_primitive_ops_and_differentiate() {
     let d = (kernels::gelu(&x32).unwrap().to_dtype(DType::F64).unwrap() - xs.gelu_erf().unwrap()).unwrap();
     assert!(d.abs().unwrap().flatten_all().unwrap().max(0).unwrap().to_scalar::<f64>().unwrap() < 1e-5);
 }
+
+/// The kernel thresholds are fixed or given, never timed (a resumed run takes the first process's
+/// kernels); the crossover `lafm bench gemm` reports is where AVX-512 wins at every larger side.
+#[test]
+fn kernel_thresholds_are_fixed_and_parsed() {
+    use lafm::nn::isa::{DEFAULT_MIN_SIDE, crossover, min_sides};
+    assert_eq!(min_sides(None).unwrap(), DEFAULT_MIN_SIDE);
+    assert_eq!(min_sides(Some("64, never")).unwrap(), [64, usize::MAX]);
+    for bad in ["64", "a,4", "1,2,3", ""] {
+        let e = min_sides(Some(bad)).unwrap_err();
+        assert!(e.contains("LAFM_ISA_MIN_SIDE") && e.contains("PACKED,TRANSPOSED"), "{e}");
+    }
+    assert_eq!(crossover(&[(4, 1.0, 2.0), (8, 1.0, 0.9), (16, 1.0, 2.0), (32, 1.0, 0.5), (64, 2.0, 1.0)]), 32);
+    assert_eq!(crossover(&[(4, 1.0, 2.0), (8, 1.0, 2.0)]), usize::MAX);
+}

@@ -32,8 +32,12 @@ pub struct GemmReport {
     pub preset: String,
     pub batch_size: usize,
     pub threads: usize,
-    /// The kernel choice and, with `auto`, the crossover measurement behind it.
+    /// The kernel choice of this process.
     pub isa: Option<crate::nn::isa::Choice>,
+    /// On an AVX-512 host: (side, AVX2 ms, AVX-512 ms) of the crossover probes, for a packed and a
+    /// pre-transposed weight, and the smaller side from which AVX-512 wins in each.
+    pub measured: Option<[Vec<(usize, f64, f64)>; 2]>,
+    pub measured_min_side: Option<[usize; 2]>,
     pub products: Vec<Product>,
 }
 
@@ -102,7 +106,17 @@ pub fn gemm(cfg: &Config, batch: usize, iterations: usize) -> anyhow::Result<Gem
             set_mode(chosen);
         }
     }
-    Ok(GemmReport { preset: cfg.preset.clone(), batch_size: batch, threads: threads(), isa: Some(isa), products })
+    let measured = crate::nn::isa::has_avx512().then(|| crate::nn::isa::measure(5));
+    let measured_min_side = measured.as_ref().map(|m| [crate::nn::isa::crossover(&m[0]), crate::nn::isa::crossover(&m[1])]);
+    Ok(GemmReport {
+        preset: cfg.preset.clone(),
+        batch_size: batch,
+        threads: threads(),
+        isa: Some(isa),
+        measured,
+        measured_min_side,
+        products,
+    })
 }
 
 /// Total seconds per step and GFLOP/s over all products.
@@ -115,9 +129,21 @@ pub fn totals(products: &[Product]) -> (f64, f64) {
 impl fmt::Display for GemmReport {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         writeln!(f, "bench gemm preset={} batch={} threads={} (candle matmul on gemm)", self.preset, self.batch_size, self.threads)?;
-        if let Some(c) = &self.isa {
+        if self.isa.is_some() {
             writeln!(f, "  kernels: {}", crate::nn::isa::describe())?;
-            for (layout, m) in ["weight as stored", "weight pre-transposed"].iter().zip(&c.measured) {
+        }
+        if let (Some(measured), Some([a, b])) = (&self.measured, self.measured_min_side) {
+            use crate::nn::isa::from_rows;
+            let set = |s: usize| if s == usize::MAX { "never".to_string() } else { s.to_string() };
+            writeln!(
+                f,
+                "  measured crossover on this host: AVX-512 {} packed, {} pre-transposed (LAFM_ISA_MIN_SIDE={},{} uses it)",
+                from_rows(a),
+                from_rows(b),
+                set(a),
+                set(b)
+            )?;
+            for (layout, m) in ["weight as stored", "weight pre-transposed"].iter().zip(measured) {
                 for (side, a, b) in m {
                     writeln!(
                         f,

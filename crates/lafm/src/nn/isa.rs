@@ -1,9 +1,12 @@
 //! Which matrix-product kernel runs, per product (issue 39). On an AVX-512 host gemm's AVX-512
 //! microkernels win on tall products (training) and lose on the few-row products of batch-1
 //! inference (10 action tokens, ~35 encoder tokens); our patched gemm-common takes AVX-512 only
-//! when a product's smaller side reaches a threshold, measured here once per process on this host
-//! (`LAFM_ISA=auto`, the default), or one kernel everywhere (`LAFM_ISA=avx2|avx512`). Hosts without
-//! AVX-512 (and aarch64, where gemm uses NEON) are unaffected.
+//! when a product's smaller side reaches a threshold (`LAFM_ISA=auto`, the default), or one kernel
+//! everywhere (`LAFM_ISA=avx2|avx512`). The thresholds are fixed ([`DEFAULT_MIN_SIDE`], or
+//! `LAFM_ISA_MIN_SIDE=PACKED,TRANSPOSED`), never timed per process: the two kernels round
+//! differently, and a resumed run must take the kernels the first process took. `lafm bench gemm`
+//! measures this host's crossover. Hosts without AVX-512 (and aarch64, where gemm uses NEON) are
+//! unaffected.
 
 use std::sync::OnceLock;
 use std::time::Instant;
@@ -13,6 +16,9 @@ pub use gemm_common::isa::Mode;
 /// The row counts the crossover is measured at: a 512 -> 512 linear layer on `side` rows.
 pub const SIDES: [usize; 8] = [4, 8, 16, 32, 64, 96, 128, 256];
 const K: usize = 512;
+/// AVX-512 from these smaller sides on, for a weight gemm packs and a pre-transposed one: the
+/// crossover measured on an AVX-512 EPYC (2 threads and 1, `lafm bench gemm`, issue 39).
+pub const DEFAULT_MIN_SIDE: [usize; 2] = [128, 4];
 
 /// What [`ensure`] decided.
 #[derive(Clone, Debug, serde::Serialize)]
@@ -22,8 +28,6 @@ pub struct Choice {
     /// AVX-512 from this smaller side on (auto), for a weight gemm packs (training: stored
     /// [out, in]) and for a pre-transposed one it streams (inference models).
     pub avx512_min_side: Option<[usize; 2]>,
-    /// (side, AVX2 ms, AVX-512 ms) of the measurement (auto), per layout as above.
-    pub measured: [Vec<(usize, f64, f64)>; 2],
 }
 
 static CHOICE: OnceLock<Result<Choice, String>> = OnceLock::new();
@@ -151,22 +155,35 @@ fn decide() -> Result<Choice, String> {
         "avx512" => Mode::Avx512,
         other => return Err(format!("LAFM_ISA={other}: use auto, avx2 or avx512")),
     };
+    let sides = min_sides(std::env::var("LAFM_ISA_MIN_SIDE").ok().as_deref())?;
     if !has_avx512() {
         if mode == Mode::Avx512 {
             return Err("LAFM_ISA=avx512: this CPU has no AVX-512".into());
         }
-        return Ok(Choice { mode: "no-avx512".into(), avx512_min_side: None, measured: Default::default() });
+        return Ok(Choice { mode: "no-avx512".into(), avx512_min_side: None });
     }
     gemm_common::isa::set_mode(mode);
     if mode != Mode::Auto {
-        return Ok(Choice { mode: asked, avx512_min_side: None, measured: Default::default() });
+        return Ok(Choice { mode: asked, avx512_min_side: None });
     }
-    let measured = measure(5);
-    let sides = [crossover(&measured[0]), crossover(&measured[1])];
     // The stored weight is packed by gemm (row-major lhs), the pre-transposed one streamed (column-major).
     gemm_common::isa::set_avx512_min_side(false, sides[0]);
     gemm_common::isa::set_avx512_min_side(true, sides[1]);
-    Ok(Choice { mode: "auto".into(), avx512_min_side: Some(sides), measured })
+    Ok(Choice { mode: "auto".into(), avx512_min_side: Some(sides) })
+}
+
+/// [`DEFAULT_MIN_SIDE`], or `LAFM_ISA_MIN_SIDE=PACKED,TRANSPOSED` (row counts; `never` for none).
+pub fn min_sides(env: Option<&str>) -> Result<[usize; 2], String> {
+    let Some(text) = env else { return Ok(DEFAULT_MIN_SIDE) };
+    let bad = || format!("LAFM_ISA_MIN_SIDE={text}: give two row counts, PACKED,TRANSPOSED (e.g. 128,4; `never` for none)");
+    let side = |s: &str| match s.trim() {
+        "never" => Ok(usize::MAX),
+        s => s.parse::<usize>().map_err(|_| bad()),
+    };
+    match text.split(',').collect::<Vec<_>>()[..] {
+        [a, b] => Ok([side(a)?, side(b)?]),
+        _ => Err(bad()),
+    }
 }
 
 /// The kernel choice of this process, made on first use (every fused op checks it).
@@ -179,11 +196,10 @@ pub fn describe() -> String {
     match ensure() {
         Ok(c) => match (c.mode.as_str(), c.avx512_min_side) {
             ("auto", Some([a, b])) => {
-                let side = |s: usize| if s == usize::MAX { "never".to_string() } else { format!("from {s} rows") };
                 format!(
                     "auto: AVX-512 {} with a packed weight (training), {} with a pre-transposed one (inference), AVX2 below",
-                    side(a),
-                    side(b)
+                    from_rows(a),
+                    from_rows(b)
                 )
             }
             ("no-avx512", _) => "no AVX-512 on this CPU: gemm's own kernels".into(),
@@ -191,4 +207,9 @@ pub fn describe() -> String {
         },
         Err(e) => e.clone(),
     }
+}
+
+/// "from N rows", or "never" for `usize::MAX`.
+pub fn from_rows(side: usize) -> String {
+    if side == usize::MAX { "never".to_string() } else { format!("from {side} rows") }
 }
