@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Builds `lafm` with `--features cuda` on a machine without CUDA or a GPU (SPEC §6): toolkit from
+# Builds `lafm` with `--features cuda,nccl` on a machine without CUDA or a GPU (SPEC §6): toolkit from
 # PyPI (setup.sh), kernels compiled for sm_90 (H100), libcuda linked against a stand-in.
 # Leaves the stripped binary and an xz copy to carry (a GPU machine takes 64 MiB) in
 # target/cuda-dist/ and prints their sizes. Target dir: $LAFM_CUDA_TARGET (default target/cuda).
@@ -14,7 +14,8 @@ export LD_LIBRARY_PATH=$root/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 export CUDA_COMPUTE_CAP=${CUDA_COMPUTE_CAP:-90}
 export CARGO_TARGET_DIR=${LAFM_CUDA_TARGET:-$repo/target/cuda}
 cd "$repo"
-cargo build --release --locked -p lafm --bin lafm --features cuda >&2
+# nccl: data-parallel training across GPUs (issue 38); its library comes with PyTorch on the GPU machine.
+cargo build --release --locked -p lafm --bin lafm --features cuda,nccl >&2
 dist=$repo/target/cuda-dist
 mkdir -p "$dist"
 strip -o "$dist/lafm" "$CARGO_TARGET_DIR/release/lafm"

@@ -3,7 +3,8 @@
 # `lafm bench train|infer --device cuda` side by side with the same network in that machine's
 # PyTorch (bench/side_by_side.py) and prints the speed ratios. Needs only the repository's
 # bench/ + tools/ and the binary from tools/cuda/build.sh (~60 MiB together); about 7 minutes.
-# Then a short `lafm train --device cuda` run, resumed once, and its offline evaluation.
+# Then a short `lafm train --device cuda` run, resumed once, and its offline evaluation; then a
+# world-size-1 NCCL training run (the --features nccl path of data-parallel training).
 #   tools/cuda/h100_bench.sh [LAFM_BINARY]      (default target/cuda-dist/lafm, else its .xz copy)
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
@@ -19,7 +20,7 @@ fi
 lafm=$(realpath "$lafm")
 [ -x "$lafm" ] || { echo "h100_bench: no lafm binary at $lafm (build it with tools/cuda/build.sh)" >&2; exit 1; }
 # The CUDA libraries lafm links (cublas, curand, nvrtc, cudart 13) come with PyTorch's nvidia wheels.
-libs=$("$python" -c 'import os, nvidia; print(":".join(os.path.join(p, "cu13", "lib") for p in nvidia.__path__ if os.path.isdir(os.path.join(p, "cu13", "lib"))))')
+libs=$("$python" -c 'import os, nvidia; print(":".join(os.path.join(p, d, "lib") for p in nvidia.__path__ for d in ("cu13", "nccl") if os.path.isdir(os.path.join(p, d, "lib"))))')
 [ -n "$libs" ] || { echo "h100_bench: no nvidia/cu13/lib next to $python's torch" >&2; exit 1; }
 export LD_LIBRARY_PATH=$libs${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}
 nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader || true
@@ -35,4 +36,8 @@ run 120 --what train --preset paper --rounds 2 --iterations 3 || status=1
 timeout 60 "$lafm" train --device cuda --preset tiny --dataset synthetic:modes --steps 100 --out "$tmp/run" --quiet \
   && timeout 30 "$lafm" train --resume "$tmp/run" --steps 150 --quiet \
   && tail -n 1 "$tmp/run/metrics.jsonl" && timeout 30 "$lafm" eval-offline --checkpoint "$tmp/run" || status=1
+# Data-parallel training's NCCL path at world size 1 (issue 38): LAFM_NCCL_ID_FILE turns it on for
+# one process; the gradients, SyncBN sums and host values go through NCCL's all-reduce.
+LAFM_NCCL_ID_FILE=$tmp/nccl-id timeout 60 "$lafm" train --device cuda --preset tiny --dataset synthetic:modes --steps 20 \
+  --set train.checksum_every=10 --out "$tmp/nccl" --quiet && tail -n 1 "$tmp/nccl/metrics.jsonl" || status=1
 exit $status

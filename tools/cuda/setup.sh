@@ -17,6 +17,12 @@ for lib in "$root"/lib/lib*.so.*; do
     base=${lib%%.so.*}.so
     [ -e "$base" ] || ln -s "$(basename "$lib")" "$base"
 done
+# NCCL (its own wheel, nvidia/nccl/): header and library where the CUDA build looks.
+nccl=$("$venv/bin/python" -c 'import nvidia, os; print(os.path.join(nvidia.__path__[0], "nccl"))')
+if [ -d "$nccl/lib" ]; then
+    for f in "$nccl"/include/nccl*.h; do [ -e "$root/include/$(basename "$f")" ] || ln -s "$f" "$root/include/"; done
+    [ -e "$root/lib/libnccl.so" ] || ln -s "$(ls "$nccl"/lib/libnccl.so.* | head -n 1)" "$root/lib/libnccl.so"
+fi
 # libcuda.so comes with the driver, which this machine lacks: link against a stand-in with the
 # driver's soname that defines every driver API name of cuda.h (the real driver loads at run time).
 if [ ! -e "$root/lib/libcuda.so" ]; then

@@ -545,13 +545,30 @@ fn pin_thread_count() {
 fn main() -> ExitCode {
     tune_allocator();
     pin_thread_count();
-    match run(Cli::parse()) {
+    let cli = Cli::parse();
+    // A training command's data-parallel world (MPI under a launcher with --features mpi): kept until
+    // the error, if any, has ended the other ranks; MPI is finalised when it drops.
+    let trains = matches!(cli.command, Command::Train(_) | Command::Lam(LamCmd::Train(_)));
+    let world = match trains.then(lafm::train::dist::init).transpose() {
+        Ok(w) => w,
+        Err(e) => return fail(&e),
+    };
+    let code = match run(cli) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            let code = fail(&e);
+            lafm::train::dist::abort_unless_agreed(&e);
+            code
         }
-    }
+    };
+    drop(world);
+    code
+}
+
+/// Prints `e` as one line (one write: launchers tag each write of a rank's output).
+fn fail(e: &anyhow::Error) -> ExitCode {
+    lafm::train::dist::say(&format!("error: {e:#}"));
+    ExitCode::FAILURE
 }
 
 fn install_interrupt_handler() -> anyhow::Result<()> {
@@ -574,8 +591,11 @@ fn emit(report: &(impl Serialize + std::fmt::Display), json: bool) -> anyhow::Re
     Ok(ExitCode::SUCCESS)
 }
 
-/// Exit status and message of a finished or interrupted training run.
+/// Exit status and message (rank 0's, in a data-parallel run) of a finished or interrupted training run.
 fn outcome(o: Outcome, out: &Path, resume_cmd: &str) -> ExitCode {
+    if lafm::train::dist::world().is_ok_and(|w| w.rank > 0) {
+        return if matches!(o, Outcome::Finished { .. }) { ExitCode::SUCCESS } else { ExitCode::from(130) };
+    }
     match o {
         Outcome::Finished { step } => {
             eprintln!("finished {step} steps; checkpoint in {}", out.join("checkpoint").display());

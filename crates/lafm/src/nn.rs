@@ -227,10 +227,99 @@ pub fn on_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     rayon::scope(|_| f())
 }
 
-/// Per-forward state: train/eval mode and the RNG that draws dropout masks.
+/// Per-forward state: train/eval mode, the per-item noise streams that draw dropout masks (and
+/// NSVQ's noise), and the cross-rank sums of a data-parallel run's SyncBN.
 pub struct Ctx<'a> {
     pub train: bool,
-    pub rng: &'a mut ChaCha8Rng,
+    /// The batch's noise, one stream per item; None in eval mode, which draws none.
+    pub noise: Option<&'a mut Streams>,
+    /// Train-mode BatchNorm normalises with the statistics of the whole global batch, summed over
+    /// the ranks (SyncBN, issue 38); None: this process's batch.
+    pub sync: Option<&'a dyn CrossRank>,
+}
+
+impl<'a> Ctx<'a> {
+    /// Eval mode: no dropout, no noise, running BatchNorm statistics.
+    pub fn eval() -> Self {
+        Self { train: false, noise: None, sync: None }
+    }
+
+    /// Train mode drawing from `noise` (one stream per item of the batch).
+    pub fn train(noise: &'a mut Streams) -> Self {
+        Self { train: true, noise: Some(noise), sync: None }
+    }
+
+    /// The noise streams, or an error for a draw in a forward without them.
+    pub fn noise(&mut self) -> Result<&mut Streams> {
+        self.noise.as_deref_mut().ok_or_else(|| candle_core::Error::Msg("a training forward needs noise streams (Ctx::train)".into()))
+    }
+}
+
+/// Sums over the ranks of a data-parallel run, for the layers whose training forward needs the
+/// whole global batch (SyncBN; `train::dist` implements it).
+pub trait CrossRank: Sync {
+    /// Number of ranks.
+    fn ranks(&self) -> usize;
+    /// `t` summed over the ranks (every rank gets the same sum), differentiable: its backward
+    /// is the same sum of the ranks' gradients (the adjoint of an all-reduce).
+    fn sum(&self, t: &Tensor) -> Result<Tensor>;
+}
+
+/// The noise of one training batch, one ChaCha8 stream per item: the stream of the item at index
+/// `i` of global step `step`'s batch is stream `step << 32 | i` of the run seed's key, so any split
+/// of a global batch over ranks and micro-batches draws the same noise (issue 38). Each item takes
+/// its draws in the order the model makes them (chunk noise, tau, then dropout masks layer by layer).
+pub struct Streams(Vec<ChaCha8Rng>);
+
+impl Streams {
+    /// Items `first..first + n` of step `step`'s global batch in the run seeded `seed`.
+    pub fn new(seed: u64, step: usize, first: usize, n: usize) -> Self {
+        use rand::SeedableRng;
+        let key = ChaCha8Rng::seed_from_u64(seed ^ 0x6e6f_6973_655f_7374);
+        Self(
+            (first..first + n)
+                .map(|i| {
+                    let mut r = key.clone();
+                    r.set_stream(((step as u64) << 32) | i as u64);
+                    r
+                })
+                .collect(),
+        )
+    }
+
+    /// Items in the batch.
+    pub fn len(&self) -> usize {
+        self.0.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.0.is_empty()
+    }
+
+    /// One value per item, `f` drawing from the item's stream.
+    pub fn each<T>(&mut self, f: impl FnMut(&mut ChaCha8Rng) -> T) -> Vec<T> {
+        self.0.iter_mut().map(f).collect()
+    }
+
+    /// Standard normals [items, ..shape], item i's from stream i.
+    pub fn randn(&mut self, shape: &[usize], device: &Device) -> Result<Tensor> {
+        let n: usize = shape.iter().product();
+        let v: Vec<f32> = self.0.iter_mut().flat_map(|r| (0..n).map(|_| StandardNormal.sample(&mut *r)).collect::<Vec<f32>>()).collect();
+        Tensor::from_vec(v, [&[self.0.len()], shape].concat(), device)
+    }
+
+    /// Fills `buf`, an item-major tensor's values (its leading dimension is the items, or items
+    /// times a factor, as `[B * T, ...]`): equal parts, part i from stream i.
+    fn fill(&mut self, buf: &mut [u32]) -> Result<()> {
+        let n = self.0.len();
+        if n == 0 || !buf.len().is_multiple_of(n) {
+            candle_core::bail!("{} noise values do not split over the batch's {n} items", buf.len());
+        }
+        for (part, r) in buf.chunks_mut(buf.len() / n).zip(&mut self.0) {
+            r.fill(part);
+        }
+        Ok(())
+    }
 }
 
 /// Standard-normal tensor from our seeded RNG (candle's CPU RNG cannot be seeded).
@@ -240,24 +329,24 @@ pub fn randn(rng: &mut ChaCha8Rng, shape: &[usize], device: &Device) -> Result<T
     Tensor::from_vec(v, shape, device)
 }
 
-/// Inverted dropout with a mask from our RNG; identity in eval mode or when `p == 0`.
+/// Inverted dropout with a mask from the items' noise streams; identity in eval mode or when `p == 0`.
 pub fn dropout(x: &Tensor, p: f64, ctx: &mut Ctx) -> Result<Tensor> {
     if !ctx.train || p == 0.0 {
         return Ok(x.clone());
     }
-    let mask = Tensor::from_vec(dropout_mask(x.elem_count(), p, ctx), x.dims(), x.device())?.to_dtype(x.dtype())?;
+    let mask = Tensor::from_vec(dropout_mask(x.elem_count(), p, ctx)?, x.dims(), x.device())?.to_dtype(x.dtype())?;
     x.mul(&mask)
 }
 
-/// `n` inverted-dropout multipliers (0 with probability `p`, else 1 / (1 - p)) from our RNG: one
-/// bulk fill of 32-bit draws, each dropped below p·2³² (one f64 draw per element was 3 % of a
-/// paper step on one thread, issue 18).
-fn dropout_mask(n: usize, p: f64, ctx: &mut Ctx) -> Vec<f32> {
+/// `n` inverted-dropout multipliers (0 with probability `p`, else 1 / (1 - p)) of an item-major
+/// tensor from the items' streams: one bulk fill of 32-bit draws, each dropped below p·2³² (one
+/// f64 draw per element was 3 % of a paper step on one thread, issue 18).
+fn dropout_mask(n: usize, p: f64, ctx: &mut Ctx) -> Result<Vec<f32>> {
     let keep = (1.0 / (1.0 - p)) as f32;
     let threshold = (p * 4_294_967_296.0).round() as u64;
     let mut bits = vec![0u32; n];
-    ctx.rng.fill(&mut bits[..]);
-    bits.into_iter().map(|b| if u64::from(b) < threshold { 0.0 } else { keep }).collect()
+    ctx.noise()?.fill(&mut bits)?;
+    Ok(bits.into_iter().map(|b| if u64::from(b) < threshold { 0.0 } else { keep }).collect())
 }
 
 /// Softmax over the last dimension from exp/sum (the max shift is detached; softmax is shift-invariant).
@@ -466,7 +555,7 @@ impl MultiheadAttention {
     /// on CPU the fused [`kernels::attention`], elsewhere primitive ops on [B, heads, N, D / heads].
     fn attend(&self, q: &Tensor, k: &Tensor, v: &Tensor, mask: Mask, ctx: &mut Ctx) -> Result<Tensor> {
         let ((b, nq, d), nk, h) = (q.dims3()?, k.dim(1)?, self.heads);
-        let drop = (ctx.train && self.dropout > 0.0).then(|| dropout_mask(b * h * nq * nk, self.dropout, ctx));
+        let drop = (ctx.train && self.dropout > 0.0).then(|| dropout_mask(b * h * nq * nk, self.dropout, ctx)).transpose()?;
         let o = if fused(q.device()) {
             let mask = match mask {
                 Mask::None => kernels::KeyMask::None,
@@ -648,17 +737,26 @@ impl BatchNorm2d {
         let per_channel = |t: &Tensor| t.reshape((1, c, 1, 1));
         let n = (x.elem_count() / c) as f64;
         let (xc, var) = if ctx.train && !self.frozen {
-            if fused(x.device()) {
+            if let Some(sync) = ctx.sync.filter(|s| s.ranks() > 1) {
+                // SyncBN: the global batch's mean, then its biased variance, from the ranks' sums.
+                let n = n * sync.ranks() as f64;
+                let mean = (sync.sum(&x.sum_keepdim((0, 2, 3))?)? / n)?;
+                let xc = x.broadcast_sub(&mean)?;
+                let var = (sync.sum(&xc.sqr()?.sum_keepdim((0, 2, 3))?)? / n)?;
+                self.track(&mean.detach().flatten_all()?, &var.detach().flatten_all()?, n)?;
+                (xc, var)
+            } else if fused(x.device()) {
                 let (y, mean, var) = kernels::batch_norm_train(x, &self.weight, &self.bias, self.eps)?;
                 let stat = |v: Vec<f64>| Tensor::new(v, x.device())?.to_dtype(x.dtype());
                 self.track(&stat(mean)?, &stat(var)?, n)?;
                 return Ok(y);
+            } else {
+                let mean = x.mean_keepdim((0, 2, 3))?;
+                let xc = x.broadcast_sub(&mean)?;
+                let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
+                self.track(&mean.detach().flatten_all()?, &var.detach().flatten_all()?, n)?;
+                (xc, var)
             }
-            let mean = x.mean_keepdim((0, 2, 3))?;
-            let xc = x.broadcast_sub(&mean)?;
-            let var = xc.sqr()?.mean_keepdim((0, 2, 3))?;
-            self.track(&mean.detach().flatten_all()?, &var.detach().flatten_all()?, n)?;
-            (xc, var)
         } else {
             let rm = per_channel(&self.running_mean.as_tensor().detach())?;
             (x.broadcast_sub(&rm)?, per_channel(&self.running_var.as_tensor().detach())?)

@@ -13,7 +13,7 @@ use candle_core::{DType, Device, Tensor};
 use common::{assert_close, fixtures};
 use formula::{formula, uniform};
 use lafm::data::{Batch, DatasetSpec, NormMode, Observation};
-use lafm::nn::{Builder, Ctx, VarStore, read_safetensors};
+use lafm::nn::{Builder, Ctx, Streams, VarStore, read_safetensors};
 use lafm::policy::act::{self, Act, ActConfig, TemporalEnsembler, load_lerobot, sinusoidal_2d};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -66,14 +66,14 @@ fn lerobot_checkpoint_matches_lerobot_forward_loss_and_every_gradient() {
     let obs =
         Observation { images: vec![t["input.images"].clone()], state, text: Tensor::zeros((b, 1), DType::F32, &Device::Cpu).unwrap() };
     let batch = Batch { obs: obs.clone(), actions, action_is_pad: t["input.action_is_pad"].clone(), latent_action: None };
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut ctx = Ctx { train: true, rng: &mut rng };
+    let mut streams = Streams::new(0, 0, 0, b);
+    let mut ctx = Ctx::train(&mut streams);
     let out = model.forward(&batch, &t["noise.latent"], &mut ctx).unwrap();
     assert_close("train-mode actions", &out.actions, &t["out.actions"]);
     assert_close("mu", out.mu.as_ref().unwrap(), &t["out.mu"]);
     assert_close("log_sigma_x2", out.log_sigma_x2.as_ref().unwrap(), &t["out.log_sigma_x2"]);
 
-    let losses = model.loss(&batch, &t["noise.latent"], &mut ctx).unwrap();
+    let losses = model.loss(&batch, &t["noise.latent"], 1.0, &mut ctx).unwrap();
     assert_close("l1", &losses.l1.reshape(1).unwrap(), &t["loss.l1"]);
     assert_close("kld", &losses.kl.reshape(1).unwrap(), &t["loss.kld"]);
     assert_close("total", &losses.total.reshape(1).unwrap(), &t["loss.total"]);
@@ -97,7 +97,7 @@ fn lerobot_checkpoint_matches_lerobot_forward_loss_and_every_gradient() {
         action_is_pad: f64_of(&batch.action_is_pad),
         latent_action: None,
     };
-    let grads64 = model64.loss(&batch64, &f64_of(&t["noise.latent"]), &mut ctx).unwrap().total.backward().unwrap();
+    let grads64 = model64.loss(&batch64, &f64_of(&t["noise.latent"]), 1.0, &mut ctx).unwrap().total.backward().unwrap();
     for (name, var) in loaded.vs.iter() {
         let g = grads.get(var.as_tensor()).unwrap_or_else(|| panic!("{name}: no gradient"));
         if !name.starts_with(BACKBONE) {
@@ -239,9 +239,9 @@ fn every_parameter_gets_a_nonzero_gradient() {
             action_is_pad: f64_of(&b32.action_is_pad),
             latent_action: None,
         };
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        let noise = f64_of(&model.draw_noise(&mut rng, 2, &Device::Cpu).unwrap());
-        let losses = model.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng }).unwrap();
+        let mut streams = Streams::new(2, 0, 0, 2);
+        let noise = f64_of(&model.draw_noise(&mut streams, &Device::Cpu).unwrap());
+        let losses = model.loss(&batch, &noise, 1.0, &mut Ctx::train(&mut streams)).unwrap();
         assert!(scalar(&losses.kl) > 0.0 && scalar(&losses.l1) > 0.0);
         let grads = losses.total.backward().unwrap();
         let mut dead = Vec::new();
@@ -270,15 +270,15 @@ fn padded_steps_do_not_change_the_loss_or_the_posterior() {
     let (_, model) = act::build(&cfg, &spec, &Device::Cpu, 3).unwrap();
     let batch = random_batch(&spec, 1, 4);
     let noise = Tensor::zeros((1, cfg.latent_dim), DType::F32, &Device::Cpu).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let mut ctx = Ctx { train: true, rng: &mut rng };
-    let base = model.loss(&batch, &noise, &mut ctx).unwrap();
+    let mut streams = Streams::new(0, 0, 0, 1);
+    let mut ctx = Ctx::train(&mut streams);
+    let base = model.loss(&batch, &noise, 1.0, &mut ctx).unwrap();
     // Change the two padded steps' actions: masked out of the L1 and, as keys, of the CVAE encoder.
     let h = spec.horizon;
     let other =
         Tensor::cat(&[batch.actions.narrow(1, 0, h - 2).unwrap(), (batch.actions.narrow(1, h - 2, 2).unwrap() + 5.0).unwrap()], 1).unwrap();
     let changed = Batch { actions: other, obs: batch.obs.clone(), action_is_pad: batch.action_is_pad.clone(), latent_action: None };
-    let after = model.loss(&changed, &noise, &mut ctx).unwrap();
+    let after = model.loss(&changed, &noise, 1.0, &mut ctx).unwrap();
     assert!((scalar(&base.total) - scalar(&after.total)).abs() < 1e-6, "{} vs {}", scalar(&base.total), scalar(&after.total));
     // An un-padded step does change it.
     let moved = Batch {
@@ -287,7 +287,7 @@ fn padded_steps_do_not_change_the_loss_or_the_posterior() {
         action_is_pad: batch.action_is_pad.clone(),
         latent_action: None,
     };
-    assert!((scalar(&base.total) - scalar(&model.loss(&moved, &noise, &mut ctx).unwrap().total)).abs() > 1e-3);
+    assert!((scalar(&base.total) - scalar(&model.loss(&moved, &noise, 1.0, &mut ctx).unwrap().total)).abs() > 1e-3);
 }
 
 #[test]

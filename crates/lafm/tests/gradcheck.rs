@@ -80,7 +80,7 @@ fn builder_run<T>(seed: u64, f: impl FnOnce(&mut Builder) -> Result<T>) -> (T, V
 
 fn eval_ctx<R>(f: impl FnOnce(&mut Ctx) -> R) -> R {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    f(&mut Ctx { train: false, rng: &mut rng })
+    f(&mut Ctx::eval())
 }
 
 #[test]
@@ -152,10 +152,9 @@ fn attention_causal_mask_and_dropout() {
     let x = rand_var(&mut rng, &[2, 4, 8]);
     let (attn, mut vars) = builder_run(12, |b| MultiheadAttention::new(b, 8, 2, 0.3));
     vars.push(x.clone());
-    // The same dropout mask each call: reseed the dropout RNG inside the closure.
+    // The same dropout mask each call: fresh noise streams inside the closure.
     check("self_attn(causal, dropout)", &vars, || {
-        let mut r = ChaCha8Rng::seed_from_u64(9);
-        attn.self_attn(x.as_tensor(), Mask::Causal, &mut Ctx { train: true, rng: &mut r })
+        attn.self_attn(x.as_tensor(), Mask::Causal, &mut Ctx::train(&mut Streams::new(9, 0, 0, 2)))
     });
 }
 
@@ -185,14 +184,10 @@ fn gelu_mlp_and_encoder_layer() {
 fn dropout_is_differentiable_and_scaled() {
     let mut rng = ChaCha8Rng::seed_from_u64(6);
     let x = rand_var(&mut rng, &[4, 50]);
-    // The same mask each call: reseed the dropout RNG inside the closure.
-    check("dropout", std::slice::from_ref(&x), || {
-        let mut r = ChaCha8Rng::seed_from_u64(9);
-        dropout(x.as_tensor(), 0.3, &mut Ctx { train: true, rng: &mut r })
-    });
+    // The same mask each call: fresh noise streams inside the closure.
+    check("dropout", std::slice::from_ref(&x), || dropout(x.as_tensor(), 0.3, &mut Ctx::train(&mut Streams::new(9, 0, 0, 4))));
     let ones = Tensor::ones((200, 200), DType::F64, &Device::Cpu).unwrap();
-    let mut r = ChaCha8Rng::seed_from_u64(9);
-    let y = dropout(&ones, 0.3, &mut Ctx { train: true, rng: &mut r }).unwrap();
+    let y = dropout(&ones, 0.3, &mut Ctx::train(&mut Streams::new(9, 0, 0, 200))).unwrap();
     let mean = y.mean_all().unwrap().to_scalar::<f64>().unwrap();
     assert!((mean - 1.0).abs() < 0.03, "inverted dropout keeps the mean: {mean}");
     let zeros = y.eq(0.0).unwrap().to_dtype(DType::F64).unwrap().mean_all().unwrap().to_scalar::<f64>().unwrap();
@@ -327,9 +322,9 @@ fn batch_norm_train_eval_and_frozen() {
     let x = rand_var(&mut rng, &[3, 4, 3, 2]);
     let (bn, mut vars) = builder_run(13, |b| BatchNorm2d::new(b, 4, false));
     vars.push(x.clone());
-    let run = |train: bool| {
-        let mut r = ChaCha8Rng::seed_from_u64(0);
-        bn.forward(x.as_tensor(), &Ctx { train, rng: &mut r })
+    let run = |train: bool| match train {
+        true => bn.forward(x.as_tensor(), &Ctx::train(&mut Streams::new(0, 0, 0, 3))),
+        false => bn.forward(x.as_tensor(), &Ctx::eval()),
     };
     check("batch_norm(train)", &vars, || run(true));
     // Eval uses the running statistics: make the variance positive first.
@@ -337,10 +332,7 @@ fn batch_norm_train_eval_and_frozen() {
     check("batch_norm(eval)", &vars, || run(false));
     let (frozen, _) = builder_run(14, |b| BatchNorm2d::new(b, 4, true));
     frozen.running_var.set(&(frozen.running_var.as_tensor().abs().unwrap() + 0.5).unwrap()).unwrap();
-    check("batch_norm(frozen)", std::slice::from_ref(&x), || {
-        let mut r = ChaCha8Rng::seed_from_u64(0);
-        frozen.forward(x.as_tensor(), &Ctx { train: true, rng: &mut r })
-    });
+    check("batch_norm(frozen)", std::slice::from_ref(&x), || frozen.forward(x.as_tensor(), &Ctx::train(&mut Streams::new(0, 0, 0, 3))));
 }
 
 #[test]
@@ -351,7 +343,7 @@ fn batch_norm_running_statistics_follow_torch() {
         let mut vs = VarStore::default();
         let mut rng = ChaCha8Rng::seed_from_u64(0);
         let bn = BatchNorm2d::new(&mut Builder::new(&mut vs, &mut rng, Device::Cpu, DType::F64), 2, false).unwrap();
-        bn.forward(&x, &Ctx { train: true, rng: &mut rng }).unwrap();
+        bn.forward(&x, &Ctx::train(&mut Streams::new(0, 0, 0, 2))).unwrap();
         let xs = x.permute((1, 0, 2, 3)).unwrap().flatten_from(1).unwrap().to_vec2::<f64>().unwrap();
         let rm = bn.running_mean.as_tensor().to_vec1::<f64>().unwrap();
         let rv = bn.running_var.as_tensor().to_vec1::<f64>().unwrap();

@@ -14,7 +14,7 @@ use lafm::data::moving::{self, Moving};
 use lafm::lam::nsvq::Nsvq;
 use lafm::lam::train::{load_batch, pairs};
 use lafm::lam::{self, Lam, LamConfig, Source};
-use lafm::nn::{Builder, Ctx, Mask, VarStore, read_safetensors};
+use lafm::nn::{Builder, Ctx, Mask, Streams, VarStore, read_safetensors};
 use lafm::train::{Outcome, RunOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -51,8 +51,7 @@ fn sources() -> Vec<Source> {
 
 /// x̂ (training mode, fixed noise) as a function of x and the codebook, in f64.
 fn nsvq_f64(vq: &Nsvq, x: &Tensor) -> Tensor {
-    let mut rng = ChaCha8Rng::seed_from_u64(3);
-    vq.forward(x, &mut Ctx { train: true, rng: &mut rng }).unwrap().0
+    vq.forward(x, &mut Ctx::train(&mut Streams::new(3, 0, 0, x.dim(0).unwrap()))).unwrap().0
 }
 
 #[test]
@@ -94,7 +93,7 @@ fn nsvq_gradients_match_finite_differences() {
         }
     }
     // Inference gives the code itself.
-    let (e, idx) = vq.forward(x.as_tensor(), &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let (e, idx) = vq.forward(x.as_tensor(), &mut Ctx::eval()).unwrap();
     let cb = codebook.as_tensor().to_vec2::<f64>().unwrap();
     for (row, k) in e.to_vec2::<f64>().unwrap().iter().zip(idx) {
         assert_eq!(row, &cb[k as usize]);
@@ -107,7 +106,7 @@ fn nsvq_noise_has_the_residual_norm() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let vq = Nsvq::new(&mut Builder::new(&mut vs, &mut rng, Device::Cpu, DType::F32), 8, 6).unwrap();
     let x = Tensor::randn(0f32, 1.0, (10, 6), &Device::Cpu).unwrap();
-    let (x_hat, idx) = vq.forward(&x, &mut Ctx { train: true, rng: &mut rng }).unwrap();
+    let (x_hat, idx) = vq.forward(&x, &mut Ctx::train(&mut Streams::new(1, 0, 0, 10))).unwrap();
     let e = vq.codebook.index_select(&Tensor::new(idx.as_slice(), &Device::Cpu).unwrap(), 0).unwrap();
     let norm = |t: Tensor| t.sqr().unwrap().sum(1).unwrap().sqrt().unwrap().to_vec1::<f32>().unwrap();
     for (a, b) in norm((&x_hat - &x).unwrap()).iter().zip(norm((&x - &e).unwrap())) {
@@ -162,8 +161,7 @@ fn every_parameter_receives_a_gradient() {
     assert!(copy > 0.0);
     let mut vs = VarStore::default();
     let model = Lam::new(&mut vs, &cfg.model, 0, &dev).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let o = model.forward(&x0, &x1, &mut Ctx { train: true, rng: &mut rng }).unwrap();
+    let o = model.forward(&x0, &x1, &mut Ctx::train(&mut Streams::new(0, 0, 0, 16))).unwrap();
     assert_eq!(o.pred.dims(), x1.dims());
     let grads = (&o.pred - &x1).unwrap().sqr().unwrap().mean_all().unwrap().backward().unwrap();
     let missing: Vec<&String> = vs
@@ -196,8 +194,8 @@ fn temporal_attention_is_causal() {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let a = Tensor::randn(0f32, 1.0, (3, 2, 32), &Device::Cpu).unwrap();
     let b = Tensor::cat(&[a.narrow(1, 0, 1).unwrap(), Tensor::randn(0f32, 1.0, (3, 1, 32), &Device::Cpu).unwrap()], 1).unwrap();
-    let ya = blk.self_attn(&a, Mask::Causal, &mut Ctx { train: false, rng: &mut rng }).unwrap();
-    let yb = blk.self_attn(&b, Mask::Causal, &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let ya = blk.self_attn(&a, Mask::Causal, &mut Ctx::eval()).unwrap();
+    let yb = blk.self_attn(&b, Mask::Causal, &mut Ctx::eval()).unwrap();
     let first = |y: &Tensor| y.narrow(1, 0, 1).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
     assert_eq!(first(&ya), first(&yb));
     assert_ne!(
@@ -483,9 +481,9 @@ fn tiny_lam_learns_the_motion_classes() {
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     for chunk in full.chunks(64) {
         let (x0, x1, copy) = load_batch(&src, chunk, 32, 8, &Device::Cpu).unwrap();
-        let k = m.lam.codes(&x0, &x1, &mut rng).unwrap();
+        let k = m.lam.codes(&x0, &x1).unwrap();
         let z = m.lam.vq.codebook.index_select(&Tensor::new(k.as_slice(), &Device::Cpu).unwrap(), 0).unwrap();
-        let pred = m.lam.decode(&x0, &z, &mut Ctx { train: false, rng: &mut rng }).unwrap();
+        let pred = m.lam.decode(&x0, &z, &mut Ctx::eval()).unwrap();
         se += (pred - &x1).unwrap().sqr().unwrap().mean_all().unwrap().to_scalar::<f32>().unwrap() as f64 * chunk.len() as f64;
         copy_se += copy as f64 * chunk.len() as f64;
         codes.extend(k.into_iter().map(|c| c as usize));

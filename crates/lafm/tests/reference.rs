@@ -10,8 +10,8 @@ use common::{assert_close, fixtures};
 use candle_core::{DType, Device, Tensor};
 use lafm::data::{Batch, DatasetSpec, Observation};
 use lafm::nn::{Ctx, VarStore, read_safetensors};
+use lafm::policy::{Means, Noise, Policy, SampleNoise};
 use lafm::policy::{Method, ModelConfig};
-use lafm::policy::{Noise, Policy, SampleNoise};
 use rand::SeedableRng;
 use serde::Deserialize;
 
@@ -50,12 +50,11 @@ fn run_case(name: &str, cfg: &RefConfig) {
         latent_action: Some(labels),
     };
     let noise = Noise { zeta: t["input.zeta"].clone(), tau: t["input.tau"].clone(), code_u: None };
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(0);
-    let mut ctx = Ctx { train: false, rng: &mut rng };
+    let mut ctx = Ctx::eval();
 
     let memory = policy.encoder.forward(&obs, &mut ctx).unwrap().memory;
     assert_close(&format!("{name} memory"), &memory, &t["out.memory"]);
-    let losses = policy.loss(&batch, &noise, &mut ctx).unwrap();
+    let losses = policy.loss(&batch, &noise, &Means::of(&batch).unwrap(), &mut ctx).unwrap();
     let scalar = |x: &Tensor| x.reshape(1).unwrap();
     assert_close(&format!("{name} fm"), &scalar(&losses.fm), &t["out.fm"]);
     assert_close(&format!("{name} total"), &scalar(&losses.total), &t["out.total"]);

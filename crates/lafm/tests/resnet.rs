@@ -11,7 +11,7 @@ use common::{assert_close, fixtures};
 use formula::formula;
 
 use candle_core::{DType, Device, Tensor};
-use lafm::nn::{Builder, Ctx, VarStore, read_safetensors, read_state_dict};
+use lafm::nn::{Builder, Ctx, Streams, VarStore, read_safetensors, read_state_dict};
 use lafm::policy::backbone::ImageBackbone;
 use lafm::policy::resnet::{ResNet18, load_torchvision};
 use rand::SeedableRng;
@@ -45,11 +45,11 @@ fn resnet18_matches_torchvision() {
 
     let x = &t["input.images"];
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let eval = net.forward(x, &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let eval = net.forward(x, &mut Ctx::eval()).unwrap();
     assert_close("eval features", &eval, &t["out.eval"]);
     assert_eq!(net.num_tokens(), 4);
 
-    let y = net.forward(x, &mut Ctx { train: true, rng: &mut rng }).unwrap();
+    let y = net.forward(x, &mut Ctx::train(&mut Streams::new(0, 0, 0, 0))).unwrap();
     assert_close("train features", &y, &t["out.train"]);
     for (name, buf) in vs.buffers() {
         assert_close(&format!("running {name}"), buf.as_tensor(), &t[&format!("after.{name}")]);
@@ -59,7 +59,7 @@ fn resnet18_matches_torchvision() {
     let (vs, net) = build_in(false, DType::F64);
     set_formula(&vs);
     let f64_of = |k: &str| t[k].to_dtype(DType::F64).unwrap();
-    let y = net.forward(&f64_of("input.images"), &mut Ctx { train: true, rng: &mut rng }).unwrap();
+    let y = net.forward(&f64_of("input.images"), &mut Ctx::train(&mut Streams::new(0, 0, 0, 0))).unwrap();
     let grads = y.mul(&f64_of("input.r")).unwrap().sum_all().unwrap().backward().unwrap();
     for (name, var) in vs.iter() {
         let g = grads
@@ -93,7 +93,7 @@ fn fixture_detects_swapped_same_shape_layers() {
     vs.get(a).unwrap().set(&tb).unwrap();
     vs.get(b).unwrap().set(&ta).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
-    let eval = net.forward(&t["input.images"], &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let eval = net.forward(&t["input.images"], &mut Ctx::eval()).unwrap();
     let want = &t["out.eval"];
     let diff = (eval - want).unwrap().abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
     let scale = want.abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
@@ -108,8 +108,8 @@ fn frozen_batch_norm_uses_running_statistics_and_trains_no_bn_parameter() {
     let x = Tensor::rand(0f32, 1f32, (2, 3, 64, 64), &Device::Cpu).unwrap();
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let before = vs.tensors();
-    let train = net.forward(&x, &mut Ctx { train: true, rng: &mut rng }).unwrap();
-    let eval = net.forward(&x, &mut Ctx { train: false, rng: &mut rng }).unwrap();
+    let train = net.forward(&x, &mut Ctx::train(&mut Streams::new(0, 0, 0, 0))).unwrap();
+    let eval = net.forward(&x, &mut Ctx::eval()).unwrap();
     assert_close("frozen train == eval", &train, &eval);
     for (k, v) in vs.buffers() {
         let same = v.as_tensor().to_dtype(DType::F64).unwrap().eq(&before[k].to_dtype(DType::F64).unwrap()).unwrap();

@@ -9,10 +9,10 @@ use std::sync::atomic::AtomicBool;
 
 use candle_core::Device;
 use lafm::data::{self, Batch, Split};
-use lafm::nn::{Ctx, VarStore};
+use lafm::nn::{Ctx, Streams, VarStore};
 use lafm::policy::Config;
-use lafm::policy::Policy;
 use lafm::policy::train;
+use lafm::policy::{Means, Policy};
 use lafm::text;
 use lafm::train::{Outcome, RunOptions, optim};
 use rand::SeedableRng;
@@ -67,13 +67,14 @@ fn every_parameter_receives_a_gradient() {
         let mut vs = VarStore::default();
         let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, 0, &dev).unwrap();
         let mut opt = optim::AdamW::new(&cfg.train, policy.lr_groups(&cfg.train));
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
         // adaLN-Zero and the zero final layer block gradients to earlier layers until they move:
         // after two updates every parameter must take part.
         let mut missing = Vec::new();
         for step in 0..3 {
-            let noise = policy.train_noise(&mut rng, 16, &dev).unwrap();
-            let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng }).unwrap();
+            let mut streams = Streams::new(0, step, 0, 16);
+            let noise = policy.train_noise(&mut streams, &dev).unwrap();
+            let means = Means::of(&batch).unwrap();
+            let losses = policy.loss(&batch, &noise, &means, &mut Ctx::train(&mut streams)).unwrap();
             let grads = losses.total.backward().unwrap();
             missing = vs
                 .iter()

@@ -10,7 +10,7 @@ use serde::Serialize;
 
 use super::{Stats, repeat, threads};
 use crate::data::{Batch, DatasetSpec, Observation};
-use crate::nn::{Ctx, randn};
+use crate::nn::{Ctx, Streams, randn};
 use crate::policy::act::{ActConfig, build};
 
 #[derive(Serialize)]
@@ -66,10 +66,13 @@ pub fn run(
     let mut rng = ChaCha8Rng::seed_from_u64(0);
     let train_batch = batch(&spec, bs, &mut rng, device)?;
     let one = batch(&spec, 1, &mut rng, device)?;
+    let mut step = 0;
     let runs = repeat(iterations, || {
-        let noise = act.draw_noise(&mut rng, bs, device)?;
+        let mut streams = Streams::new(0, step, 0, bs);
+        step += 1;
+        let noise = act.draw_noise(&mut streams, device)?;
         let t0 = Instant::now();
-        let losses = act.loss(&train_batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
+        let losses = act.loss(&train_batch, &noise, 1.0, &mut Ctx::train(&mut streams))?;
         losses.total.to_dtype(DType::F32)?.to_scalar::<f32>()?;
         let t1 = Instant::now();
         losses.total.backward()?;

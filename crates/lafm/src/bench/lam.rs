@@ -5,14 +5,12 @@ use std::fmt;
 use std::time::Instant;
 
 use candle_core::Device;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::{Stats, repeat, threads};
 use crate::data::{FrameSource, moving};
 use crate::lam::{Lam, LamConfig, Source, train};
-use crate::nn::{Ctx, VarStore};
+use crate::nn::{Ctx, Streams, VarStore};
 use crate::train::optim::{AdamW, clip_factor};
 
 #[derive(Serialize)]
@@ -39,13 +37,15 @@ pub fn lam(cfg: &LamConfig, iterations: usize, label_batch: usize) -> anyhow::Re
     let mut vs = VarStore::default();
     let model = Lam::new(&mut vs, &cfg.model, 0, &device)?;
     let mut opt = AdamW::new(&cfg.train, Vec::new());
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     let batch: Vec<_> = (0..bs).map(|i| pairs[i * 7 % pairs.len()]).collect();
     let (x0, x1, _) = train::load_batch(&refs, &batch, size, patch, &device)?;
+    let mut step = 0;
     let train = Stats::new(repeat(iterations, || {
         let t0 = Instant::now();
+        let mut streams = Streams::new(0, step, 0, bs);
+        step += 1;
         crate::nn::on_pool(|| -> anyhow::Result<()> {
-            let o = model.forward(&x0, &x1, &mut Ctx { train: true, rng: &mut rng })?;
+            let o = model.forward(&x0, &x1, &mut Ctx::train(&mut streams))?;
             let grads = (&o.pred - &x1)?.sqr()?.mean_all()?.backward()?;
             let (_, scale) = clip_factor(&vs, &grads, cfg.train.grad_clip)?;
             opt.step(&vs, &grads, cfg.train.lr, scale)?;
@@ -57,7 +57,7 @@ pub fn lam(cfg: &LamConfig, iterations: usize, label_batch: usize) -> anyhow::Re
     let labelling = Stats::new(repeat(iterations, || {
         let t0 = Instant::now();
         let (x0, x1, _) = train::load_batch(&refs, &label, size, patch, &device)?;
-        model.codes(&x0, &x1, &mut rng)?;
+        model.codes(&x0, &x1)?;
         Ok(t0.elapsed().as_secs_f64())
     })?);
     Ok(LamReport {

@@ -11,9 +11,9 @@ use serde::Serialize;
 
 use super::{Stats, device_name, repeat, threads};
 use crate::data::{self, Batch, DatasetSpec, Sample, Split};
-use crate::nn::{Ctx, VarStore, randn};
+use crate::nn::{Ctx, Streams, VarStore, randn};
 use crate::policy::rtc::{self, RtcConfig, Schedule, prefix_weights, shift};
-use crate::policy::{Config, Method, ModelConfig, Policy};
+use crate::policy::{Config, Means, Method, ModelConfig, Policy};
 use crate::text;
 use crate::train::TrainConfig;
 use crate::train::optim::{AdamW, clip_factor};
@@ -119,12 +119,15 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     let bs = cfg.train.batch_size;
     let (vs, policy, batch) = setup(cfg, bs, device, false)?;
     let mut opt = AdamW::new(&cfg.train, policy.lr_groups(&cfg.train));
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
+    let means = Means::of(&batch)?;
+    let mut step = 0;
     let runs = repeat(iterations, || {
         let t0 = Instant::now();
-        let noise = policy.train_noise(&mut rng, bs, device)?;
+        let mut streams = Streams::new(0, step, 0, bs);
+        step += 1;
+        let noise = policy.train_noise(&mut streams, device)?;
         let (t1, t2) = crate::nn::on_pool(|| -> anyhow::Result<_> {
-            let losses = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?;
+            let losses = policy.loss(&batch, &noise, &means, &mut Ctx::train(&mut streams))?;
             losses.total.to_scalar::<f32>()?;
             let t1 = Instant::now();
             let grads = losses.total.backward()?;
@@ -138,8 +141,9 @@ pub fn train(cfg: &Config, iterations: usize, device: &Device) -> anyhow::Result
     })?;
     let total = Stats::new(runs.iter().map(|r| r[0]).collect());
     let phase = |i: usize| Stats::new(runs.iter().map(|r| r[i]).collect()).median();
-    let noise = policy.train_noise(&mut rng, bs, device)?;
-    let graph_nodes = policy.loss(&batch, &noise, &mut Ctx { train: true, rng: &mut rng })?.total.sorted_nodes().len();
+    let mut streams = Streams::new(0, step, 0, bs);
+    let noise = policy.train_noise(&mut streams, device)?;
+    let graph_nodes = policy.loss(&batch, &noise, &means, &mut Ctx::train(&mut streams))?.total.sorted_nodes().len();
     Ok(TrainReport {
         setup: describe(cfg, &policy, &vs, bs, iterations),
         median_s: total.median(),

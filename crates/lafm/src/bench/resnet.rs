@@ -29,7 +29,7 @@ pub fn resnet(size: usize, iterations: usize) -> anyhow::Result<ResnetReport> {
     let x = Tensor::rand(0f32, 1f32, (1, 3, size, size), &Device::Cpu)?;
     let t = Stats::new(repeat(iterations, || {
         let t0 = Instant::now();
-        net.forward(&x, &mut Ctx { train: false, rng: &mut rng })?.sum_all()?.to_scalar::<f32>()?;
+        net.forward(&x, &mut Ctx::eval())?.sum_all()?.to_scalar::<f32>()?;
         Ok(t0.elapsed().as_secs_f64())
     })?);
     Ok(ResnetReport { size, iterations, threads: threads(), median_s: t.median(), min_s: t.min() })

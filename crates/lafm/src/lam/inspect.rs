@@ -7,8 +7,6 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use candle_core::Device;
 use plotters::prelude::*;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::model::unpatchify;
@@ -105,7 +103,6 @@ pub fn run(
     };
     let (size, patch) = (cfg.model.image_size, cfg.model.patch_size);
     let sources = [src.as_ref()];
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
 
     // Usage and MSE over up to max_pairs pairs.
@@ -114,9 +111,9 @@ pub fn run(
     let (mut se, mut copy_se) = (0f64, 0f64);
     for chunk in eval.chunks(64) {
         let (x0, x1, copy) = load_batch(&sources, chunk, size, patch, &Device::Cpu)?;
-        let codes = m.lam.codes(&x0, &x1, &mut rng)?;
+        let codes = m.lam.codes(&x0, &x1)?;
         let z = m.lam.vq.codebook.index_select(&candle_core::Tensor::new(codes.as_slice(), &Device::Cpu)?, 0)?;
-        let pred = m.lam.decode(&x0, &z, &mut crate::nn::Ctx { train: false, rng: &mut rng })?;
+        let pred = m.lam.decode(&x0, &z, &mut crate::nn::Ctx::eval())?;
         se += (pred - &x1)?.sqr()?.mean_all()?.to_scalar::<f32>()? as f64 * chunk.len() as f64;
         copy_se += copy as f64 * chunk.len() as f64;
         for k in codes {
@@ -130,9 +127,9 @@ pub fn run(
     // o_t | predicted | true.
     let shown = pick(examples);
     let (x0, x1, _) = load_batch(&sources, &shown, size, patch, &Device::Cpu)?;
-    let codes = m.lam.codes(&x0, &x1, &mut rng)?;
+    let codes = m.lam.codes(&x0, &x1)?;
     let z = m.lam.vq.codebook.index_select(&candle_core::Tensor::new(codes.as_slice(), &Device::Cpu)?, 0)?;
-    let pred = m.lam.decode(&x0, &z, &mut crate::nn::Ctx { train: false, rng: &mut rng })?.to_vec3::<f32>()?;
+    let pred = m.lam.decode(&x0, &z, &mut crate::nn::Ctx::eval())?.to_vec3::<f32>()?;
     let (v0, v1) = (x0.to_vec3::<f32>()?, x1.to_vec3::<f32>()?);
     let img = |p: &Vec<Vec<f32>>| unpatchify(&p.concat(), size, patch);
     let rows: Vec<Vec<Vec<f32>>> = (0..shown.len()).map(|i| vec![img(&v0[i]), img(&pred[i]), img(&v1[i])]).collect();
@@ -150,7 +147,7 @@ pub fn run(
     let f0v = f0.to_vec3::<f32>()?;
     let mut rows: Vec<Vec<Vec<f32>>> = f0v.iter().map(|p| vec![img(p)]).collect();
     for &k in &shown_codes {
-        let dec = m.lam.decode_code(&f0, k, &mut rng)?.to_vec3::<f32>()?;
+        let dec = m.lam.decode_code(&f0, k)?.to_vec3::<f32>()?;
         for (row, d) in rows.iter_mut().zip(&dec) {
             row.push(img(d));
         }

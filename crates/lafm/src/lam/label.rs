@@ -6,8 +6,6 @@ use std::path::Path;
 
 use anyhow::Context;
 use candle_core::Device;
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::train::{load_batch, pairs};
@@ -25,11 +23,10 @@ pub fn labels(m: &Loaded, name: &str, src: &dyn FrameSource, batch: usize, bar: 
         all.len() == n && all.iter().enumerate().all(|(i, p)| p.from == i),
         "dataset {name}: its episodes do not cover frames 0..{n} exactly once"
     );
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     let mut out = Vec::with_capacity(n);
     for chunk in all.chunks(batch.max(1)) {
         let (x0, x1, _) = load_batch(&[src], chunk, cfg.model.image_size, cfg.model.patch_size, &Device::Cpu)?;
-        out.extend(m.lam.codes(&x0, &x1, &mut rng)?.into_iter().map(i64::from));
+        out.extend(m.lam.codes(&x0, &x1)?.into_iter().map(i64::from));
         bar.inc(chunk.len() as u64);
     }
     Ok(out)

@@ -184,16 +184,16 @@ impl Lam {
     }
 
     /// The code picked for each pair (inference: eval mode, deterministic).
-    pub fn codes(&self, x0: &Tensor, x1: &Tensor, rng: &mut ChaCha8Rng) -> Result<Vec<u32>> {
-        let z = self.encode(x0, x1, &mut Ctx { train: false, rng })?;
+    pub fn codes(&self, x0: &Tensor, x1: &Tensor) -> Result<Vec<u32>> {
+        let z = self.encode(x0, x1, &mut Ctx::eval())?;
         self.vq.nearest(&z)
     }
 
     /// o_t decoded with code `k` for every item of `x0`.
-    pub fn decode_code(&self, x0: &Tensor, k: u32, rng: &mut ChaCha8Rng) -> Result<Tensor> {
+    pub fn decode_code(&self, x0: &Tensor, k: u32) -> Result<Tensor> {
         let n = x0.dim(0)?;
         let ids = Tensor::new(vec![k; n].as_slice(), x0.device())?;
         let z = self.vq.codebook.index_select(&ids, 0)?;
-        self.decode(x0, &z, &mut Ctx { train: false, rng })
+        self.decode(x0, &z, &mut Ctx::eval())
     }
 }

@@ -8,7 +8,7 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
-use crate::nn::{Builder, Ctx, randn};
+use crate::nn::{Builder, Ctx};
 
 pub struct Nsvq {
     /// `codebook` [C, D].
@@ -44,7 +44,7 @@ impl Nsvq {
         }
         // +eps keeps the norm's gradient finite when x sits exactly on a code.
         let residual = (x - &e)?.sqr()?.sum_keepdim(1)?.affine(1.0, 1e-12)?.sqrt()?;
-        let v = randn(ctx.rng, x.dims(), x.device())?.to_dtype(x.dtype())?;
+        let v = ctx.noise()?.randn(&x.dims()[1..], x.device())?.to_dtype(x.dtype())?;
         let v_norm = v.sqr()?.sum_keepdim(1)?.sqrt()?;
         let x_hat = (x + v.broadcast_mul(&residual.broadcast_div(&v_norm)?)?)?;
         Ok((x_hat, idx))

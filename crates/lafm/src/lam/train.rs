@@ -15,8 +15,8 @@ use super::nsvq::usage_stats;
 use super::{KIND, Lam, LamConfig, Meta, Source, open_frames};
 use crate::data::FrameSource;
 use crate::data::loader::LoadFn;
-use crate::nn::{Ctx, VarStore};
-use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions};
+use crate::nn::VarStore;
+use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions, Shard};
 
 /// One training pair: frames `from` and `to` of source `source`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -105,8 +105,6 @@ pub struct LamTrainer {
     parts: Parts<Batch, Meta>,
     lam: Lam,
     window: Window,
-    /// The last step's MSE, copy-last-frame MSE and codes, until `after_step` records them.
-    last: Option<(f32, f32, Vec<u32>)>,
 }
 
 impl LamTrainer {
@@ -124,7 +122,7 @@ impl LamTrainer {
             load_batch(&refs, &batch, size, patch, &device)
         });
         let parts = Parts { what: "LAM training", train: cfg.train.clone(), meta, vars: vs, examples, load, workers: (1, 2) };
-        Ok(Self { cfg: cfg.clone(), parts, lam, window: Window::new(cfg.model.num_codes), last: None })
+        Ok(Self { cfg: cfg.clone(), parts, lam, window: Window::new(cfg.model.num_codes) })
     }
 }
 
@@ -158,22 +156,29 @@ impl Objective for LamTrainer {
         Ok(())
     }
 
-    fn loss(&mut self, (x0, x1, copy): Self::Batch, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
-        let o = self.lam.forward(&x0, &x1, &mut Ctx { train: true, rng })?;
-        let loss = (&o.pred - &x1)?.sqr()?.mean_all()?;
-        self.last = Some((loss.to_scalar::<f32>()?, copy, o.codes));
-        Ok(loss)
+    /// Values summed over the step: MSE, copy-last-frame MSE, picks per code.
+    fn loss(&mut self, (x0, x1, copy): Self::Batch, shard: &mut Shard) -> anyhow::Result<(Tensor, Vec<f64>)> {
+        let o = self.lam.forward(&x0, &x1, &mut shard.ctx())?;
+        let loss = ((&o.pred - &x1)?.sqr()?.mean_all()? * shard.share())?;
+        let mut stats = vec![f64::from(loss.to_scalar::<f32>()?), f64::from(copy) * shard.share()];
+        let mut picks = vec![0.0; self.cfg.model.num_codes];
+        for k in o.codes {
+            picks[k as usize] += 1.0;
+        }
+        stats.extend(picks);
+        Ok((loss, stats))
     }
 
-    fn after_step(&mut self, step: usize, grad_norm: f64, rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
-        let (mse, copy, codes) = self.last.take().expect("after_step follows loss");
+    fn after_step(&mut self, step: usize, grad_norm: f64, stats: &[f64], rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
+        let (mse, copy, picks) = (stats[0] as f32, stats[1] as f32, &stats[2..]);
         let vq = &self.cfg.vq;
+        let codes: Vec<u32> = (0..picks.len()).filter(|&k| picks[k] > 0.0).map(|k| k as u32).collect();
         self.lam.vq.record(&codes)?;
         if step.is_multiple_of(vq.replace_every) && step <= (vq.replace_until * self.cfg.train.steps as f64) as usize {
             self.window.replaced +=
                 self.lam.vq.replace_dead(&self.lam.codebook_var, vq.replace_every, vq.dead_threshold, vq.replace_noise, rng)?.len();
         }
-        self.window.add(mse, copy, grad_norm, &codes);
+        self.window.add(mse, copy, grad_norm, picks);
         Ok(())
     }
 
@@ -199,13 +204,14 @@ impl Window {
         Self { steps: 0, mse: 0.0, copy: 0.0, grad_norm: 0.0, counts: vec![0; codes], replaced: 0 }
     }
 
-    fn add(&mut self, mse: f32, copy: f32, grad_norm: f64, codes: &[u32]) {
+    /// One step: its MSE, copy MSE, gradient norm and picks per code.
+    fn add(&mut self, mse: f32, copy: f32, grad_norm: f64, picks: &[f64]) {
         self.steps += 1;
         self.mse += mse as f64;
         self.copy += copy as f64;
         self.grad_norm += grad_norm;
-        for &k in codes {
-            self.counts[k as usize] += 1;
+        for (c, &n) in self.counts.iter_mut().zip(picks) {
+            *c += n as usize;
         }
     }
 

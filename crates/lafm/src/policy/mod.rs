@@ -17,7 +17,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use crate::data::{Batch, DatasetSpec, Observation};
-use crate::nn::{Builder, Ctx, Embedding, Init, Linear, VarStore, cross_entropy, randn, softmax};
+use crate::nn::{Builder, Ctx, Embedding, Init, Linear, Streams, VarStore, cross_entropy, randn, softmax};
 pub use checkpoint::{Checkpoint, Loaded, Meta};
 pub use config::*;
 use dit::Dit;
@@ -39,7 +39,7 @@ pub struct Policy {
 }
 
 /// The noise a training step draws: zeta ~ N(0, I) [B, H, A], tau [B] and, with
-/// `code_train = sample`, one uniform per item for the code draw.
+/// `code_train = sample`, one uniform per item for the code draw; each item's from its own stream.
 pub struct Noise {
     pub zeta: Tensor,
     pub tau: Tensor,
@@ -47,11 +47,31 @@ pub struct Noise {
 }
 
 impl Noise {
-    pub fn draw(rng: &mut ChaCha8Rng, b: usize, h: usize, a: usize, code_u: bool, device: &Device) -> Result<Self> {
-        let zeta = randn(rng, &[b, h, a], device)?;
-        let tau = Tensor::from_vec(flow::sample_tau(rng, b), b, device)?;
-        let code_u = code_u.then(|| (0..b).map(|_| rand::Rng::random::<f32>(rng)).collect());
+    pub fn draw(streams: &mut Streams, h: usize, a: usize, code_u: bool, device: &Device) -> Result<Self> {
+        let zeta = streams.randn(&[h, a], device)?;
+        let tau = streams.each(|r| flow::sample_tau(r, 1)[0]);
+        let tau = Tensor::from_vec(tau, streams.len(), device)?;
+        let code_u = code_u.then(|| streams.each(|r| rand::Rng::random::<f32>(r)));
         Ok(Self { zeta, tau, code_u })
+    }
+}
+
+/// The denominators of the loss's means, over the step's whole global batch (issue 38): with them
+/// the losses of the parts of a global batch (ranks, micro-batches) sum to the global batch's loss.
+#[derive(Clone, Copy, Debug)]
+pub struct Means {
+    /// Items (CE and KL are means over items).
+    pub items: f64,
+    /// Unpadded (item, step) pairs (the flow loss is a mean over their entries).
+    pub valid_steps: f64,
+}
+
+impl Means {
+    /// The means of `batch` alone (one process, one batch).
+    pub fn of(batch: &Batch) -> Result<Self> {
+        let items = batch.action_is_pad.dim(0)? as f64;
+        let pad = batch.action_is_pad.to_dtype(DType::F32)?.sum_all()?.to_scalar::<f32>()? as f64;
+        Ok(Self { items, valid_steps: batch.action_is_pad.elem_count() as f64 - pad })
     }
 }
 
@@ -68,7 +88,7 @@ pub struct Losses {
     pub fm: Tensor,
     pub ce: Option<Tensor>,
     pub kl: Option<Tensor>,
-    /// Fraction of items whose argmax code equals the label.
+    /// Items whose argmax code equals the label, over [`Means::items`].
     pub accuracy: Option<f32>,
     /// The argmax code per item (lafm, fm_lac).
     pub pred: Option<Vec<u32>>,
@@ -153,8 +173,9 @@ impl Policy {
 
     /// L = L_AFM + lambda1 L_CE + lambda2 R_KL (Eq. 8); plain FM has only the first term. The prior
     /// (lafm) or the decoder's code (fm_lac) is the argmax code, the label (`code_train = label`) or
-    /// a draw from the softmax (`code_train = sample`, with `noise.code_u`).
-    pub fn loss(&self, batch: &Batch, noise: &Noise, ctx: &mut Ctx) -> Result<Losses> {
+    /// a draw from the softmax (`code_train = sample`, with `noise.code_u`). Each mean divides by
+    /// `means` (the global batch's), so the terms are this batch's share of them.
+    pub fn loss(&self, batch: &Batch, noise: &Noise, means: &Means, ctx: &mut Ctx) -> Result<Losses> {
         let enc = self.encoder.forward(&batch.obs, ctx)?;
         let logits = self.logits(&enc)?;
         let no_labels = || {
@@ -177,22 +198,24 @@ impl Policy {
         let eps = self.source(code.as_ref(), &noise.zeta)?;
         let (x_tau, u) = flow::interpolate(&batch.actions, &eps, &noise.tau)?;
         let v = self.decoder.forward(&x_tau, &noise.tau, &self.memory(&enc, code.as_ref())?, ctx)?;
-        // Masked mean over valid (item, step, dim) entries.
+        // Masked mean over valid (item, step, dim) entries; CE, KL and accuracy are means over items.
         let valid = batch.action_is_pad.affine(-1.0, 1.0)?.unsqueeze(2)?;
         let a = batch.actions.dim(2)? as f64;
-        let fm = ((v - u)?.sqr()?.broadcast_mul(&valid)?.sum_all()? / (valid.sum_all()? * a)?)?;
+        let fm = ((v - u)?.sqr()?.broadcast_mul(&valid)?.sum_all()? / (means.valid_steps * a))?;
+        let share = batch.actions.dim(0)? as f64 / means.items;
         let (mut total, mut ce, mut kl, mut accuracy) = (fm.clone(), None, None, None);
         if let (Some(logits), Some(labels), Some(pred)) = (&logits, labels, &pred) {
-            let c = cross_entropy(logits, labels)?;
+            let c = (cross_entropy(logits, labels)? * share)?;
             total = (total + (&c * self.cfg.lambda_ce)?)?;
             ce = Some(c);
-            accuracy = Some(pred.eq(labels)?.to_dtype(DType::F32)?.mean_all()?.to_scalar::<f32>()?);
+            let correct = pred.eq(labels)?.to_dtype(DType::F32)?.sum_all()?.to_scalar::<f32>()?;
+            accuracy = Some((correct as f64 / means.items) as f32);
             if let Some(p) = self.priors.as_ref().filter(|p| !p.fitted) {
                 let probs = match self.cfg.kl_probs {
                     KlProbs::Softmax => softmax(logits)?,
                     KlProbs::Detached => softmax(logits)?.detach(),
                 };
-                let r = p.kl(&probs)?;
+                let r = (p.kl(&probs)? * share)?;
                 total = (total + (&r * self.cfg.lambda_kl)?)?;
                 kl = Some(r);
             }
@@ -201,10 +224,10 @@ impl Policy {
         Ok(Losses { total, fm, ce, kl, accuracy, pred })
     }
 
-    /// The noise one training step ([`Policy::loss`]) needs for `b` items.
-    pub fn train_noise(&self, rng: &mut ChaCha8Rng, b: usize, device: &Device) -> Result<Noise> {
+    /// The noise one training step ([`Policy::loss`]) needs, one item per stream of `streams`.
+    pub fn train_noise(&self, streams: &mut Streams, device: &Device) -> Result<Noise> {
         let code_u = self.classifier.is_some() && self.cfg.code_train == CodeTrain::Sample;
-        Noise::draw(rng, b, self.spec.horizon, self.spec.action_dim, code_u, device)
+        Noise::draw(streams, self.spec.horizon, self.spec.action_dim, code_u, device)
     }
 
     /// The noise one [`Policy::sample`] call needs for `b` items: zeta ~ N(0, I), then one uniform
@@ -240,8 +263,7 @@ impl Policy {
     /// choice, or `fixed` to steer by code, lafm and fm_lac) and the decoder memory with its keys
     /// and values.
     pub fn condition(&self, obs: &Observation, code_u: Option<&[f32]>, fixed: Option<&[u32]>) -> Result<Condition> {
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let enc = self.encoder.forward(obs, &mut Ctx { train: false, rng: &mut rng })?;
+        let enc = self.encoder.forward(obs, &mut Ctx::eval())?;
         let logits = self.logits(&enc)?;
         let code = match (&logits, fixed) {
             (Some(l), Some(k)) => {
@@ -283,8 +305,7 @@ impl Policy {
 
     /// One decoder evaluation v_theta(x, o, tau) (eval mode).
     pub fn velocity(&self, cond: &Condition, x: &Tensor, tau: &Tensor) -> Result<Tensor> {
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
-        self.decoder.forward_kv(x, tau, &cond.kv, &mut Ctx { train: false, rng: &mut rng })
+        self.decoder.forward_kv(x, tau, &cond.kv, &mut Ctx::eval())
     }
 
     /// Samples one chunk per item: the encoder runs once, then `steps` Euler steps of the decoder.

@@ -1,5 +1,6 @@
 //! What a policy training step is (Eq. 8), for the engine in [`crate::train::engine`]: the batch
-//! is collated with the cached task embeddings, the noise (zeta, tau) drawn from the run's RNG.
+//! is collated with the cached task embeddings, the noise (zeta, tau) drawn from each item's stream,
+//! the means taken over the step's global batch.
 
 use std::path::Path;
 use std::sync::Arc;
@@ -11,11 +12,12 @@ use serde::Serialize;
 
 use super::checkpoint::{KIND, Meta, read_meta};
 use super::priors::{CodeMoments, code_moments};
-use super::{Config, Losses, Policy, PriorFit, PriorInit};
+use super::{Config, Means, Policy, PriorFit, PriorInit};
 use crate::data::{self, Batch, Dataset, Sample, Split, loader};
-use crate::nn::{Ctx, VarStore};
+use crate::nn::VarStore;
 use crate::text;
-use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions};
+use crate::train::dist;
+use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions, Shard};
 
 /// One line of `metrics.jsonl` (the values of the logged step).
 #[derive(Serialize)]
@@ -46,17 +48,28 @@ pub struct PriorMetrics {
     pub code_usage: Vec<f64>,
 }
 
+/// A step's loss terms (global batch): total, fm, ce, kl, CE accuracy.
+struct StepLosses {
+    total: f32,
+    fm: f32,
+    ce: Option<f32>,
+    kl: Option<f32>,
+    accuracy: Option<f32>,
+}
+
 pub struct PolicyTrainer {
     cfg: Config,
     parts: Parts<Vec<Sample>, Meta>,
     policy: Policy,
     text_table: Tensor,
     device: Device,
-    /// The last step's loss terms (detached).
-    last: Option<Losses>,
+    /// The last step's loss terms over the global batch.
+    last: Option<StepLosses>,
     /// LAFM: the per-code moments of the training actions, and argmax selections per code since the last log line.
     moments: Option<CodeMoments>,
     usage: Vec<u64>,
+    /// Which of ce, kl, accuracy the method's loss has.
+    terms: (bool, bool, bool),
 }
 
 impl PolicyTrainer {
@@ -72,9 +85,16 @@ impl PolicyTrainer {
             anyhow::ensure!(n <= cfg.model.num_codes, "dataset labels go up to {n} but model.num_codes is {}", cfg.model.num_codes);
         }
         let text_enc = text::build(&cfg.model.text)?;
-        let cache = cfg.model.text.cache.clone().unwrap_or_else(|| out.join("text_cache.json"));
+        // Rank 0 keeps the cache and hands its table to the other ranks (one embedding for all).
+        let comm = dist::world()?.comm(&device)?;
+        let cache = (comm.rank == 0).then(|| cfg.model.text.cache.clone().unwrap_or_else(|| out.join("text_cache.json")));
         std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-        let text_table = text::embed_tasks(text_enc.as_ref(), &spec.tasks, Some(&cache), &device)?;
+        let mut text_table = text::embed_tasks(text_enc.as_ref(), &spec.tasks, cache.as_deref(), &device)?;
+        if comm.size > 1 {
+            let mut v = text_table.flatten_all()?.to_vec1::<f32>()?;
+            comm.broadcast_f32("the task embeddings", &mut v)?;
+            text_table = Tensor::from_vec(v, text_table.dims(), &device)?;
+        }
         let mut vs = VarStore::default();
         let policy = Policy::new(&mut vs, cfg.method, &cfg.model, &spec, cfg.train.seed, &device)?;
         let meta = Meta { kind: KIND.into(), config: cfg.clone(), spec };
@@ -88,7 +108,7 @@ impl PolicyTrainer {
             .transpose()
             .with_context(|| format!("{}: the per-code action statistics of the labelled data", cfg.dataset))?;
         let usage = vec![0; cfg.model.num_codes];
-        Ok(Self { cfg: cfg.clone(), parts, policy, text_table, device, last: None, moments, usage })
+        Ok(Self { cfg: cfg.clone(), parts, policy, text_table, device, last: None, moments, usage, terms: (false, false, false) })
     }
 }
 
@@ -145,35 +165,57 @@ impl Objective for PolicyTrainer {
         Ok(())
     }
 
-    fn loss(&mut self, samples: Vec<Sample>, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
+    /// Unpadded (item, step) pairs: the flow loss's denominator.
+    fn counts(&self, samples: &Vec<Sample>) -> anyhow::Result<Vec<f64>> {
+        Ok(vec![samples.iter().map(|s| s.action_is_pad.iter().filter(|p| !**p).count() as f64).sum()])
+    }
+
+    /// Values summed over the step: total, fm, ce, kl, accuracy (0 when absent), argmax picks per code.
+    fn loss(&mut self, samples: Vec<Sample>, shard: &mut Shard) -> anyhow::Result<(Tensor, Vec<f64>)> {
         let spec = &self.parts.meta.spec;
         let batch = Batch::collate(&samples, spec, &self.text_table, &self.device)?;
-        let noise = self.policy.train_noise(rng, samples.len(), &self.device)?;
-        let losses = self.policy.loss(&batch, &noise, &mut Ctx { train: true, rng })?;
-        let total = losses.total.clone();
+        let noise = self.policy.train_noise(&mut shard.noise, &self.device)?;
+        let means = Means { items: shard.global_items as f64, valid_steps: shard.counts[0] };
+        let losses = self.policy.loss(&batch, &noise, &means, &mut shard.ctx())?;
+        let value = |t: &Option<Tensor>| t.as_ref().map(|t| t.to_scalar::<f32>()).transpose();
+        let (ce, kl) = (value(&losses.ce)?, value(&losses.kl)?);
+        self.terms = (ce.is_some(), kl.is_some(), losses.accuracy.is_some());
+        let mut stats = vec![losses.total.to_scalar::<f32>()?, losses.fm.to_scalar::<f32>()?, ce.unwrap_or(0.0), kl.unwrap_or(0.0)];
+        stats.push(losses.accuracy.unwrap_or(0.0));
+        let mut stats: Vec<f64> = stats.into_iter().map(f64::from).collect();
+        let mut picks = vec![0.0; self.usage.len()];
         for &k in losses.pred.iter().flatten() {
-            self.usage[k as usize] += 1;
+            picks[k as usize] += 1.0;
         }
-        self.last = Some(losses.detach());
-        Ok(total)
+        stats.extend(picks);
+        Ok((losses.total, stats))
+    }
+
+    fn after_step(&mut self, _step: usize, _grad_norm: f64, stats: &[f64], _rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
+        let (ce, kl, acc) = self.terms;
+        let v = |i: usize| stats[i] as f32;
+        self.last = Some(StepLosses { total: v(0), fm: v(1), ce: ce.then(|| v(2)), kl: kl.then(|| v(3)), accuracy: acc.then(|| v(4)) });
+        for (u, &n) in self.usage.iter_mut().zip(&stats[5..]) {
+            *u += n as u64;
+        }
+        Ok(())
     }
 
     fn metrics(&mut self, step: usize, lr: f64, grad_norm: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
         let l = self.last.as_ref().context("metrics before the first step")?;
-        let scalar = |t: &Option<Tensor>| t.as_ref().map(|t| t.to_scalar::<f32>()).transpose();
-        let loss = l.total.to_scalar::<f32>()?;
         let m = Metrics {
             step,
-            loss,
-            fm: l.fm.to_scalar::<f32>()?,
-            ce: scalar(&l.ce)?,
-            kl: scalar(&l.kl)?,
+            loss: l.total,
+            fm: l.fm,
+            ce: l.ce,
+            kl: l.kl,
             ce_accuracy: l.accuracy,
             grad_norm,
             lr,
             samples_per_s,
             priors: self.prior_metrics()?,
         };
+        let loss = l.total;
         self.usage.iter_mut().for_each(|u| *u = 0);
         Ok((serde_json::to_string(&m)?, format!("loss {loss:.4}")))
     }

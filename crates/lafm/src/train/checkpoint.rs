@@ -1,5 +1,5 @@
 //! Checkpoints: `model.safetensors` (PyTorch-style names), `optimizer.safetensors`, `config.json`,
-//! `state.json` (step, RNG, data order). Written to a temp folder, then renamed into place.
+//! `state.json` (step, RNG, data order, ranks). Written to a temp folder, then renamed into place.
 
 use std::fs;
 use std::path::{Path, PathBuf};
@@ -18,6 +18,13 @@ pub struct State {
     pub step: usize,
     pub rng: ChaCha8Rng,
     pub sampler: SamplerState,
+    /// Ranks the run trains on (issue 38: a resume needs the same number); 1 in older checkpoints.
+    #[serde(default = "one_rank")]
+    pub world: usize,
+}
+
+fn one_rank() -> usize {
+    1
 }
 
 const CURRENT: &str = "checkpoint";

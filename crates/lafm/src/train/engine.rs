@@ -1,26 +1,38 @@
 //! The training engine (paper App. C's recipe, for any model): seeded data order with threaded
 //! prefetch, AdamW + warm-up/cosine + global-norm clipping, JSONL metrics, a progress bar, atomic
-//! checkpoints, resume, Ctrl-C and NaN handling. A model only says what a step is, by implementing
-//! [`Objective`] (the policy in `policy::train`, the LAM in `lam::train`).
+//! checkpoints, resume, Ctrl-C and NaN handling, gradient accumulation and data parallelism over
+//! ranks (issue 38, [`super::dist`]). A model only says what a step is, by implementing
+//! [`Objective`] (the policy in `policy::train`, ACT in `policy::act::train`, the LAM in `lam::train`).
+//!
+//! A step's global batch (`train.batch_size` examples in the seeded order) is split into equal
+//! contiguous parts, one per rank, each into `train.accumulate` micro-batches. Every item draws
+//! its noise from the stream of its index in the global batch ([`Streams`]) and every mean
+//! divides by the global batch's denominators ([`Shard`]), so the micro-batches' gradients,
+//! summed over the ranks (the one synchronisation seam: bucketed all-reduces after the
+//! backward), are the gradient one process computes on the whole batch; clipping and AdamW then
+//! run identically on every rank. Only rank 0 writes the run folder.
 
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
 use candle_core::Tensor;
+use candle_core::backprop::GradStore;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::checkpoint::{self, State};
 use super::config::TrainConfig;
+use super::dist::{self, Agreed, Comm};
 use super::optim::{self, AdamW};
 use crate::data::loader::{LoadFn, Loader};
 use crate::data::sampler::{Sampler, SamplerState};
-use crate::nn::{VarStore, on_pool};
+use crate::nn::{CrossRank, Ctx, Streams, VarStore, on_pool};
 
 /// What every run hands the engine besides its step: settings, checkpoint metadata, parameters, data.
 pub struct Parts<B, M> {
@@ -55,15 +67,49 @@ pub trait Objective {
     fn init_fresh(&self) -> anyhow::Result<()> {
         Ok(())
     }
-    /// The scalar loss of one step; `rng` is the run's RNG (noise, dropout).
-    fn loss(&mut self, batch: Self::Batch, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor>;
-    /// After the optimizer update of step `step` (1-based).
-    fn after_step(&mut self, _step: usize, _grad_norm: f64, _rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
-        Ok(())
+    /// Sums over `batch` of what the loss's masked means divide by (e.g. its unpadded steps); the
+    /// engine adds them over the step's micro-batches and ranks into [`Shard::counts`]. Means over
+    /// items or fixed sizes need none ([`Shard::share`]).
+    fn counts(&self, _batch: &Self::Batch) -> anyhow::Result<Vec<f64>> {
+        Ok(Vec::new())
     }
+    /// This micro-batch's part of the step's loss (each mean over the global batch's denominators,
+    /// so the parts of a global batch sum to its loss) and the host values the engine sums with it
+    /// over micro-batches and ranks for [`Objective::after_step`] (loss terms, code counts).
+    /// Noise and dropout come from `shard`'s per-item streams ([`Shard::ctx`]).
+    fn loss(&mut self, batch: Self::Batch, shard: &mut Shard) -> anyhow::Result<(Tensor, Vec<f64>)>;
+    /// After the optimizer update of step `step` (1-based): the step's summed values `stats` (the
+    /// same on every rank); `rng` is the run's RNG (the same on every rank).
+    fn after_step(&mut self, step: usize, grad_norm: f64, stats: &[f64], rng: &mut ChaCha8Rng) -> anyhow::Result<()>;
     /// One JSON line of `metrics.jsonl` for `step` (covering the steps since the previous line; the
     /// step's gradient norm) and the progress bar's message.
     fn metrics(&mut self, step: usize, lr: f64, grad_norm: f64, samples_per_s: f64) -> anyhow::Result<(String, String)>;
+}
+
+/// One [`Objective::loss`] call's part of the step: its micro-batch's items within the global batch.
+pub struct Shard<'a> {
+    /// Items of this micro-batch and of the step's global batch (`train.batch_size`).
+    pub items: usize,
+    pub global_items: usize,
+    /// [`Objective::counts`] summed over the global batch.
+    pub counts: Vec<f64>,
+    /// One noise stream per item, by its index in the global batch.
+    pub noise: Streams,
+    /// SyncBN's cross-rank sums (None: one process, or `train.sync_batch_norm = false`).
+    sync: Option<&'a dyn CrossRank>,
+}
+
+impl Shard<'_> {
+    /// This micro-batch's fraction of the global batch's items: the factor that turns a mean over
+    /// its items into its part of the global batch's mean.
+    pub fn share(&self) -> f64 {
+        self.items as f64 / self.global_items as f64
+    }
+
+    /// The training forward's context: the items' noise and SyncBN.
+    pub fn ctx(&mut self) -> Ctx<'_> {
+        Ctx { train: true, noise: Some(&mut self.noise), sync: self.sync }
+    }
 }
 
 /// How a run ended.
@@ -143,80 +189,195 @@ fn busy(threads: usize, idle_cores: f64) -> bool {
     threads > 1 && idle_cores < threads as f64 - 0.5
 }
 
-/// Trains `obj` into `opts.out`, or continues the run there when `opts.resume`.
-pub fn fit<O: Objective + Send>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outcome> {
+/// The run's state before its first step: a fresh one or the checkpoint's (`None` + fresh init),
+/// with the optimizer; rank 0 prepares the run folder.
+fn start<O: Objective>(obj: &mut O, opts: &RunOptions, comm: &Comm, cfg: &TrainConfig) -> anyhow::Result<(AdamW, State)> {
     let out = &opts.out;
     check_out(out, opts.resume)?;
-    if let Some(w) = busy_warning() {
-        eprintln!("warning: {w}");
-    }
     let ckpt_dir = if opts.resume { Some(checkpoint::locate(out)?) } else { None };
-    fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let cfg = obj.parts().train.clone();
-    let mut opt = AdamW::new(&cfg, obj.lr_groups());
-    let mut state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_add(1)), sampler: SamplerState::default() };
-    let metrics_path = out.join("metrics.jsonl");
+    if comm.rank == 0 {
+        fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    }
+    let mut opt = AdamW::new(cfg, obj.lr_groups());
+    let mut state =
+        State { step: 0, rng: ChaCha8Rng::seed_from_u64(cfg.seed.wrapping_add(1)), sampler: SamplerState::default(), world: comm.size };
     match &ckpt_dir {
         Some(dir) => {
             obj.check_resume(dir)?;
             obj.parts().vars.load(&dir.join("model.safetensors"))?;
             state = checkpoint::read_state(dir)?;
+            anyhow::ensure!(
+                state.world == comm.size,
+                "{}: the run was trained on {} rank(s) and resumes on {}; resume it with the same number of ranks (its data split and noise follow it)",
+                dir.join("state.json").display(),
+                state.world,
+                comm.size
+            );
             let opt_path = dir.join("optimizer.safetensors");
             opt.load_state(state.step, crate::nn::read_safetensors(&opt_path)?, &obj.parts().vars)
                 .with_context(|| format!("{}", opt_path.display()))?;
-            trim_metrics(&metrics_path, state.step)?;
-            eprintln!("resuming {} from step {}", out.display(), state.step);
+            if comm.rank == 0 {
+                trim_metrics(&out.join("metrics.jsonl"), state.step)?;
+                eprintln!("resuming {} from step {}", out.display(), state.step);
+            }
         }
         None => obj.init_fresh()?,
     }
-    fs::write(out.join("config.json"), serde_json::to_string_pretty(&obj.parts().meta)?)?;
-    let mut metrics = fs::OpenOptions::new().create(true).append(true).open(&metrics_path)?;
+    if comm.rank == 0 {
+        fs::write(out.join("config.json"), serde_json::to_string_pretty(&obj.parts().meta)?)?;
+    }
+    Ok((opt, state))
+}
 
-    let (steps, bs) = (cfg.steps, cfg.batch_size);
-    let bar = if opts.show_progress { indicatif::ProgressBar::new(steps as u64) } else { indicatif::ProgressBar::hidden() };
+/// `local`'s values summed over the ranks with [`Comm::agree`], its payload kept; a failure on any
+/// rank fails every rank.
+fn agree_on<T>(comm: &Comm, what: &str, local: anyhow::Result<(T, Vec<f64>)>) -> anyhow::Result<(T, Vec<f64>)> {
+    match local {
+        Ok((t, v)) => Ok((t, comm.agree(what, Ok(v))?)),
+        Err(e) => Err(comm.agree(what, Err(e)).err().expect("a failed rank fails the agreement")),
+    }
+}
+
+/// `a` += `b` elementwise (the values of the step's micro-batches); lengths must match.
+fn add_into(a: &mut Vec<f64>, b: Vec<f64>) -> anyhow::Result<()> {
+    if a.is_empty() {
+        *a = b;
+        return Ok(());
+    }
+    anyhow::ensure!(a.len() == b.len(), "a micro-batch gave {} values to sum, another {}", b.len(), a.len());
+    a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+    Ok(())
+}
+
+/// The gradients of two micro-batches of one step, summed (`a` takes them).
+fn add_grads(vs: &VarStore, a: &mut GradStore, b: GradStore) -> candle_core::Result<()> {
+    for (_, var) in vs.iter() {
+        let Some(g) = b.get(var.as_tensor()) else { continue };
+        let sum = match a.get(var.as_tensor()) {
+            Some(x) => (x.detach() + g.detach())?,
+            None => g.detach(),
+        };
+        a.insert(var.as_tensor(), sum);
+    }
+    Ok(())
+}
+
+/// Trains `obj` into `opts.out`, or continues the run there when `opts.resume`; with several
+/// ranks ([`dist::world`]) each trains its part of every global batch.
+pub fn fit<O: Objective + Send>(obj: &mut O, opts: &RunOptions) -> anyhow::Result<Outcome> {
+    let out = &opts.out;
+    let cfg = obj.parts().train.clone();
+    let device = obj.parts().vars.iter().next().map_or(candle_core::Device::Cpu, |(_, v)| v.device().clone());
+    let comm = dist::world()?.comm(&device)?;
+    let (lead, ranks, bs, steps) = (comm.rank == 0, comm.size, cfg.batch_size, cfg.steps);
+    anyhow::ensure!(
+        bs.is_multiple_of(ranks * cfg.accumulate),
+        "train.batch_size ({bs}) must be a multiple of the number of ranks ({ranks}) times train.accumulate ({})",
+        cfg.accumulate
+    );
+    let (local, micro) = (bs / ranks, bs / ranks / cfg.accumulate);
+    if lead && let Some(w) = busy_warning() {
+        eprintln!("warning: {w}");
+    }
+    let started = start(obj, opts, &comm, &cfg);
+    let (mut opt, mut state) = match comm.size {
+        1 => started?,
+        _ => agree_on(&comm, "setting up the run", started.map(|s| (s, Vec::new())))?.0,
+    };
+    let sync = (ranks > 1 && cfg.sync_batch_norm).then_some(&comm as &dyn CrossRank);
+    // Local batch-norm statistics make the buffers differ between ranks; only the parameters agree then.
+    let buffers_agree = ranks == 1 || cfg.sync_batch_norm;
+    if comm.is_parallel() {
+        comm.check_same(state.step, &obj.parts().vars, buffers_agree)?;
+    }
+    let mut metrics = match lead {
+        true => Some(fs::OpenOptions::new().create(true).append(true).open(out.join("metrics.jsonl"))?),
+        false => None,
+    };
+
+    let bar = if opts.show_progress && lead { indicatif::ProgressBar::new(steps as u64) } else { indicatif::ProgressBar::hidden() };
     bar.set_style(
         indicatif::ProgressStyle::with_template("{spinner} [{elapsed_precise}] {bar:30} {pos}/{len} steps ({per_sec}, eta {eta}) {msg}")
             .expect("valid template"),
     );
     bar.set_position(state.step as u64);
     let p = obj.parts();
-    let mut loader = Loader::new(p.load.clone(), Sampler::new(cfg.seed, p.examples, state.sampler), bs, p.workers.0, p.workers.1);
+    let (load_one, first) = (p.load.clone(), comm.rank * local);
+    let load: LoadFn<Vec<O::Batch>> = Arc::new(move |idx: &[usize]| idx[first..first + local].chunks(micro).map(|c| load_one(c)).collect());
+    let mut loader = Loader::new(load, Sampler::new(cfg.seed, p.examples, state.sampler), bs, p.workers.0, p.workers.1);
+    let bucket_bytes = (cfg.bucket_mb * 1e6) as usize;
     let mut window = (Instant::now(), 0usize);
     while state.step < steps {
-        let (batch, sampler_state) = loader.next_batch()?;
-        let (value, grads, grad_norm, scale) = on_pool(|| -> anyhow::Result<_> {
-            let loss = obj.loss(batch, &mut state.rng)?;
-            let value = loss.to_dtype(candle_core::DType::F32)?.to_scalar::<f32>()?;
-            let grads = loss.backward()?;
-            let (grad_norm, scale) = optim::clip_factor(&obj.parts().vars, &grads, cfg.grad_clip)?;
-            Ok((value, grads, grad_norm, scale))
-        })?;
+        let step = state.step;
+        let loaded = loader.next_batch().and_then(|(batches, sampler)| {
+            let mut counts = Vec::new();
+            for b in &batches {
+                add_into(&mut counts, obj.counts(b)?)?;
+            }
+            Ok(((batches, sampler), counts))
+        });
+        let ((batches, sampler_state), counts) = agree_on(&comm, "loading the step's batch", loaded)?;
+        let computed = on_pool(|| -> anyhow::Result<_> {
+            let (mut grads, mut stats, mut value) = (None::<GradStore>, Vec::new(), 0f64);
+            for (i, batch) in batches.into_iter().enumerate() {
+                let noise = Streams::new(cfg.seed, step, first + i * micro, micro);
+                let mut shard = Shard { items: micro, global_items: bs, counts: counts.clone(), noise, sync };
+                let (loss, s) = obj.loss(batch, &mut shard)?;
+                value += f64::from(loss.to_dtype(candle_core::DType::F32)?.to_scalar::<f32>()?);
+                let g = loss.backward()?;
+                match &mut grads {
+                    None => grads = Some(g),
+                    Some(a) => add_grads(&obj.parts().vars, a, g)?,
+                }
+                add_into(&mut stats, s)?;
+            }
+            let grads = grads.context("a step without micro-batches")?;
+            // Summed over the ranks: interrupt, loss, which parameters have a gradient, the objective's values.
+            let mut sums = vec![f64::from(u8::from(opts.interrupt.load(Ordering::SeqCst))), value];
+            if comm.is_parallel() {
+                sums.extend(obj.parts().vars.iter().map(|(_, v)| f64::from(u8::from(grads.get(v.as_tensor()).is_some()))));
+            }
+            sums.extend(stats);
+            Ok((grads, sums))
+        });
+        let (mut grads, sums) = agree_on(&comm, "the step's forward and backward pass", computed)?;
+        let vars = &obj.parts().vars;
+        let n_present = if comm.is_parallel() { vars.iter().count() } else { 0 };
+        let (interrupted, value) = (sums[0] > 0.0, sums[1] as f32);
+        let present: Vec<bool> = sums[2..2 + n_present].iter().map(|&c| c > 0.0).collect();
+        let stats = &sums[2 + n_present..];
+        comm.sum_gradients(vars, &mut grads, &present, bucket_bytes)?;
+        let (grad_norm, scale) = on_pool(|| optim::clip_factor(vars, &grads, cfg.grad_clip))?;
         if !value.is_finite() || !grad_norm.is_finite() {
             bar.abandon();
-            bail!(
+            return Err(Agreed(format!(
                 "{} diverged at step {}: loss {value}, gradient norm {grad_norm}; stopped without saving. \
                  The last good checkpoint (if any) is in {}. Lower train.lr or raise train.warmup_steps.",
                 obj.parts().what,
-                state.step + 1,
+                step + 1,
                 out.join("checkpoint").display()
-            );
+            ))
+            .into());
         }
-        let lr = optim::lr_at(&cfg, state.step);
-        let vars = &obj.parts().vars;
+        let lr = optim::lr_at(&cfg, step);
         on_pool(|| opt.step(vars, &grads, lr, scale))?;
         state.step += 1;
-        obj.after_step(state.step, grad_norm, &mut state.rng)?;
+        obj.after_step(state.step, grad_norm, stats, &mut state.rng)?;
         state.sampler = sampler_state;
         window.1 += bs;
         bar.inc(1);
         if state.step.is_multiple_of(cfg.log_every) || state.step == steps {
             let (line, msg) = obj.metrics(state.step, lr, grad_norm, window.1 as f64 / window.0.elapsed().as_secs_f64())?;
-            writeln!(metrics, "{line}")?;
+            if let Some(m) = &mut metrics {
+                writeln!(m, "{line}")?;
+            }
             bar.set_message(msg);
             window = (Instant::now(), 0);
         }
-        let interrupted = opts.interrupt.load(Ordering::SeqCst);
-        if state.step.is_multiple_of(cfg.checkpoint_every) || state.step == steps || interrupted {
+        if comm.is_parallel() && (state.step.is_multiple_of(cfg.checksum_every) || state.step == steps) {
+            comm.check_same(state.step, &obj.parts().vars, buffers_agree)?;
+        }
+        if lead && (state.step.is_multiple_of(cfg.checkpoint_every) || state.step == steps || interrupted) {
             checkpoint::save(out, &obj.parts().meta, &obj.parts().vars, &opt, &state)?;
         }
         if interrupted && state.step < steps {

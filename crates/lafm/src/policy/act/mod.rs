@@ -34,7 +34,7 @@ pub use train::{ActRunConfig, ActTrainer};
 
 use super::resnet::{BnKind, IMAGENET_MEAN, IMAGENET_STD, ResNet18};
 use crate::data::{Batch, DatasetSpec, Observation};
-use crate::nn::{self, Builder, Ctx, Init, LayerNorm, Linear, Mask, MultiheadAttention, VarStore, dropout, read_state_dict};
+use crate::nn::{self, Builder, Ctx, Init, LayerNorm, Linear, Mask, MultiheadAttention, Streams, VarStore, dropout, read_state_dict};
 
 /// Feed-forward activation (LeRobot `feedforward_activation`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -476,9 +476,9 @@ impl Act {
             .with_context(|| format!("pretrained_backbone_weights {}: not torchvision ResNet18 weights", path.display()))
     }
 
-    /// Standard-normal CVAE sample ζ [B, latent_dim] for [`Act::loss`].
-    pub fn draw_noise(&self, rng: &mut ChaCha8Rng, batch_size: usize, device: &Device) -> Result<Tensor> {
-        nn::randn(rng, &[batch_size, self.cfg.latent_dim], device)
+    /// Standard-normal CVAE sample ζ [B, latent_dim] for [`Act::loss`], item i's from stream i.
+    pub fn draw_noise(&self, streams: &mut Streams, device: &Device) -> Result<Tensor> {
+        streams.randn(&[self.cfg.latent_dim], device)
     }
 
     /// Training forward: z from the CVAE posterior, z = μ + exp(½ · 2 log σ) ⊙ `noise` (as the
@@ -510,15 +510,17 @@ impl Act {
     }
 
     /// L1 over the un-padded steps (masked entries count in the mean's denominator, as in LeRobot)
-    /// plus `kl_weight` times the KL of the posterior to N(0, I) (zero without the CVAE).
-    pub fn loss(&self, batch: &Batch, noise: &Tensor, ctx: &mut Ctx) -> Result<ActLosses> {
+    /// plus `kl_weight` times the KL of the posterior to N(0, I) (zero without the CVAE). Both are
+    /// means over items; `share` is this batch's fraction of the global batch's items (1 for a
+    /// whole batch), so the parts of a global batch sum to its loss.
+    pub fn loss(&self, batch: &Batch, noise: &Tensor, share: f64, ctx: &mut Ctx) -> Result<ActLosses> {
         let out = self.forward(batch, noise, ctx)?;
         let keep = (1.0 - batch.action_is_pad.to_dtype(out.actions.dtype())?)?.unsqueeze(2)?;
-        let l1 = (&out.actions - &batch.actions)?.abs()?.broadcast_mul(&keep)?.mean_all()?;
+        let l1 = ((&out.actions - &batch.actions)?.abs()?.broadcast_mul(&keep)?.mean_all()? * share)?;
         let kl = match (&out.mu, &out.log_sigma_x2) {
             (Some(mu), Some(lv)) => {
                 let per_dim = ((lv + 1.0)? - mu.sqr()? - lv.exp()?)?;
-                (per_dim.sum(D::Minus1)?.mean_all()? * -0.5)?
+                (per_dim.sum(D::Minus1)?.mean_all()? * (-0.5 * share))?
             }
             _ => l1.zeros_like()?,
         };
@@ -528,8 +530,7 @@ impl Act {
 
     /// The action chunk [B, H, A] (normalised space) with z = 0, in eval mode.
     pub fn sample(&self, obs: &Observation) -> Result<Tensor> {
-        let mut rng = ChaCha8Rng::seed_from_u64(0);
-        let mut ctx = Ctx { train: false, rng: &mut rng };
+        let mut ctx = Ctx::eval();
         let bsz = obs.state.dim(0)?;
         let z = Tensor::zeros((bsz, self.cfg.latent_dim), obs.state.dtype(), obs.state.device())?;
         self.decode(obs, &z, &mut ctx)

@@ -9,14 +9,13 @@ use candle_core::{DType, Device, Tensor};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
-use super::{Act, ActConfig, ActLosses};
+use super::{Act, ActConfig};
 use crate::config::{Checks, Preset};
 use crate::data::{self, Batch, DataConfig, Dataset, DatasetSpec, Sample, Split, loader};
-use crate::nn::Ctx;
 use crate::policy::Method;
 use crate::train::TrainConfig;
 use crate::train::checkpoint;
-use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions};
+use crate::train::engine::{self, Objective, Outcome, Parts, RunOptions, Shard};
 
 /// The `kind` of an ACT checkpoint's `config.json`.
 pub const KIND: &str = "lafm-act";
@@ -115,8 +114,8 @@ pub struct ActTrainer {
     /// ACT ignores the task text: a [tasks, 1] zero table for [`Batch::collate`].
     text_table: Tensor,
     device: Device,
-    /// The last step's loss terms (detached).
-    last: Option<ActLosses>,
+    /// The last step's total, l1 and kl over the global batch.
+    last: Option<[f32; 3]>,
 }
 
 impl ActTrainer {
@@ -167,19 +166,24 @@ impl Objective for ActTrainer {
         weights.as_ref().map_or(Ok(()), |path| Act::load_backbone_weights(&self.parts.vars, path))
     }
 
-    fn loss(&mut self, samples: Vec<Sample>, rng: &mut ChaCha8Rng) -> anyhow::Result<Tensor> {
+    /// Values summed over the step: total, l1, kl.
+    fn loss(&mut self, samples: Vec<Sample>, shard: &mut Shard) -> anyhow::Result<(Tensor, Vec<f64>)> {
         let batch = Batch::collate(&samples, &self.parts.meta.spec, &self.text_table, &self.device)?;
-        let noise = self.act.draw_noise(rng, samples.len(), &self.device)?;
-        let losses = self.act.loss(&batch, &noise, &mut Ctx { train: true, rng })?;
-        let total = losses.total.clone();
-        self.last = Some(ActLosses { total: total.detach(), l1: losses.l1.detach(), kl: losses.kl.detach() });
-        Ok(total)
+        let noise = self.act.draw_noise(&mut shard.noise, &self.device)?;
+        let losses = self.act.loss(&batch, &noise, shard.share(), &mut shard.ctx())?;
+        let stats =
+            [&losses.total, &losses.l1, &losses.kl].iter().map(|t| Ok(f64::from(t.to_scalar::<f32>()?))).collect::<anyhow::Result<_>>()?;
+        Ok((losses.total, stats))
+    }
+
+    fn after_step(&mut self, _step: usize, _grad_norm: f64, stats: &[f64], _rng: &mut ChaCha8Rng) -> anyhow::Result<()> {
+        self.last = Some([stats[0] as f32, stats[1] as f32, stats[2] as f32]);
+        Ok(())
     }
 
     fn metrics(&mut self, step: usize, lr: f64, grad_norm: f64, samples_per_s: f64) -> anyhow::Result<(String, String)> {
-        let l = self.last.as_ref().context("metrics before the first step")?;
-        let loss = l.total.to_scalar::<f32>()?;
-        let m = ActMetrics { step, loss, l1: l.l1.to_scalar::<f32>()?, kl: l.kl.to_scalar::<f32>()?, grad_norm, lr, samples_per_s };
+        let &[loss, l1, kl] = self.last.as_ref().context("metrics before the first step")?;
+        let m = ActMetrics { step, loss, l1, kl, grad_norm, lr, samples_per_s };
         Ok((serde_json::to_string(&m)?, format!("loss {loss:.4}")))
     }
 }
