@@ -79,7 +79,6 @@ fn builder_run<T>(seed: u64, f: impl FnOnce(&mut Builder) -> Result<T>) -> (T, V
 }
 
 fn eval_ctx<R>(f: impl FnOnce(&mut Ctx) -> R) -> R {
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     f(&mut Ctx::eval())
 }
 

@@ -191,7 +191,6 @@ fn temporal_attention_is_causal() {
         0.0,
     )
     .unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     let a = Tensor::randn(0f32, 1.0, (3, 2, 32), &Device::Cpu).unwrap();
     let b = Tensor::cat(&[a.narrow(1, 0, 1).unwrap(), Tensor::randn(0f32, 1.0, (3, 1, 32), &Device::Cpu).unwrap()], 1).unwrap();
     let ya = blk.self_attn(&a, Mask::Causal, &mut Ctx::eval()).unwrap();
@@ -478,7 +477,6 @@ fn tiny_lam_learns_the_motion_classes() {
     let full: Vec<_> = pairs("held-out", &held_out, offset, 0).unwrap().into_iter().filter(|p| p.to == p.from + offset).collect();
     let src: [&dyn FrameSource; 1] = [&held_out];
     let (mut se, mut copy_se, mut codes, mut classes) = (0f64, 0f64, Vec::new(), Vec::new());
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     for chunk in full.chunks(64) {
         let (x0, x1, copy) = load_batch(&src, chunk, 32, 8, &Device::Cpu).unwrap();
         let k = m.lam.codes(&x0, &x1).unwrap();

@@ -12,7 +12,6 @@ use lafm::data::{Batch, DatasetSpec, Observation};
 use lafm::nn::{Ctx, VarStore, read_safetensors};
 use lafm::policy::{Means, Noise, Policy, SampleNoise};
 use lafm::policy::{Method, ModelConfig};
-use rand::SeedableRng;
 use serde::Deserialize;
 
 #[derive(Deserialize)]

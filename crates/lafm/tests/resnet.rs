@@ -44,7 +44,6 @@ fn resnet18_matches_torchvision() {
     set_formula(&vs);
 
     let x = &t["input.images"];
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     let eval = net.forward(x, &mut Ctx::eval()).unwrap();
     assert_close("eval features", &eval, &t["out.eval"]);
     assert_eq!(net.num_tokens(), 4);
@@ -92,7 +91,6 @@ fn fixture_detects_swapped_same_shape_layers() {
     let (ta, tb) = (vs.get(a).unwrap().as_tensor().copy().unwrap(), vs.get(b).unwrap().as_tensor().copy().unwrap());
     vs.get(a).unwrap().set(&tb).unwrap();
     vs.get(b).unwrap().set(&ta).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     let eval = net.forward(&t["input.images"], &mut Ctx::eval()).unwrap();
     let want = &t["out.eval"];
     let diff = (eval - want).unwrap().abs().unwrap().max_all().unwrap().to_scalar::<f32>().unwrap();
@@ -106,7 +104,6 @@ fn frozen_batch_norm_uses_running_statistics_and_trains_no_bn_parameter() {
     assert!(vs.iter().all(|(k, _)| !k.contains("bn") && !k.contains("downsample.1")), "BN affine parameters must be buffers");
     assert_eq!(vs.len(), 20, "only the 20 convolutions are trainable");
     let x = Tensor::rand(0f32, 1f32, (2, 3, 64, 64), &Device::Cpu).unwrap();
-    let mut rng = ChaCha8Rng::seed_from_u64(0);
     let before = vs.tensors();
     let train = net.forward(&x, &mut Ctx::train(&mut Streams::new(0, 0, 0, 0))).unwrap();
     let eval = net.forward(&x, &mut Ctx::eval()).unwrap();

@@ -425,7 +425,7 @@ fn metaworld_checkpoint(run: &Path) {
     let mut vs = VarStore::default();
     Policy::new(&mut vs, cfg.method, &cfg.model, &spec, 0, &Device::Cpu).unwrap();
     let opt = lafm::train::optim::AdamW::new(&cfg.train, Vec::new());
-    let state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(0), sampler: SamplerState::default() };
+    let state = State { step: 0, rng: ChaCha8Rng::seed_from_u64(0), sampler: SamplerState::default(), world: 1 };
     std::fs::create_dir_all(run).unwrap();
     checkpoint::save(run, &Meta { kind: KIND.into(), config: cfg, spec }, &vs, &opt, &state).unwrap();
 }

@@ -15,8 +15,6 @@ use lafm::policy::train;
 use lafm::policy::{Means, Policy};
 use lafm::text;
 use lafm::train::{Outcome, RunOptions, optim};
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
 
 /// A configuration small enough for a test to train in a second or two.
 fn small(extra: &[&str]) -> Config {
