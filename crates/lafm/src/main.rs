@@ -549,20 +549,18 @@ fn main() -> ExitCode {
     // A training command's data-parallel world (MPI under a launcher with --features mpi): kept until
     // the error, if any, has ended the other ranks; MPI is finalised when it drops.
     let trains = matches!(cli.command, Command::Train(_) | Command::Lam(LamCmd::Train(_)));
-    let world = match trains.then(lafm::train::dist::init).transpose() {
+    let _world = match trains.then(lafm::train::dist::init).transpose() {
         Ok(w) => w,
         Err(e) => return fail(&e),
     };
-    let code = match run(cli) {
+    match run(cli) {
         Ok(code) => code,
         Err(e) => {
             let code = fail(&e);
             lafm::train::dist::abort_unless_agreed(&e);
             code
         }
-    };
-    drop(world);
-    code
+    }
 }
 
 /// Prints `e` as one line (one write: launchers tag each write of a rank's output).

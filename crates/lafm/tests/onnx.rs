@@ -334,6 +334,7 @@ print(c.infer(obs)["actions"].shape)
     let task = manifest["text"]["task_embeddings"].as_object().unwrap().keys().next().unwrap().clone();
     let o = Command::new(&python).args(["-c", client, &url, &task]).output().unwrap();
     let _ = server.kill();
+    let _ = server.wait();
     assert!(o.status.success(), "openpi-client against run_policy.py --serve: {}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), format!("(10, {})", manifest["action_dim"]));
 }

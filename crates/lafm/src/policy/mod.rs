@@ -51,7 +51,7 @@ impl Noise {
         let zeta = streams.randn(&[h, a], device)?;
         let tau = streams.each(|r| flow::sample_tau(r, 1)[0]);
         let tau = Tensor::from_vec(tau, streams.len(), device)?;
-        let code_u = code_u.then(|| streams.each(|r| rand::Rng::random::<f32>(r)));
+        let code_u = code_u.then(|| streams.each(rand::Rng::random::<f32>));
         Ok(Self { zeta, tau, code_u })
     }
 }

@@ -112,6 +112,7 @@ pub fn correction(p: &Policy, cond: &Condition, x: &Tensor, tau: f64, y: &Tensor
 /// [`shift`]) with prefix weights `w` [H] ([`prefix_weights`]):
 /// A^{tau+dt} = A^tau + dt v + dt w_tau g. `sigma` [B, H, A]: the source's std (LAFM), None for N(0, I).
 /// With beta = 0 this is [`super::flow::euler`] bit for bit.
+#[allow(clippy::too_many_arguments)] // the sampler's inputs and RTC's guidance settings
 pub fn euler(
     p: &Policy,
     cond: &Condition,

@@ -234,7 +234,7 @@ fn start<O: Objective>(obj: &mut O, opts: &RunOptions, comm: &Comm, cfg: &TrainC
 fn agree_on<T>(comm: &Comm, what: &str, local: anyhow::Result<(T, Vec<f64>)>) -> anyhow::Result<(T, Vec<f64>)> {
     match local {
         Ok((t, v)) => Ok((t, comm.agree(what, Ok(v))?)),
-        Err(e) => Err(comm.agree(what, Err(e)).err().expect("a failed rank fails the agreement")),
+        Err(e) => Err(comm.agree(what, Err(e)).expect_err("a failed rank fails the agreement")),
     }
 }
 

@@ -45,6 +45,7 @@ fn encoder_layer(g: &mut Graph, name: &str, l: &EncoderLayer, x: &str, pos: &str
     residual(g, &format!("{name}.norm2"), &l.norm2, l.pre_norm, &x, d, |g, x| feed_forward(g, name, &l.ff, x))
 }
 
+#[allow(clippy::too_many_arguments)] // the layer's graph inputs, as LeRobot's forward takes them
 fn decoder_layer(
     g: &mut Graph,
     name: &str,
