@@ -3,7 +3,7 @@
 # against 2 ranks x 1 thread (mpirun, --features mpi), tiny and paper presets, interleaved.
 #   bench/data_parallel.sh [--lafm BIN] [--rounds R]      (BIN: a --features mpi build)
 # samples/s: the engine's per-step values (metrics.jsonl, logged every step) over the steps after
-# the first, combined as total samples / total time.
+# the first two, combined as total samples / total time.
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
 repo=$(cd "$here/.." && pwd)
@@ -24,9 +24,9 @@ trap 'rm -rf "$tmp"' EXIT
 export OMPI_MCA_btl_vader_single_copy_mechanism=none
 mpi=(mpirun --allow-run-as-root --oversubscribe --bind-to none -np 2 -x RAYON_NUM_THREADS=1)
 tiny=(--preset tiny --dataset synthetic:modes --steps 101 --quiet --set train.log_every=1)
-paper=(--preset paper --dataset synthetic:modes --steps 5 --quiet --set train.batch_size=8 --set train.log_every=1)
-# samples/s of steps 2..N from metrics.jsonl's per-step values (their harmonic mean).
-rate() { python3 -c 'import json,sys; v=[json.loads(l)["samples_per_s"] for l in open(sys.argv[1])][1:]; print(f"{len(v)/sum(1/x for x in v):.1f}")' "$1/metrics.jsonl"; }
+paper=(--preset paper --dataset synthetic:modes --steps 7 --quiet --set train.batch_size=8 --set train.log_every=1)
+# samples/s of steps 3..N (after two warm-up steps) from metrics.jsonl's per-step values (their harmonic mean).
+rate() { python3 -c 'import json,sys; v=[json.loads(l)["samples_per_s"] for l in open(sys.argv[1])][2:]; print(f"{len(v)/sum(1/x for x in v):.1f}")' "$1/metrics.jsonl"; }
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg) (1/5/15 min), $(nproc) cores"
 for r in $(seq "$rounds"); do
     for preset in tiny paper; do

@@ -388,14 +388,16 @@ pub fn say(line: &str) {
     let _ = std::io::stderr().write_all(format!("{line}\n").as_bytes());
 }
 
-/// Polls `done` until it returns true, backing off from yields to 1 ms naps; past `timeout`
-/// prints what it waited for and returns false (the caller aborts the job).
+/// Polls `done` until it returns true: back to back (yielding the core) for the first second, as
+/// MPI moves a large non-blocking message on only inside these tests (1 ms naps between them made
+/// the paper preset's 440 MB gradient all-reduce take seconds), then with 1 ms naps (a slow or
+/// stopped peer); past `timeout` prints what it waited for and returns false (the caller aborts).
 #[cfg(any(feature = "mpi", feature = "nccl"))]
 fn poll(rank: usize, what: &str, timeout: Duration, mut done: impl FnMut() -> bool) -> bool {
     let start = std::time::Instant::now();
-    let mut tries = 0u64;
     while !done() {
-        if start.elapsed() > timeout {
+        let waited = start.elapsed();
+        if waited > timeout {
             say(&format!(
                 "error: rank {rank}: {what} did not complete within {:.0} s (LAFM_COLLECTIVE_TIMEOUT_S): another rank stopped \
                  or hangs; aborting every rank (the last checkpoint is intact)",
@@ -403,11 +405,10 @@ fn poll(rank: usize, what: &str, timeout: Duration, mut done: impl FnMut() -> bo
             ));
             return false;
         }
-        tries += 1;
-        if tries < 200 {
+        if waited < Duration::from_secs(1) {
             std::thread::yield_now();
         } else {
-            std::thread::sleep(Duration::from_micros(((tries - 200) * 10).min(1000)));
+            std::thread::sleep(Duration::from_millis(1));
         }
     }
     true
