@@ -552,7 +552,8 @@ mod nccl_backend {
         r.map_err(|e| anyhow::anyhow!("{what}: {e:?}"))
     }
 
-    /// Rank 0 writes the id to `path` (atomically); the others wait for it until `timeout`.
+    /// Rank 0 writes the id to `path` (atomically); the others wait for it until `timeout` (the path
+    /// must be new for each job: an earlier job's file would be taken for this one's).
     fn id_by_file(path: &PathBuf, rank: usize, id: Option<Id>, timeout: Duration) -> anyhow::Result<[std::ffi::c_char; 128]> {
         if let Some(id) = id {
             let bytes: Vec<u8> = id.internal().iter().map(|&c| c as u8).collect();
