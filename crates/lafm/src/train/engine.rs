@@ -189,8 +189,8 @@ fn busy(threads: usize, idle_cores: f64) -> bool {
     threads > 1 && idle_cores < threads as f64 - 0.5
 }
 
-/// The run's state before its first step: a fresh one or the checkpoint's (`None` + fresh init),
-/// with the optimizer; rank 0 prepares the run folder.
+/// The optimizer and the run's state before its first step: fresh (after `init_fresh`) or the
+/// checkpoint's (same number of ranks); rank 0 prepares the run folder.
 fn start<O: Objective>(obj: &mut O, opts: &RunOptions, comm: &Comm, cfg: &TrainConfig) -> anyhow::Result<(AdamW, State)> {
     let out = &opts.out;
     check_out(out, opts.resume)?;
