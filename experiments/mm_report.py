@@ -20,6 +20,7 @@ import numpy as np
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "sim"))
 import metaworld_report as mr  # noqa: E402
 import metaworld_run as driver  # noqa: E402
 
@@ -104,6 +105,66 @@ def collect(out, archive):
     return raw
 
 
+def nmi(a, b):
+    """Normalised mutual information of two label arrays (arithmetic-mean normalisation, as sklearn's default)."""
+    a, b = np.asarray(a), np.asarray(b)
+    _, ai = np.unique(a, return_inverse=True)
+    _, bi = np.unique(b, return_inverse=True)
+    joint = np.zeros((ai.max() + 1, bi.max() + 1))
+    np.add.at(joint, (ai, bi), 1)
+    p = joint / joint.sum()
+    pa, pb = p.sum(1), p.sum(0)
+    nz = p > 0
+    mi = float((p[nz] * np.log(p[nz] / np.outer(pa, pb)[nz])).sum())
+    h = lambda q: float(-(q[q > 0] * np.log(q[q > 0])).sum())
+    denom = (h(pa) + h(pb)) / 2
+    return mi / denom if denom > 0 else 0.0
+
+
+def lam_nmi(out):
+    """Per demo set with strategies: NMI of the LAM's code with `style`, over every frame and over each episode's
+    first frame (the decision the observation cannot predict), overall and per task."""
+    import pyarrow.parquet as pq
+    res = {}
+    for study in ("mt10mm", "wallmm"):
+        files = sorted(glob.glob(os.path.join(out, study, "labelled", "data", "*", "*.parquet")))
+        if not files:
+            continue
+        t = pq.read_table(files, columns=["latent_action", "style", "task_index", "frame_index"]).to_pydict()
+        code, style, task, frame = (np.array(t[k]).reshape(-1) for k in ("latent_action", "style", "task_index", "frame_index"))
+        first = frame == 0
+        tasks = pq.read_table(os.path.join(out, study, "labelled", "meta", "tasks.parquet")).to_pydict()
+        text = next(v for k, v in tasks.items() if k != "task_index")  # the instruction (pandas' index column)
+        names = dict(zip(tasks["task_index"], text))
+        per_task = {names.get(int(i), str(int(i))): round(nmi(code[task == i], style[task == i]), 3) for i in np.unique(task)}
+        res[study] = {"frames": int(len(code)), "all_frames": round(nmi(code, style), 3), "first_frames": round(nmi(code[first], style[first]), 3),
+                      "per_task": per_task}
+    return res
+
+
+def steering(raw):
+    """Commanded code k -> which approach strategy the rollout's hand followed (the first decision's name), summed
+    over tasks and seeds; and how often every decision followed strategy k."""
+    import lafm_sim.multimodal as mm
+    names = list(mm.OFFSET_NAMES)
+    table = {}
+    for k in range(3):
+        counts, total, every = {n: 0 for n in names + ["none"]}, 0, 0
+        for key, ev in raw["evals"].items():
+            if not (key.startswith("mt10mm/lafm_style_s") and key.endswith(f"_code{k}")):
+                continue
+            for task in ev["tasks"].values():
+                for label, c in task.get("strategies", {}).get("histogram", {}).items():
+                    parts = label.split("/")
+                    counts[parts[0] if parts[0] in counts else "none"] += c
+                    every += c * all(x == names[k] for x in parts)
+                    total += c
+        if total:
+            table[names[k]] = {"episodes": total, "fractions": {n: round(c / total, 3) for n, c in counts.items()},
+                               "every_decision": round(every / total, 3)}
+    return table
+
+
 def group(raw, study, key, seeds, k):
     """{seed: eval} of run group `key` (e.g. lafm_moments) of `study` at k Euler steps."""
     return {s: raw["evals"][f"{study}/{key}_s{s}_k{k}"] for s in seeds if f"{study}/{key}_s{s}_k{k}" in raw["evals"]}
@@ -154,9 +215,79 @@ def render_mm(raw):
             tasks = list(next(iter(a.values()))["tasks"])
             t = mr.paired_bootstrap(list(mr.successes(a, tasks).values()), list(mr.successes(b, tasks).values()))
             L.append(f"- Wall-MM at {k} step(s): {mr.verdict(t, 'LAFM', 'FM')}: {mr.describe(t)}.")
+    L += mode_tables(raw) + per_task_table(raw)
+    if raw.get("steering"):
+        L += ["", "### Steering by code (`lafm_style` seeds 0..2, `metaworld eval --code k`, 20 episodes per task)", "",
+              "Fraction of episodes whose hand followed each approach strategy (nearest noise-free path; `none`: beyond the "
+              "calibrated distance); last column: every decision of the episode took strategy k.", "",
+              "| commanded | episodes | left | right | above | none | every decision k |", "|---|---|---|---|---|---|---|"]
+        for k, r in raw["steering"].items():
+            f = r["fractions"]
+            L.append(f"| {k} | {r['episodes']} | {f['left']:.2f} | {f['right']:.2f} | {f['above']:.2f} | {f['none']:.2f} | {r['every_decision']:.2f} |")
+        hits = [r["fractions"][k] for k, r in raw["steering"].items()]
+        L.append("")
+        L.append(f"- Commanding code k yields strategy k in {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes "
+                 f"({'most' if min(hits) > 0.5 else 'not most'} episodes for every k).")
+    if raw.get("nmi"):
+        L += ["", "### The LAM's codes and the strategies", "",
+              "Normalised mutual information of the LAM's label with `style` (0: independent; 1: the same partition).", "",
+              "| demos | frames | NMI, all frames | NMI, first frames | all frames, per task (min-max) |", "|---|---|---|---|---|"]
+        for study, r in raw["nmi"].items():
+            per = list(r["per_task"].values())
+            L.append(f"| {study} | {r['frames']} | {r['all_frames']:.3f} | {r['first_frames']:.3f} | {min(per):.3f}-{max(per):.3f} |")
     L += ["", "Reproduce: `LAFM=BIN python3 experiments/metaworld_run.py mm --jobs 1 --threads 1`, then "
           "`sim/.venv/bin/python experiments/mm_report.py runs/mm --results docs/results`.", ""]
     return "\n".join(L) + "\n"
+
+
+ARMS = [("mt10mm", "fm", driver.MM_SEEDS), ("mt10mm", "lafm_moments", driver.MM_SEEDS), ("mt10mm", "lafm_style", driver.MM_SEEDS),
+        ("mt10mm", "lafm_paper", driver.MM_FEW), ("mt10mm", "fm_lac", driver.MM_FEW), ("wallmm", "fm", driver.MM_SEEDS),
+        ("wallmm", "lafm_moments", driver.MM_SEEDS), ("wallmm", "lafm_style", driver.MM_SEEDS)]
+
+
+def mode_tables(raw):
+    """Offline mode metrics (TV distance, averaging fraction) at each decision kind and the rollouts' strategy metrics."""
+    L = ["", "### Modes", "", "Offline (`lafm eval-offline --modes style`, 64 chunks per held-out decision point): total-variation "
+         "distance of the sampled strategies from the demos' and the fraction of chunks outside every strategy (the "
+         "held-out demos' own fraction in brackets), at episode start (kind 0) and the first strategy change (kind 1); "
+         "rollouts (`metaworld eval --strategies`, 10 steps): fraction of episodes following no strategy, mean switches.", "",
+         "| demos | run | steps | TV, start | outside, start | TV, change | outside, change | rollouts: none | switches |",
+         "|---|---|---|---|---|---|---|---|---|"]
+    any_row = False
+    for study, key, seeds in ARMS:
+        for k in driver.MM_STEPS:
+            offs = [raw["offline"].get(f"{study}/{key}_s{s}_k{k}") for s in seeds]
+            offs = [o for o in offs if o and o.get("modes")]
+            evs = list(group(raw, study, key, seeds, k).values())
+            if not offs and not evs:
+                continue
+            any_row = True
+            cells = []
+            for kind in (0, 1):
+                ms = [m for o in offs for m in o["modes"] if m["kind"] == kind]
+                cells += [mr.fmt([m["tv_distance"] for m in ms], 2) if ms else "–",
+                          (mr.fmt([m["averaging"] for m in ms], 2) + f" [{np.mean([m['averaging_demos'] for m in ms]):.2f}]") if ms else "–"]
+            st = [t["strategies"] for e in evs for t in e["tasks"].values() if "strategies" in t]
+            cells += [f"{np.mean([x['follows_no_strategy'] for x in st]):.2f}" if st else "–",
+                      f"{np.mean([x['mean_switches'] for x in st]):.2f}" if st else "–"]
+            L.append(f"| {study} | {key} | {k} | " + " | ".join(cells) + " |")
+    return L if any_row else []
+
+
+def per_task_table(raw, k=10):
+    """Success per task at k steps: FM, LAFM moments and the strategy-label reference."""
+    L = []
+    for study in ("mt10mm", "det", "wallmm"):
+        keys = [x for x in ("fm", "lafm_moments", "lafm_style") if group(raw, study, x, range(15), k)]
+        if not keys:
+            continue
+        evs = {x: group(raw, study, x, range(15), k) for x in keys}
+        tasks = sorted({t for g in evs.values() for e in g.values() for t in e["tasks"]})
+        L += ["", f"### Per task, {study}, {k} steps (mean over seeds)", "", "| task | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
+        for t in tasks:
+            cells = [mr.fmt([e["tasks"][t]["success_rate"] for e in evs[x].values() if t in e["tasks"]], 2) for x in keys]
+            L.append(f"| {t} | " + " | ".join(cells) + " |")
+    return L
 
 
 def render_rtc(raw):
@@ -180,6 +311,8 @@ def main():
     ap.add_argument("--results")
     a = ap.parse_args()
     raw = collect(a.out, a.archive)
+    raw["nmi"] = lam_nmi(a.out)
+    raw["steering"] = steering(raw)
     os.makedirs(a.out, exist_ok=True)
     for name, md in (("metaworld_mm", render_mm(raw)), ("rtc_metaworld", render_rtc(raw))):
         base = os.path.join(a.out, name)
