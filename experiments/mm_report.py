@@ -250,7 +250,7 @@ def mode_tables(raw):
     L = ["", "### Modes", "", "Offline (`lafm eval-offline --modes style`, 64 chunks per held-out decision point): total-variation "
          "distance of the sampled strategies from the demos' and the fraction of chunks outside every strategy (the "
          "held-out demos' own fraction in brackets), at episode start (kind 0) and the first strategy change (kind 1); "
-         "rollouts (`metaworld eval --strategies`, 10 steps): fraction of episodes following no strategy, mean switches.", "",
+         "rollouts (`metaworld eval --strategies`, the same step count): fraction of episodes following no strategy, mean switches.", "",
          "| demos | run | steps | TV, start | outside, start | TV, change | outside, change | rollouts: none | switches |",
          "|---|---|---|---|---|---|---|---|---|"]
     any_row = False
