@@ -182,9 +182,11 @@ def num(v, digits=3):
 
 def render(raw):
     L = ["# MetaWorld MT50: priors that cannot collapse (issue 34)", "", DESIGN]
-    arms = ["moments", "floor", "codesample", "paper"]
-    screen = {a: success(raw, f"lafm_{a}_s0") for a in arms} | {"fm": success(raw, "fm_s0")}
     mt10 = {a: success(raw, f"mt10/lafm_{a}_s0") for a in ("moments", "kldetached")}
+    arms = ["moments", "floor", "codesample", "paper"]
+    if success(raw, "lafm_kldetached_s0") is not None:  # it joined the MT50 screen (the rule below)
+        arms.insert(3, "kldetached")
+    screen = {a: success(raw, f"lafm_{a}_s0") for a in arms} | {"fm": success(raw, "fm_s0")}
     L += ["## Screen (policy seed 0, benchmark seed 1000, 50 tasks × 20 start states)", "",
           "| arm | success | − fm (95 % interval) | σ_k / action std (median) | transport / fm's | code-swap sensitivity | action L1 |",
           "|---|---|---|---|---|---|---|"]
