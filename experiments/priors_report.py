@@ -222,11 +222,16 @@ def render(raw):
         for a, (m, n) in means.items():
             vals = [success(raw, f"{a}_s{s}") for s in seeds if success(raw, f"{a}_s{s}") is not None]
             L.append(f"| {a} | {n}/5 | {mr.fmt(vals)} |")
-        done = [c for c in confirm if means[f"lafm_{c}"][1] == 5]
-        best = max(done, key=lambda c: means[f"lafm_{c}"][0]) if len(done) == len(confirm) else None
+        complete = all(n == len(seeds) for _, n in means.values())
+        best = max(confirm, key=lambda c: means[f"lafm_{c}"][0]) if complete else None
+        # The verdict also needs every confirmation seed's diagnostics (transport cost, code swap).
+        missing = [] if best is None else [f"{r}_s{s}" for r in (f"lafm_{best}", "fm") for s in seeds
+                                           if diag(raw, f"{r}_s{s}").get("transport_cost") is None
+                                           or (r != "fm" and diag(raw, f"{r}_s{s}").get("code_swap") is None)]
         L.append("")
-        if best is None:
-            L += ["The confirmation is incomplete: no verdict yet.", ""]
+        if best is None or missing:
+            why = "its evaluations" if best is None else f"the diagnostics of {', '.join(missing)}"
+            L += [f"The confirmation is incomplete ({why} missing): no verdict yet.", ""]
         else:
             vs_fm = test(raw, f"lafm_{best}", "fm", seeds, CONFIRM_SEED)
             vs_paper = test(raw, f"lafm_{best}", "lafm_paper", seeds, CONFIRM_SEED)

@@ -1,5 +1,5 @@
 """experiments/priors_report.py on hand-made numbers: the screen lists kldetached once it was screened on MT50,
-and a complete confirmation renders its verdicts from the numbers. Run: python3 -m unittest discover -s
+a complete confirmation renders its verdicts from the numbers, an incomplete one none. Run: python3 -m unittest discover -s
 experiments/tests (numpy only)."""
 
 import os
@@ -42,9 +42,9 @@ def raw_for(confirm_rates, screen):
 class PriorsReport(unittest.TestCase):
     SCREEN = {"fm": 0.78, "moments": 0.81, "floor": 0.79, "codesample": 0.77, "kldetached": 0.79, "paper": 0.78}
 
-    def render(self, rates):
-        raw = raw_for(rates, self.SCREEN)
-        screen = {a: self.SCREEN[a] for a in ("moments", "floor", "codesample", "kldetached")}  # moments is the pick
+    def render(self, raw, screen=None):
+        """The page of `raw`, with the screen's pick (moments) from `screen` instead of files."""
+        screen = screen or {a: self.SCREEN[a] for a in ("moments", "floor", "codesample", "kldetached")}
         old = pr.driver.priors_screen
         pr.driver.priors_screen = lambda *dirs: (tuple(screen), screen)
         try:
@@ -53,32 +53,30 @@ class PriorsReport(unittest.TestCase):
             pr.driver.priors_screen = old
 
     def test_the_screen_lists_kldetached_once_it_was_screened_on_mt50(self):
-        md = self.render({"lafm_moments": 0.85, "lafm_paper": 0.75, "fm": 0.80})
+        md = self.render(raw_for({"lafm_moments": 0.85, "lafm_paper": 0.75, "fm": 0.80}, self.SCREEN))
         self.assertIn("| kldetached |", md)
 
     def test_a_clear_win_is_called_a_win_and_changes_the_default(self):
-        md = self.render({"lafm_moments": 0.90, "lafm_paper": 0.60, "fm": 0.70})
+        md = self.render(raw_for({"lafm_moments": 0.90, "lafm_paper": 0.60, "fm": 0.70}, self.SCREEN))
         self.assertIn("**The confirmed arm is `moments`.**", md)
         self.assertIn("**Target (not beaten by FM while staying LAFM): met**", md)
         self.assertIn("the confirmed arm (it beats the paper arm)", md)
         self.assertNotIn("no verdict yet", md)
 
     def test_a_clear_loss_is_reported_as_a_loss_and_keeps_the_paper_default(self):
-        md = self.render({"lafm_moments": 0.60, "lafm_paper": 0.90, "fm": 0.90})
+        md = self.render(raw_for({"lafm_moments": 0.60, "lafm_paper": 0.90, "fm": 0.90}, self.SCREEN))
         self.assertIn("**Target (not beaten by FM while staying LAFM): not met**", md)
         self.assertIn("the paper settings stay", md)
 
-    def test_an_incomplete_confirmation_gives_no_verdict(self):
-        raw = raw_for({"lafm_moments": 0.85, "lafm_paper": 0.75, "fm": 0.80}, self.SCREEN)
-        del raw["evals"]["lafm_moments_s14"]
-        old = pr.driver.priors_screen
-        pr.driver.priors_screen = lambda *dirs: (("moments",), {"moments": 0.81, "floor": 0.79, "codesample": 0.77})
-        try:
-            md = pr.render(raw)
-        finally:
-            pr.driver.priors_screen = old
-        self.assertIn("no verdict yet", md)
-        self.assertNotIn("The confirmed arm is", md)
+    def test_the_verdict_waits_for_every_evaluation_and_diagnostic(self):
+        drops = (("evals", "lafm_moments_s14"), ("evals", "fm_s12"), ("evals", "lafm_paper_s14"),
+                 ("field", "lafm_moments_s11"), ("offline", "fm_s10"))
+        for kind, name in drops:
+            raw = raw_for({"lafm_moments": 0.85, "lafm_paper": 0.75, "fm": 0.80}, self.SCREEN)
+            del raw[kind][name]
+            md = self.render(raw, {"moments": 0.81, "floor": 0.79, "codesample": 0.77})
+            self.assertIn("no verdict yet", md, name)
+            self.assertNotIn("The confirmed arm is", md, name)
 
 
 if __name__ == "__main__":
