@@ -252,7 +252,8 @@ def render(raw):
                   f"- Collapse gone (median σ_k / action std ≥ {SIGMA_MIN}): {'yes' if sig_ok else 'no'} (lowest seed {num(min(sig) if sig else None)}).",
                   f"- **Target (not beaten by FM while staying LAFM): {'met' if not_beaten and tr_ok and swap_ok else 'not met'}**; "
                   f"≥ FM + 3 points, significant: {'yes' if vs_fm['lo'] > 0 and vs_fm['diff'] >= 0.03 else 'no'}.",
-                  f"- Default of both presets: {'the confirmed arm (it beats the paper arm)' if vs_paper['lo'] > 0 else 'the paper settings stay (the confirmed arm does not beat the paper arm)'}.", ""]
+                  f"- Default of both presets: {'the confirmed arm (it beats the paper arm)' if vs_paper['lo'] > 0 else 'the paper settings stay (the confirmed arm does not beat the paper arm)'}"
+                  f"{preset_state(best) if vs_paper['lo'] > 0 else ''}.", ""]
     L += ["## Diagnostics of every run (`lafm analyze field`, held-out frames; metrics.jsonl's last line)", "",
           "| run | flow loss τ<0.05 / 0.05–0.2 / 0.2–0.5 / 0.5–1 | obs. sensitivity τ=0 / 0.1 / 0.5 / 0.9 | L1 at 1 / 2 / 4 / 10 steps | "
           "CE train / held-out | L1 code hit / miss | code swap | μ separation | σ/std |", "|---|---|---|---|---|---|---|---|---|"]
@@ -273,6 +274,24 @@ def render(raw):
     hours = sum(j["end"] - j["start"] for j in raw["jobs"]) / 3600 if raw["jobs"] else 0
     L.append(f"Compute so far: {len(raw['jobs'])} jobs, {hours:.1f} process-hours (two 1-thread jobs at a time).")
     return "\n".join(L) + "\n"
+
+
+def preset_state(arm):
+    """Whether the presets already carry the confirmed arm (moments: `prior_fit = "moments"`)."""
+    if arm != "moments":
+        return ""
+    fits = {p: preset_value(p, "prior_fit") for p in ("tiny", "paper")}
+    done = [p for p, v in fits.items() if v == "moments"]
+    return "; applied in " + " and ".join(done) if done else "; not applied yet (both presets still say prior_fit = \"learned\")"
+
+
+def preset_value(preset, key):
+    path = os.path.join(HERE, "..", "crates", "lafm", "configs", "policy", f"{preset}.toml")
+    for line in open(path):
+        k, _, v = line.partition("=")
+        if k.strip() == key:
+            return v.split("#")[0].strip().strip('"')
+    return None
 
 
 def explain(raw):
