@@ -250,9 +250,11 @@ def mode_tables(raw):
     L = ["", "### Modes", "", "Offline (`lafm eval-offline --modes style`, 64 chunks per held-out decision point): total-variation "
          "distance of the sampled strategies from the demos' and the fraction of chunks outside every strategy (the "
          "held-out demos' own fraction in brackets), at episode start (kind 0) and the first strategy change (kind 1); "
-         "rollouts (`metaworld eval --strategies`, the same step count): fraction of episodes following no strategy, mean switches.", "",
-         "| demos | run | steps | TV, start | outside, start | TV, change | outside, change | rollouts: none | switches |",
-         "|---|---|---|---|---|---|---|---|---|"]
+         "rollouts (`metaworld eval --strategies`, the same step count): fraction of episodes following no strategy, mean switches, "
+         "and (added after the design, descriptive only) the median over successful episodes of the hand path's distance to its "
+         "nearest strategy over the task's threshold (the demos' own 95th percentile: 1).", "",
+         "| demos | run | steps | TV, start | outside, start | TV, change | outside, change | rollouts: none | switches | distance / threshold |",
+         "|---|---|---|---|---|---|---|---|---|---|"]
     any_row = False
     for study, key, seeds in ARMS:
         for k in driver.MM_STEPS:
@@ -270,6 +272,9 @@ def mode_tables(raw):
             st = [t["strategies"] for e in evs for t in e["tasks"].values() if "strategies" in t]
             cells += [f"{np.mean([x['follows_no_strategy'] for x in st]):.2f}" if st else "–",
                       f"{np.mean([x['mean_switches'] for x in st]):.2f}" if st else "–"]
+            ratios = [ep["strategy_distance"] / t["strategies"]["threshold"] for e in evs for t in e["tasks"].values()
+                      if t.get("strategies", {}).get("threshold") for ep in t.get("episodes", []) if ep["success"] and "strategy_distance" in ep]
+            cells.append(f"{np.median(ratios):.2f}" if ratios else "–")
             L.append(f"| {study} | {key} | {k} | " + " | ".join(cells) + " |")
     return L if any_row else []
 

@@ -36,11 +36,14 @@ class MmReport(unittest.TestCase):
     def test_mode_table_averages_over_seeds_and_marks_what_is_missing(self):
         modes = lambda tv: [{"kind": 0, "tv_distance": tv, "averaging": 0.2, "averaging_demos": 0.05}]
         e = ev({"left": 10})
-        e["tasks"]["reach-v3"]["strategies"] |= {"follows_no_strategy": 0.1, "mean_switches": 0.5}
+        e["tasks"]["reach-v3"]["strategies"] |= {"follows_no_strategy": 0.1, "mean_switches": 0.5, "threshold": 0.02}
+        # Successful episodes' distances 0.01, 0.03, 0.05 m: median ratio 1.5; the failure's is left out.
+        e["tasks"]["reach-v3"]["episodes"] = [{"success": True, "strategy_distance": d} for d in (0.01, 0.03, 0.05)] + [
+            {"success": False, "strategy_distance": 0.5}]
         raw = {"evals": {"mt10mm/fm_s0_k1": e}, "rtc": {},
                "offline": {"mt10mm/fm_s0_k1": {"modes": modes(0.1)}, "mt10mm/fm_s1_k1": {"modes": modes(0.3)}}}
         rows = [r for r in mm_report.mode_tables(raw) if r.startswith("| mt10mm")]
-        self.assertEqual(rows, ["| mt10mm | fm | 1 | 0.20 ± 0.14 | 0.20 ± 0.00 [0.05] | – | – | 0.10 | 0.50 |"])
+        self.assertEqual(rows, ["| mt10mm | fm | 1 | 0.20 ± 0.14 | 0.20 ± 0.00 [0.05] | – | – | 0.10 | 0.50 | 1.50 |"])
 
     def test_tables_without_results_are_empty(self):
         raw = {"evals": {}, "offline": {}, "rtc": {}}
