@@ -16,6 +16,7 @@ import json
 import os
 import shutil
 import sys
+import tomllib
 
 import numpy as np
 
@@ -277,21 +278,16 @@ def render(raw):
 
 
 def preset_state(arm):
-    """Whether the presets already carry the confirmed arm (moments: `prior_fit = "moments"`)."""
+    """Which presets already carry the confirmed arm (moments: `prior_fit = "moments"`)."""
     if arm != "moments":
         return ""
-    fits = {p: preset_value(p, "prior_fit") for p in ("tiny", "paper")}
-    done = [p for p, v in fits.items() if v == "moments"]
-    return "; applied in " + " and ".join(done) if done else "; not applied yet (both presets still say prior_fit = \"learned\")"
-
-
-def preset_value(preset, key):
-    path = os.path.join(HERE, "..", "crates", "lafm", "configs", "policy", f"{preset}.toml")
-    for line in open(path):
-        k, _, v = line.partition("=")
-        if k.strip() == key:
-            return v.split("#")[0].strip().strip('"')
-    return None
+    fits = {}
+    for p in ("tiny", "paper"):
+        with open(os.path.join(HERE, "..", "crates", "lafm", "configs", "policy", f"{p}.toml"), "rb") as f:
+            fits[p] = tomllib.load(f)["model"].get("prior_fit")
+    todo = [p for p, v in fits.items() if v != "moments"]
+    return "; applied in both presets" if not todo else "; not applied yet in " + " and ".join(
+        f"{p} (prior_fit = \"{fits[p]}\")" for p in todo)
 
 
 def explain(raw):
