@@ -44,6 +44,8 @@ def main():
             "--iterations", str(args.iterations)]
     if args.batch_size and args.what in ("train", "gemm"):
         lafm += ["--batch-size", str(args.batch_size)]
+    if args.what in ("train", "infer"):  # torch_policy.py learns its priors, as the paper does (the presets fit them)
+        lafm += ["--set", "model.prior_fit=learned"]
     for s in args.set:
         lafm += ["--set", s]
     if args.what == "gemm":  # one process each: the product list, then torch on the same list

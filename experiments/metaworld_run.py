@@ -252,6 +252,8 @@ def policy_jobs(out, method, arm, seed, eval_seed, episodes, tasks="mt10"):
     if base == name:
         argv = ["--preset", "tiny", "--method", method.replace("_", "-"), "--dataset", f"{out}/{arm.labels}", "--steps", str(arm.steps),
                 "--seed", str(seed), "--set", f"model.backbone.image_size={SIZE}", "--set", f"data.cameras=[\"observation.images.{CAMERA}\"]"]
+        if method == "lafm" and not any(s.startswith("model.prior_fit=") for s in arm.sets):
+            argv += ["--set", "model.prior_fit=\"learned\""]  # the paper's priors (the presets fit them since issue 34)
         for s in arm.sets:
             argv += ["--set", s]
         train = {"out": run, "argv": argv, "steps": arm.steps}

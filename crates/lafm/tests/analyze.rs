@@ -84,6 +84,7 @@ fn expected_transport_matches_monte_carlo() {
 fn train_small(out: &Path, method: &str, extra: &[&str]) {
     let mut o: Vec<String> = [
         &format!("method=\"{method}\"")[..],
+        "model.prior_fit=\"learned\"", // the paper's priors; `extra` may fit them instead
         "model.d_model=32",
         "model.ff_dim=64",
         "model.enc_layers=1",

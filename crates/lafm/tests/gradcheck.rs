@@ -218,7 +218,9 @@ fn conv2d_and_embedding() {
 
 /// A model configuration with `codes` priors over a horizon of 3 (the tiny preset otherwise).
 fn prior_cfg(codes: usize, shape: PriorShape, learn_sigma: bool, extra: &[&str]) -> ModelConfig {
-    let mut o = vec![format!("model.num_codes={codes}"), "model.horizon=3".into(), format!("model.learn_sigma={learn_sigma}")];
+    // Learned priors (the paper's) unless `extra` says otherwise: the presets fit them (prior_fit = moments).
+    let mut o = vec!["model.prior_fit=\"learned\"".to_string(), format!("model.num_codes={codes}"), "model.horizon=3".into()];
+    o.push(format!("model.learn_sigma={learn_sigma}"));
     o.push(format!("model.prior_shape=\"{}\"", if shape == PriorShape::Action { "action" } else { "chunk" }));
     o.extend(extra.iter().map(|s| s.to_string()));
     Config::resolve("tiny", None, &o).unwrap().model

@@ -19,6 +19,7 @@ use lafm::train::{Outcome, RunOptions, optim};
 /// A configuration small enough for a test to train in a second or two.
 fn small(extra: &[&str]) -> Config {
     let mut o: Vec<String> = [
+        "model.prior_fit=\"learned\"", // the paper's priors; `extra` may fit them instead
         "model.d_model=32",
         "model.ff_dim=64",
         "model.enc_layers=1",
