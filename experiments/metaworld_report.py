@@ -219,12 +219,19 @@ def collect(plan, out, archive=None):
     log = next((f for f in (f"{archive}/jobs.jsonl" if archive else None, f"{out}/jobs.jsonl") if f and os.path.exists(f)), None)
     if log:  # the archive's log spans every session; out's only this clone's
         raw["jobs"] = [json.loads(l) for l in open(log) if l.strip()]
+    raw["versions"] = versions()
+    return raw
+
+
+def versions():
+    """This checkout's commit, the simulator's versions and the machine."""
+    import metaworld_run as driver  # noqa: E402
+
     run = lambda *c: subprocess.run(c, capture_output=True, text=True).stdout.strip()
     mw = f"{driver.SIM}/python"
-    raw["versions"] = {"lafm": run("git", "-C", driver.ROOT, "rev-parse", "--short", "HEAD"), "python": platform.python_version(),
-                       "metaworld": run(mw, "-c", "import metaworld, importlib.metadata as m; print(m.version('metaworld'))"),
-                       "mujoco": run(mw, "-c", "import mujoco; print(mujoco.__version__)"), "machine": f"{platform.machine()}, {os.cpu_count()} cores"}
-    return raw
+    return {"lafm": run("git", "-C", driver.ROOT, "rev-parse", "--short", "HEAD"), "python": platform.python_version(),
+            "metaworld": run(mw, "-c", "import metaworld, importlib.metadata as m; print(m.version('metaworld'))"),
+            "mujoco": run(mw, "-c", "import mujoco; print(mujoco.__version__)"), "machine": f"{platform.machine()}, {os.cpu_count()} cores"}
 
 
 # --- render ------------------------------------------------------------------------------------

@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
-"""MetaWorld experiments (issues 19, 20 and 34) as a resumable job graph.
+"""MetaWorld experiments (issues 19, 20, 34, 35 and 36) as a resumable job graph.
 
     experiments/metaworld_run.py mt10 [--out runs/mt10] [--jobs 2] [--confirm ARM,...] [--dry-run]
     experiments/metaworld_run.py mt50 [--out runs/mt50] [--jobs 2]
     experiments/metaworld_run.py mt50_priors [--out runs/mt50_priors] [--jobs 2]
+    experiments/metaworld_run.py mm [--out runs/mm] [--jobs 2]
     experiments/metaworld_run.py status mt10 [--out runs/mt10]
 
 Every job (demos, LAM, labels, a policy, an evaluation, offline metrics) writes one output and is
@@ -502,6 +503,7 @@ MM_SEEDS, MM_FEW = range(5), range(3)
 RTC_CELLS = [("sync", "sync", 0, 5, True), ("naive_d2", "naive", 2, 5, True), ("rtc_d2", "rtc", 2, 5, True),
              ("naive_d4", "naive", 4, 5, True), ("rtc_d4", "rtc", 4, 5, True), ("rtcid_d4", "rtc", 4, 5, False),
              ("naive_d4_s6", "naive", 4, 6, True), ("rtc_d4_s6", "rtc", 4, 6, True)]
+RTC_TRACE = 2  # naive_d4 and rtc_d4 keep the first 2 episodes' actions per task (the page's trajectory figure)
 
 
 def mm_study(out, prefix, tasks, benchmark, ref_frames, methods, multimodal=True):
@@ -565,7 +567,8 @@ def mm_plan(out, mt10_frames=None):
                 for cell, mode, d, s_, jac in RTC_CELLS:
                     ev = {"run": f"{base}/runs/{name}", "result": f"{base}/rtc/{name}_{cell}.json", "seed": seed,
                           "benchmark_seed": CONFIRM_EVAL_SEED, "episodes": MM_EPISODES, "tasks": "mt10", "demos": f"{base}/demos",
-                          "mode": mode, "latency": d, "execute": s_, "jacobian": jac, "strategies": True}
+                          "mode": mode, "latency": d, "execute": s_, "jacobian": jac, "strategies": True,
+                          "trace": RTC_TRACE if cell in ("naive_d4", "rtc_d4") else 0}
                     jobs.append(Job(f"mt10mm/rtc {name}_{cell}", "eval", ev, [f"mt10mm/train {name}"]))
     # Train everything first (two demo sets' 10-step evaluations early), then the other step counts, steering, RTC.
     order = lambda j: (0 if j.kind in ("demos", "lam", "label", "train") else 1 if j.name.endswith("_k10") else 2 if "/rtc " not in j.name else 3)
@@ -720,6 +723,8 @@ def serve_eval(spec):
             ev += ["--mode", a["mode"], "--latency", str(a.get("latency", 0)), "--execute", str(a["execute"])]
         if a.get("strategies"):
             ev += ["--strategies"]
+        if a.get("trace"):
+            ev += ["--trace", str(a["trace"])]
         sys.exit(subprocess.run(ev).returncode)
     finally:
         server.terminate()

@@ -80,6 +80,11 @@ Written into this page before the first policy it evaluates was trained.
 - **The test, named in advance**: `rtc` vs `naive` at each D > 0, the paired hierarchical bootstrap. Target: at
   D ≥ 2 rtc beats naive beyond noise, stays within noise of sync, and its switch discontinuity is at most half of
   naive's.
+- **Added on 2026-12-24, before the first of these evaluations ran**: the test pools both runs' 6 policies (RTC is
+  the same sampler for either) and, as both cells of a test run the same policies, each bootstrap draw resamples the
+  policies once for both cells (per run in the same way, in brackets); the switch discontinuity is the pooled mean
+  ‖a_t − a_{t−1}‖ at switches. The trajectory figure shows the first switch of episode 0 of the first task of seed 0's
+  `fm`, naive vs rtc at D = 4 (`metaworld eval --trace 2` in those two cells).
 """
 
 
@@ -235,7 +240,8 @@ def render_mm(raw):
         for study, r in raw["nmi"].items():
             per = list(r["per_task"].values())
             L.append(f"| {study} | {r['frames']} | {r['all_frames']:.3f} | {r['first_frames']:.3f} | {min(per):.3f}-{max(per):.3f} |")
-    L += ["", "Reproduce: `LAFM=BIN python3 experiments/metaworld_run.py mm --jobs 1 --threads 1`, then "
+    L += compute_lines([j for j in raw.get("jobs", []) if not j["job"].startswith("mt10mm/rtc ")], raw)
+    L += ["", "Reproduce: `LAFM=BIN python3 experiments/metaworld_run.py mm --jobs 2 --threads 1`, then "
           "`sim/.venv/bin/python experiments/mm_report.py runs/mm --results docs/results`.", ""]
     return "\n".join(L) + "\n"
 
@@ -295,18 +301,199 @@ def per_task_table(raw, k=10):
     return L
 
 
-def render_rtc(raw):
+RTC_KEYS = ("fm", "lafm_moments")
+RTC_TESTS = [("D = 2", "rtc_d2", "naive_d2"), ("D = 4", "rtc_d4", "naive_d4"), ("D = 4, S = 6", "rtc_d4_s6", "naive_d4_s6")]
+RTC_FIGURES = "rtc_metaworld_figures"
+
+
+def rtc_policies(raw, cell, keys=RTC_KEYS):
+    """{(run, seed): eval} of one RTC cell."""
+    return {(k, s): raw["rtc"][f"mt10mm/{k}_s{s}_{cell}"] for k in keys for s in driver.MM_FEW if f"mt10mm/{k}_s{s}_{cell}" in raw["rtc"]}
+
+
+def paired_same(a, b, iterations=mr.B, seed=0):
+    """a - b over [T, V] 0/1 arrays of the same policies (a[i] and b[i]: one policy in two cells) on the same start
+    states: each draw resamples the policies and, per task, the start states, both shared by a and b; 95 % interval."""
+    A, Bm = np.stack(a), np.stack(b)
+    p, t, v = A.shape
+    rng = np.random.default_rng(seed)
+    tasks = np.arange(t)[None, None, :, None]
+    diffs = []
+    for start in range(0, iterations, 250):
+        n = min(250, iterations - start)
+        pol = rng.integers(0, p, (n, p, 1, 1))
+        cols = rng.integers(0, v, (n, 1, t, v))
+        diffs.append((A[pol, tasks, cols] - Bm[pol, tasks, cols]).mean(axis=(1, 2, 3)))
+    diffs = np.concatenate(diffs)
+    lo, hi = np.quantile(diffs, [mr.ALPHA / 2, 1 - mr.ALPHA / 2])
+    pv = min(1.0, 2 * min((diffs <= 0).mean(), (diffs >= 0).mean()))
+    return {"diff": float(A.mean() - Bm.mean()), "lo": float(lo), "hi": float(hi), "p": float(pv), "seeds_a": p, "seeds_b": p, "tasks": t, "states": v}
+
+
+def rtc_test(raw, a, b, keys=RTC_KEYS):
+    """Cell a vs cell b over the policies evaluated in both (paired_same), or None below mr.MIN_SEEDS policies."""
+    pa, pb = rtc_policies(raw, a, keys), rtc_policies(raw, b, keys)
+    common = [k for k in pa if k in pb]
+    if len(common) < mr.MIN_SEEDS:
+        return None
+    tasks = list(pa[common[0]]["tasks"])
+    for k in common:
+        if mr.start_states(pa[k], tasks) != mr.start_states(pb[k], tasks):
+            raise ValueError(f"{k[0]} seed {k[1]}: cells {a} and {b} were evaluated from different start states")
+    sa, sb = mr.successes(pa, tasks), mr.successes(pb, tasks)
+    return paired_same([sa[k] for k in common], [sb[k] for k in common])
+
+
+def switch_delta(evs):
+    """Pooled mean ||a_t - a_(t-1)|| at chunk switches and within chunks over the tasks of several evaluations."""
+    from lafm_sim import chunking
+    recs = [t["smoothness"] for ev in evs for t in ev["tasks"].values() if "smoothness" in t]
+    return chunking.pooled(recs) if recs else None
+
+
+def discontinuity(raw, a, b, keys=RTC_KEYS):
+    """Switch jump of cell a over cell b's: pooled over their common policies, and per policy (min, max)."""
+    pa, pb = rtc_policies(raw, a, keys), rtc_policies(raw, b, keys)
+    common = [k for k in pa if k in pb]
+    ratio = lambda x, y: switch_delta(x)["switch_delta"] / switch_delta(y)["switch_delta"]
+    if not common:
+        return None
+    per = [ratio([pa[k]], [pb[k]]) for k in common]
+    return {"pooled": ratio([pa[k] for k in common], [pb[k] for k in common]), "min": min(per), "max": max(per), "policies": len(common)}
+
+
+def render_rtc(raw, figures=None):
     L = ["# Real-time chunking in MetaWorld with simulated latency (issue 36)", "", RTC_DESIGN, "## Results", ""]
-    L += ["| run | " + " | ".join(c[0] for c in driver.RTC_CELLS) + " |", "|---|" + "---|" * len(driver.RTC_CELLS)]
-    for key in ("fm", "lafm_moments"):
-        cells = []
-        for c in driver.RTC_CELLS:
-            vals = [raw["rtc"].get(f"mt10mm/{key}_s{s}_{c[0]}") for s in driver.MM_FEW]
-            vals = [v["mean_success_rate"] for v in vals if v]
-            cells.append(mr.fmt(vals) + f" ({len(vals)})" if vals else "–")
-        L.append(f"| {key} | " + " | ".join(cells) + " |")
+    planned = len(RTC_KEYS) * len(driver.MM_FEW) * len(driver.RTC_CELLS)
+    L += [f"{len(raw['rtc'])} of {planned} evaluations in.", "", "Success rate (mean ± sd over seeds, seeds in brackets):", ""]
+    cells = [c[0] for c in driver.RTC_CELLS]
+    L += ["| run | " + " | ".join(cells) + " |", "|---|" + "---|" * len(cells)]
+    for key in RTC_KEYS:
+        vals = [[v["mean_success_rate"] for v in rtc_policies(raw, c, (key,)).values()] for c in cells]
+        L.append(f"| {key} | " + " | ".join(mr.fmt(v) + f" ({len(v)})" if v else "–" for v in vals) + " |")
+    L += ["", "Smoothness: mean ‖a_t − a_{t−1}‖ of the executed (clipped) actions at chunk switches / within chunks, pooled "
+          "over tasks, episodes and seeds:", "", "| run | " + " | ".join(cells) + " |", "|---|" + "---|" * len(cells)]
+    for key in RTC_KEYS:
+        sm = [switch_delta(list(rtc_policies(raw, c, (key,)).values())) for c in cells]
+        L.append(f"| {key} | " + " | ".join(f"{x['switch_delta']:.3f} / {x['within_delta']:.3f}" if x and x["switch_delta"] is not None else "–"
+                                           for x in sm) + " |")
+    L += ["", "### The test named in advance: rtc vs naive", "",
+          "Paired over the same policies (FM and LAFM `moments`, seeds 0..2: 6 policies) and start states; each bootstrap draw "
+          "resamples the policies and, per task, the start states, shared by both cells (10000 draws)."]
+    verdicts = []
+    for label, a, b in RTC_TESTS:
+        t = rtc_test(raw, a, b)
+        if t is None:
+            L.append(f"- {label}: not enough policies in both cells yet.")
+            continue
+        per = [(k, rtc_test(raw, a, b, (k,))) for k in RTC_KEYS]
+        L.append(f"- {label}: {mr.verdict(t, a, b)}: {mr.describe(t)}; "
+                 + "; ".join(f"{k}: {mr.describe(x)}" for k, x in per if x) + ".")
+        sync = rtc_test(raw, a, "sync")
+        d = discontinuity(raw, a, b)
+        verdicts.append({"label": label, "beats": t["lo"] > 0, "sync": None if sync is None else sync["hi"] >= 0 and sync["lo"] <= 0 or sync["lo"] > 0,
+                         "half": d["pooled"] <= 0.5})
+        if sync:
+            L.append(f"  - {a} vs sync: {mr.verdict(sync, a, 'sync')}: {mr.describe(sync)}.")
+        L.append(f"  - Switch jump of {a} over {b}'s: {d['pooled']:.2f} pooled (per policy {d['min']:.2f}-{d['max']:.2f}).")
+    jac = rtc_test(raw, "rtc_d4", "rtcid_d4")
+    if jac:
+        d = discontinuity(raw, "rtc_d4", "rtcid_d4")
+        L.append(f"- The Jacobian at D = 4: rtc (vector-Jacobian product) vs rtcid (identity, as LeRobot): "
+                 f"{mr.verdict(jac, 'rtc_d4', 'rtcid_d4')}: {mr.describe(jac)}; switch jump ratio {d['pooled']:.2f}.")
+    if verdicts:
+        done = len(verdicts) == len(RTC_TESTS) and all(v["sync"] is not None for v in verdicts)
+        met = done and all(v["beats"] and v["sync"] and v["half"] for v in verdicts)
+        L += ["", "Target (at every D ≥ 2 rtc beats naive beyond noise, is within noise of sync or better, and its switch jump is at most "
+              "half of naive's): " + ("not all cells are in yet" if not done else "met" if met else "not met") + " — "
+              + "; ".join(f"{v['label']}: {'beats' if v['beats'] else 'does not beat'} naive, "
+                          f"{'unknown vs' if v['sync'] is None else 'within noise of or above' if v['sync'] else 'below'} sync, "
+                          f"jump {'at most' if v['half'] else 'more than'} half" for v in verdicts) + "."]
+    if figures:
+        L += ["", f"![success vs latency]({RTC_FIGURES}/success.png)", "",
+              "Success vs the simulated latency D (S = 5; sync: D = 0; markers: the D = 4 variants); mean ± sd over seeds.", ""]
+        if os.path.exists(os.path.join(figures, "switch.png")):
+            L += [f"![a switch, naive vs rtc]({RTC_FIGURES}/switch.png)", "",
+                  "Executed actions around the first chunk switch of episode 0 of the first task, policy seed 0, naive vs rtc at D = 4 "
+                  "(the rule was fixed before the traces existed; vertical lines: switches).", ""]
+    L += compute_lines([j for j in raw.get("jobs", []) if j["job"].startswith("mt10mm/rtc ")], raw)
     L += ["", "Reproduce: as docs/results/metaworld_mm.md (the `mt10mm/rtc` jobs of the same graph).", ""]
     return "\n".join(L) + "\n"
+
+
+def rtc_figures(raw, folder):
+    """success.png (success vs D per mode, per run) and, once traces exist, switch.png (naive vs rtc at D = 4)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    if not raw["rtc"]:
+        return False
+    os.makedirs(folder, exist_ok=True)
+    mean_sd = lambda c, k: (lambda v: (np.mean(v), np.std(v, ddof=1) if len(v) > 1 else 0.0) if v else (np.nan, 0.0))(
+        [e["mean_success_rate"] for e in rtc_policies(raw, c, (k,)).values()])
+    fig, axes = plt.subplots(1, len(RTC_KEYS), figsize=(4.5 * len(RTC_KEYS), 3.4), sharey=True)
+    for ax, key in zip(axes, RTC_KEYS):
+        m, sd = mean_sd("sync", key)
+        ax.axhline(m, color="black", ls="--", lw=1)
+        ax.errorbar([0], [m], [sd], color="black", marker="D", capsize=3, label="sync (D = 0), S = 5")
+        for mode, color in (("naive", "tab:red"), ("rtc", "tab:blue")):
+            ms = [mean_sd(f"{mode}_d{d}", key) for d in (2, 4)]
+            ax.errorbar([2, 4], [x[0] for x in ms], [x[1] for x in ms], color=color, marker="o", capsize=3, label=f"{mode}, S = 5")
+            m6, sd6 = mean_sd(f"{mode}_d4_s6", key)
+            ax.errorbar([4.15], [m6], [sd6], color=color, marker="s", capsize=3, ls="none", label=f"{mode}, S = 6")
+        m, sd = mean_sd("rtcid_d4", key)
+        ax.errorbar([3.85], [m], [sd], color="tab:green", marker="^", capsize=3, ls="none", label="rtc, identity Jacobian")
+        ax.set(title=key, xlabel="latency D (control steps)", xticks=[0, 2, 4], xlim=(-0.5, 4.6))
+    axes[0].set_ylabel("success rate")
+    axes[-1].legend(fontsize=7, loc="lower left")
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "success.png"), dpi=110)
+    plt.close(fig)
+    traces = [rtc_policies(raw, c, (RTC_KEYS[0],)).get((RTC_KEYS[0], 0)) for c in ("naive_d4", "rtc_d4")]
+    if not all(traces):
+        return True
+    task = next((t for t in traces[0]["tasks"] if all("trace" in tr["tasks"][t]["episodes"][0] for tr in traces)), None)
+    if task is None:
+        return True
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
+    for ax, tr, mode in zip(axes, traces, ("naive", "rtc")):
+        t = tr["tasks"][task]["episodes"][0]["trace"]
+        a, sw = np.array(t["actions"]), [i for i, x in enumerate(t["switch"]) if x and i > 0]
+        if not sw:
+            continue
+        lo, hi = max(0, sw[0] - 8), min(len(a), sw[0] + 12)
+        for d, name in enumerate(("x", "y", "z", "gripper")):
+            ax.plot(range(lo, hi), a[lo:hi, d], marker=".", label=name)
+        for i in sw:
+            if lo <= i < hi:
+                ax.axvline(i - 0.5, color="grey", lw=0.8)
+        ax.set(title=f"{mode}, D = 4, S = 5: {task}", xlabel="control step")
+    axes[0].set_ylabel("action")
+    axes[1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "switch.png"), dpi=110)
+    plt.close(fig)
+    return True
+
+
+def compute_lines(jobs, raw):
+    """Compute and versions of a page's jobs (from the job log)."""
+    L = []
+    ok = [j for j in jobs if j.get("rc") == 0]
+    if ok:
+        busy = sum(j["end"] - j["start"] for j in ok)
+        L += ["", f"Compute: {len(ok)} jobs, {busy / 3600:.1f} process-hours (1-thread processes, one or two at a time on this "
+              "2-core machine)."]
+    v = raw.get("versions", {})
+    if v:
+        L += ["", f"Versions: report at lafm {v.get('lafm')}; the `lafm` binary of every job built from {raw.get('binary', '?')}; "
+              f"MetaWorld {v.get('metaworld')}, MuJoCo {v.get('mujoco')}, Python {v.get('python')}; {v.get('machine')}."]
+    return L
+
+
+def without_episodes(ev):
+    """An evaluation without its per-episode records (those stay in the archive's evaluation files)."""
+    return ev | {"tasks": {t: {k: v for k, v in r.items() if k != "episodes"} for t, r in ev["tasks"].items()}}
 
 
 def main():
@@ -318,18 +505,29 @@ def main():
     raw = collect(a.out, a.archive)
     raw["nmi"] = lam_nmi(a.out)
     raw["steering"] = steering(raw)
+    log = next((f for f in (os.path.join(a.archive, "jobs.jsonl"), os.path.join(a.out, "jobs.jsonl")) if os.path.exists(f)), None)
+    raw["jobs"] = [json.loads(line) for line in open(log) if line.strip()] if log else []  # the archive's spans every session
+    raw["versions"] = mr.versions()
+    plan = os.path.join(a.archive, "plan.json")
+    raw["binary"] = load(plan)["binary"] if os.path.exists(plan) else None
     os.makedirs(a.out, exist_ok=True)
-    for name, md in (("metaworld_mm", render_mm(raw)), ("rtc_metaworld", render_rtc(raw))):
+    figures = os.path.join(a.out, RTC_FIGURES)
+    brief = lambda evs: {k: without_episodes(v) for k, v in evs.items()}
+    pages = (("metaworld_mm", render_mm(raw), {k: brief(v) if k == "evals" else v for k, v in raw.items() if k != "rtc"}),
+             ("rtc_metaworld", render_rtc(raw, figures if rtc_figures(raw, figures) else None), {"rtc": brief(raw["rtc"])}))
+    for name, md, data in pages:
         base = os.path.join(a.out, name)
         with open(base + ".md", "w") as f:
             f.write(md)
         with open(base + ".json", "w") as f:
-            json.dump(raw if name == "metaworld_mm" else {"rtc": raw["rtc"]}, f, indent=1)
+            json.dump(data, f, indent=1)
         if a.results:
             os.makedirs(a.results, exist_ok=True)
             for ext in (".md", ".json"):
                 shutil.copy(base + ext, a.results)
         print(md)
+    if a.results and os.path.isdir(figures):
+        shutil.copytree(figures, os.path.join(a.results, RTC_FIGURES), dirs_exist_ok=True)
 
 
 if __name__ == "__main__":

@@ -1,9 +1,12 @@
 """experiments/mm_report.py on hand-made numbers: NMI's known values, the steering table's counts, the mode
-tables skip what is missing. Run: python3 -m unittest discover -s experiments/tests (numpy only)."""
+tables skip what is missing; the RTC page's paired test, switch jumps and target. Run: .venv-sim/bin/python -m unittest discover -s experiments/tests (.ci/setup-sim.sh)."""
 
 import os
 import sys
+import tempfile
 import unittest
+
+import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 import mm_report  # noqa: E402
@@ -50,6 +53,70 @@ class MmReport(unittest.TestCase):
         self.assertEqual(mm_report.mode_tables(raw), [])
         self.assertEqual(mm_report.per_task_table(raw), [])
         self.assertIn("0 evaluations in.", mm_report.render_mm(raw | {"nmi": {}, "steering": {}}))
+
+
+def rtc_eval(success, switch, within=0.05, tasks=("reach-v3", "push-v3")):
+    """One RTC cell's evaluation: `success` [T][V] 0/1 per task and start state; the same smoothness in every task."""
+    sm = {"switch_delta": switch, "switch_steps": 10, "within_delta": within, "within_steps": 40}
+    return {"mean_success_rate": float(np.mean(success)), "tasks": {
+        t: {"episodes": [{"success": bool(x), "rand_vec": [i, v]} for v, x in enumerate(row)], "smoothness": sm}
+        for i, (t, row) in enumerate(zip(tasks, success))}}
+
+
+class RtcReport(unittest.TestCase):
+    def test_paired_same_resamples_policies_jointly(self):
+        a = [np.array([[1.0, 0.0, 1.0, 0.0]]) for _ in range(3)]
+        t = mm_report.paired_same(a, a)
+        self.assertEqual((t["diff"], t["lo"], t["hi"], t["p"]), (0.0, 0.0, 0.0, 1.0))  # a cell against itself: exactly 0
+        # The policies differ a lot, but each gains exactly 0.25 everywhere: a joint draw sees no spread, while
+        # resampling the two cells' policies separately (metaworld_report's test of different policies) does.
+        base = [np.full((1, 4), x) for x in (0.0, 0.5, 0.5)]
+        up = [b + 0.25 for b in base]
+        t = mm_report.paired_same(up, base)
+        self.assertAlmostEqual(t["lo"], 0.25)
+        self.assertAlmostEqual(t["hi"], 0.25)
+        self.assertLess(mm_report.mr.paired_bootstrap(up, base)["lo"], 0.0)
+
+    def test_render_computes_the_verdicts_and_the_target(self):
+        good, half = [[1, 1, 1, 1], [1, 1, 1, 1]], [[1, 0, 1, 0], [1, 1, 0, 0]]
+        rtc = {}
+        for k in mm_report.RTC_KEYS:
+            for s in range(3):
+                cells = {"sync": rtc_eval(good, 0.1), "naive_d2": rtc_eval(half, 0.4), "rtc_d2": rtc_eval(good, 0.1),
+                         "naive_d4": rtc_eval(half, 0.5), "rtc_d4": rtc_eval(good, 0.3)}
+                rtc |= {f"mt10mm/{k}_s{s}_{c}": e for c, e in cells.items()}
+        md = mm_report.render_rtc({"rtc": rtc})
+        self.assertIn("30 of 48 evaluations in.", md)
+        self.assertIn("| fm | 1.000 ± 0.000 (3) | 0.500 ± 0.000 (3) | 1.000 ± 0.000 (3) |", md)
+        self.assertIn("- D = 2: rtc_d2 beats naive_d2: +50.0 points", md)
+        self.assertIn("Switch jump of rtc_d2 over naive_d2's: 0.25 pooled (per policy 0.25-0.25)", md)
+        self.assertIn("Switch jump of rtc_d4 over naive_d4's: 0.60 pooled", md)
+        self.assertIn("rtc_d2 vs sync: rtc_d2 is within noise of sync: +0.0 points", md)
+        self.assertIn("- D = 4, S = 6: not enough policies in both cells yet.", md)
+        self.assertIn("Target (at every D ≥ 2", md)
+        self.assertIn("not all cells are in yet", md)
+        self.assertIn("D = 4: beats naive, within noise of or above sync, jump more than half", md)
+
+    def test_figures_need_results_and_the_switch_figure_needs_traces(self):
+        with tempfile.TemporaryDirectory() as d:
+            self.assertFalse(mm_report.rtc_figures({"rtc": {}}, d))
+            rtc = {f"mt10mm/fm_s0_{c}": rtc_eval([[1, 0], [0, 1]], 0.1) for c in ("sync", "naive_d4", "rtc_d4")}
+            self.assertTrue(mm_report.rtc_figures({"rtc": rtc}, d))
+            self.assertEqual(os.listdir(d), ["success.png"])
+            for c in ("naive_d4", "rtc_d4"):
+                rtc[f"mt10mm/fm_s0_{c}"]["tasks"]["reach-v3"]["episodes"][0]["trace"] = {
+                    "actions": [[0.1 * (i >= 5), 0, 0, 0] for i in range(12)], "switch": [int(i in (0, 5, 10)) for i in range(12)]}
+            mm_report.rtc_figures({"rtc": rtc}, d)
+            self.assertEqual(sorted(os.listdir(d)), ["success.png", "switch.png"])
+            md = mm_report.render_rtc({"rtc": rtc}, d)
+            self.assertIn("(rtc_metaworld_figures/success.png)", md)
+            self.assertIn("(rtc_metaworld_figures/switch.png)", md)
+
+    def test_different_start_states_are_refused(self):
+        rtc = {f"mt10mm/fm_s{s}_{c}": rtc_eval([[1, 0], [0, 1]], 0.1) for s in range(3) for c in ("rtc_d2", "naive_d2")}
+        rtc["mt10mm/fm_s1_naive_d2"]["tasks"]["reach-v3"]["episodes"][0]["rand_vec"] = [9, 9]
+        with self.assertRaisesRegex(ValueError, "fm seed 1: cells rtc_d2 and naive_d2 were evaluated from different start states"):
+            mm_report.rtc_test({"rtc": rtc}, "rtc_d2", "naive_d2")
 
 
 if __name__ == "__main__":

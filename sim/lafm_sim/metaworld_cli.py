@@ -303,7 +303,7 @@ def claim_videos(folder, tasks, resuming):
 
 
 # Settings the results of earlier versions lack: a .partial they wrote resumes as if they had these.
-EVAL_DEFAULTS = {"latent_code": None, "mode": "sync", "latency": 0, "strategies": False, "strategy_calibration": None}
+EVAL_DEFAULTS = {"latent_code": None, "mode": "sync", "latency": 0, "strategies": False, "strategy_calibration": None, "trace": 0}
 CALIBRATION = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "mm_check.json")
 
 
@@ -344,6 +344,8 @@ def eval_policy(args):
         sys.exit(f"error: {args.out} exists (results are never overwritten)")
     if args.code is not None and args.code < 0:
         sys.exit(f"error: --code {args.code} must be >= 0")
+    if not 0 <= args.trace <= args.episodes:
+        sys.exit(f"error: --trace {args.trace} must be in 0..--episodes ({args.episodes})")
     thresholds = None
     if args.strategies:
         for name in tasks:
@@ -372,7 +374,7 @@ def eval_policy(args):
     settings = {"tasks": tasks, "benchmark": bench_name, "benchmark_seed": args.benchmark_seed, "episodes_per_task": args.episodes,
                 "execute": execute, "max_steps": args.max_steps, "disjoint_from": args.disjoint_from,
                 "latent_code": args.code, "mode": args.mode, "latency": args.latency, "strategies": args.strategies,
-                "strategy_calibration": args.strategy_calibration if args.strategies else None}
+                "strategy_calibration": args.strategy_calibration if args.strategies else None, "trace": args.trace}
     partial, results = args.out + ".partial", {}
     if os.path.exists(partial):  # resume: tasks already finished under the same settings are kept
         with open(partial) as f:
@@ -450,6 +452,9 @@ def eval_policy(args):
             e = episodes[-1]
             e["requests"] = run["requests"]
             e["smoothness"] = chunking.smoothness(executed, switch)
+            if ep < args.trace:
+                e["trace"] = {"actions": np.round(np.clip(np.asarray(executed, dtype=np.float64), -1.0, 1.0), 4).tolist(),
+                              "switch": [int(x) for x in switch]}
             if run["codes"]:
                 e["latent_codes"] = run["codes"]
             if args.mode == "rtc":
@@ -600,6 +605,8 @@ def main(argv=None):
     e.add_argument("--latency", type=int, default=0, metavar="D", help="simulated inference latency in control steps (naive, rtc)")
     e.add_argument("--strategies", action="store_true",
                    help="multimodal tasks: which strategy of the multimodal expert each episode's hand path follows, and switches")
+    e.add_argument("--trace", type=int, default=0, metavar="N",
+                   help="keep the first N episodes' executed (clipped) actions and chunk-switch flags per task in the results")
     e.add_argument("--strategy-calibration", default=CALIBRATION, metavar="FILE",
                    help="`metaworld mm-check` JSON with the distance thresholds of --strategies (default: sim/mm_check.json)")
     c = sub.add_parser("mm-check", help="measure the multimodal experts: success, lengths, chunk separation, averaged-path replays")

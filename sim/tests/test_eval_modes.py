@@ -62,7 +62,7 @@ def test_rtc_code_and_strategies(server, tmp_path):
     calib.write_text(json.dumps({"params": mm.PARAMS, "tasks": {"reach-v3": {"calibration": {"threshold": 0.02}}}}))
     out = tmp_path / "r.json"
     r = evaluate(url, out, "--episodes", "2", "--max-steps", "20", "--execute", "6", "--latency", "2", "--mode", "rtc", "--code", "1",
-                 "--strategies", "--strategy-calibration", str(calib))
+                 "--strategies", "--strategy-calibration", str(calib), "--trace", "1")
     assert r.returncode == 0, r.stderr[-3000:]
     # per episode: episode_start, then a request every 6 steps (0, 6, 12, 18); all but the first guided
     first = [("request", {"latent_code": 1})]
@@ -80,6 +80,9 @@ def test_rtc_code_and_strategies(server, tmp_path):
         assert e["strategy"] in labels and e["follows_no_strategy"] and e["strategy_switches"] >= 0  # +x only: no strategy
         s = e["smoothness"]
         assert s["switch_steps"] == 2 and s["within_steps"] == 17  # new chunks start at steps 8 and 14; 18, 19 are old
+    first, second = task["episodes"]
+    assert "trace" not in second and first["trace"]["actions"] == [[0.5, 0.0, 0.0, 0.0]] * 20
+    assert [i for i, x in enumerate(first["trace"]["switch"]) if x] == [0, 8, 14]
     assert task["strategies"]["histogram"] == {"none": 2} and task["strategies"]["threshold"] == 0.02
 
 
@@ -87,6 +90,8 @@ def test_schedule_error(server, tmp_path):
     url, _ = server
     r = evaluate(url, tmp_path / "r.json", "--episodes", "1", "--mode", "naive", "--latency", "2")
     assert r.returncode != 0 and "D <= S <= H - D" in r.stderr
+    r = evaluate(url, tmp_path / "r.json", "--episodes", "1", "--trace", "2")
+    assert r.returncode != 0 and "--trace 2 must be in 0..--episodes (1)" in r.stderr
 
 
 def test_resume_of_an_earlier_version_and_refusal_of_other_settings(server, tmp_path):
