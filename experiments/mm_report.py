@@ -155,6 +155,7 @@ def steering(raw):
     table = {}
     for k in range(3):
         counts, total, every = {n: 0 for n in names + ["none"]}, 0, 0
+        nearest = {n: 0 for n in names}
         for key, ev in raw["evals"].items():
             if not (key.startswith("mt10mm/lafm_style_s") and key.endswith(f"_code{k}")):
                 continue
@@ -164,9 +165,14 @@ def steering(raw):
                     counts[parts[0] if parts[0] in counts else "none"] += c
                     every += c * all(x == names[k] for x in parts)
                     total += c
+                for ep in task.get("episodes", []):
+                    if "strategy" in ep:
+                        nearest[ep["strategy"].split("/")[0]] += 1
         if total:
+            n = sum(nearest.values())
             table[names[k]] = {"episodes": total, "fractions": {n: round(c / total, 3) for n, c in counts.items()},
-                               "every_decision": round(every / total, 3)}
+                               "every_decision": round(every / total, 3),
+                               "nearest": {x: round(c / n, 3) for x, c in nearest.items()} if n else None}
     return table
 
 
@@ -233,6 +239,14 @@ def render_mm(raw):
         L.append("")
         L.append(f"- Commanding code k yields strategy k in {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes "
                  f"({'most' if min(hits) > 0.5 else 'not most'} episodes for every k).")
+        near = {k: r["nearest"] for k, r in raw["steering"].items() if r.get("nearest")}
+        if near:
+            L += ["", "Added after the design, descriptive only (most rollouts follow no strategy within the calibrated distance, "
+                  "see *Modes*): the approach strategy whose noise-free path is nearest, with no distance limit (chance: 1/3).", "",
+                  "| commanded | left | right | above |", "|---|---|---|---|"]
+            L += [f"| {k} | {f['left']:.2f} | {f['right']:.2f} | {f['above']:.2f} |" for k, f in near.items()]
+            hits = [f[k] for k, f in near.items()]
+            L += ["", f"- Nearest to strategy k when commanding code k: {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes."]
     if raw.get("nmi"):
         L += ["", "### The LAM's codes and the strategies", "",
               "Normalised mutual information of the LAM's label with `style` (0: independent; 1: the same partition).", "",
@@ -285,19 +299,29 @@ def mode_tables(raw):
     return L if any_row else []
 
 
-def per_task_table(raw, k=10):
-    """Success per task at k steps: FM, LAFM moments and the strategy-label reference."""
+def per_task_table(raw):
+    """Per task and run, mean over seeds at 1 / 2 / 4 / 10 Euler steps: success, and on multimodal demos the
+    rollouts' fraction that follows no strategy."""
     L = []
+    steps = " / ".join(str(k) for k in driver.MM_STEPS)
     for study in ("mt10mm", "det", "wallmm"):
-        keys = [x for x in ("fm", "lafm_moments", "lafm_style") if group(raw, study, x, range(15), k)]
-        if not keys:
+        evs = {x: {k: list(group(raw, study, x, range(15), k).values()) for k in driver.MM_STEPS} for x in ("fm", "lafm_moments", "lafm_style")}
+        evs = {x: g for x, g in evs.items() if any(g.values())}
+        if not evs:
             continue
-        evs = {x: group(raw, study, x, range(15), k) for x in keys}
-        tasks = sorted({t for g in evs.values() for e in g.values() for t in e["tasks"]})
-        L += ["", f"### Per task, {study}, {k} steps (mean over seeds)", "", "| task | " + " | ".join(keys) + " |", "|---|" + "---|" * len(keys)]
-        for t in tasks:
-            cells = [mr.fmt([e["tasks"][t]["success_rate"] for e in evs[x].values() if t in e["tasks"]], 2) for x in keys]
-            L.append(f"| {t} | " + " | ".join(cells) + " |")
+        tasks = sorted({t for g in evs.values() for es in g.values() for e in es for t in e["tasks"]})
+
+        def cell(x, t, value):
+            ms = [[value(e["tasks"][t]) for e in evs[x][k] if t in e["tasks"] and value(e["tasks"][t]) is not None] for k in driver.MM_STEPS]
+            return " / ".join(f"{np.mean(m):.2f}" if m else "–" for m in ms)
+
+        metrics = [("success", lambda r: r["success_rate"])]
+        if study != "det":
+            metrics.append(("rollouts following no strategy", lambda r: r.get("strategies", {}).get("follows_no_strategy")))
+        for what, value in metrics:
+            L += ["", f"### Per task, {study}: {what} at {steps} Euler steps (mean over seeds)", "",
+                  "| task | " + " | ".join(evs) + " |", "|---|" + "---|" * len(evs)]
+            L += [f"| {t} | " + " | ".join(cell(x, t, value) for x in evs) + " |" for t in tasks]
     return L
 
 

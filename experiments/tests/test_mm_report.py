@@ -35,6 +35,10 @@ class MmReport(unittest.TestCase):
         self.assertEqual(t["left"]["fractions"], {"left": 0.8, "right": 0.05, "above": 0.1, "none": 0.05})
         self.assertEqual(t["left"]["every_decision"], 0.7)  # 8 single-decision + 6 left/left of 20
         self.assertEqual(t["above"]["fractions"]["above"], 1.0)
+        self.assertIsNone(t["left"]["nearest"])  # no per-episode records
+        raw["evals"]["mt10mm/lafm_style_s0_code2"]["tasks"]["reach-v3"]["episodes"] = [
+            {"strategy": "above/left"}, {"strategy": "above"}, {"strategy": "left"}, {"strategy": "right"}]
+        self.assertEqual(mm_report.steering(raw)["above"]["nearest"], {"left": 0.25, "right": 0.25, "above": 0.5})
 
     def test_mode_table_averages_over_seeds_and_marks_what_is_missing(self):
         modes = lambda tv: [{"kind": 0, "tv_distance": tv, "averaging": 0.2, "averaging_demos": 0.05}]
@@ -47,6 +51,14 @@ class MmReport(unittest.TestCase):
                "offline": {"mt10mm/fm_s0_k1": {"modes": modes(0.1)}, "mt10mm/fm_s1_k1": {"modes": modes(0.3)}}}
         rows = [r for r in mm_report.mode_tables(raw) if r.startswith("| mt10mm")]
         self.assertEqual(rows, ["| mt10mm | fm | 1 | 0.20 ± 0.14 | 0.20 ± 0.00 [0.05] | – | – | 0.10 | 0.50 | 1.50 |"])
+
+    def test_per_task_table_lists_every_step_count(self):
+        e = lambda rate, none: {"mean_success_rate": rate, "tasks": {"reach-v3": {"success_rate": rate, "strategies": {"follows_no_strategy": none}}}}
+        raw = {"evals": {"wallmm/fm_s0_k1": e(0.2, 0.5), "wallmm/fm_s1_k1": e(0.4, 0.7), "wallmm/fm_s0_k10": e(0.9, 0.1)}}
+        L = mm_report.per_task_table(raw)
+        self.assertIn("| reach-v3 | 0.30 / – / – / 0.90 |", L)  # seeds averaged; 2 and 4 steps not in
+        self.assertIn("| reach-v3 | 0.60 / – / – / 0.10 |", L)
+        self.assertIn("### Per task, wallmm: rollouts following no strategy at 1 / 2 / 4 / 10 Euler steps (mean over seeds)", L)
 
     def test_tables_without_results_are_empty(self):
         raw = {"evals": {}, "offline": {}, "rtc": {}}
