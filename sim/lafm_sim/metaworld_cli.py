@@ -304,6 +304,7 @@ def claim_videos(folder, tasks, resuming):
 
 # Settings the results of earlier versions lack: a .partial they wrote resumes as if they had these.
 EVAL_DEFAULTS = {"latent_code": None, "mode": "sync", "latency": 0, "strategies": False, "strategy_calibration": None, "trace": 0}
+REFERENCE_CACHE = os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "lafm_sim", "references")
 CALIBRATION = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "mm_check.json")
 
 
@@ -386,6 +387,7 @@ def eval_policy(args):
     if args.video:
         claim_videos(args.video, [t for t in tasks if t not in results], resuming=os.path.exists(partial))
     bench = make_benchmark(bench_name, args.benchmark_seed)
+    cache = None if args.reference_cache == "off" else args.reference_cache
     fixed = {"latent_code": args.code} if args.code is not None else {}
     t0 = time.time()
     for name in tasks:
@@ -407,7 +409,7 @@ def eval_policy(args):
         for ep in range(args.episodes):
             reset_seed = args.benchmark_seed * 100003 + 7919 + ep
             # The multimodal expert's hand paths from this start state, one per strategy (before the rollout's reset).
-            refs = {multimodal.label(name, c): multimodal.reference(sim, name, ep, reset_seed, c)[0]
+            refs = {multimodal.label(name, c): multimodal.cached_reference(cache, sim, name, ep, reset_seed, c)
                     for c in multimodal.combos(name)} if args.strategies else None
             obs = sim.reset(ep, reset_seed)
             start = sim.current_rand_vec()
@@ -605,6 +607,8 @@ def main(argv=None):
     e.add_argument("--latency", type=int, default=0, metavar="D", help="simulated inference latency in control steps (naive, rtc)")
     e.add_argument("--strategies", action="store_true",
                    help="multimodal tasks: which strategy of the multimodal expert each episode's hand path follows, and switches")
+    e.add_argument("--reference-cache", default=REFERENCE_CACHE, metavar="DIR",
+                   help="--strategies: keep the noise-free strategy paths per start state in DIR and reuse them (off: recompute)")
     e.add_argument("--trace", type=int, default=0, metavar="N",
                    help="keep the first N episodes' executed (clipped) actions and chunk-switch flags per task in the results")
     e.add_argument("--strategy-calibration", default=CALIBRATION, metavar="FILE",

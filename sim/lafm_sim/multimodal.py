@@ -13,6 +13,9 @@ free space only (near the object, the goal or a precise via-point the expert's o
 Everything that shapes an episode is in `PARAMS` and the per-episode draw (`draw`); `generate` records
 both in the dataset's meta/metaworld.json."""
 
+import hashlib
+import json
+import os
 import zlib
 
 import numpy as np
@@ -340,6 +343,31 @@ def reference(sim, task, variation, reset_seed, strategies):
     of `sim` (a `Sim` or an `Env`); also whether it succeeded and its length."""
     r = expert_episode(sim, task, variation, reset_seed, strategies)
     return r["hands"], r["success"], r["length"]
+
+
+def cached_reference(cache, sim, task, variation, reset_seed, strategies):
+    """reference()'s hand path, kept in folder `cache` (None: computed every time): keyed by the multimodal
+    parameters, the simulator's versions, the task, its variation's data, the reset seed and the strategy tuple,
+    so every evaluation from the same start states reuses it (a deterministic function of those)."""
+    if cache is None:
+        return reference(sim, task, variation, reset_seed, strategies)[0]
+    import importlib.metadata
+
+    import mujoco
+
+    h = hashlib.sha256(json.dumps([PARAMS, importlib.metadata.version("metaworld"), mujoco.__version__, task, reset_seed,
+                                   list(strategies)], sort_keys=True).encode())
+    h.update(sim.tasks[variation].data)
+    path = os.path.join(cache, task, h.hexdigest()[:32] + ".npy")
+    if os.path.exists(path):
+        return np.load(path)
+    hands = np.asarray(reference(sim, task, variation, reset_seed, strategies)[0], dtype=np.float64)
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    tmp = f"{path}.{os.getpid()}.tmp"
+    with open(tmp, "wb") as f:
+        np.save(f, hands)
+    os.replace(tmp, path)
+    return hands
 
 
 def resample(path, n=50):

@@ -62,7 +62,7 @@ def test_rtc_code_and_strategies(server, tmp_path):
     calib.write_text(json.dumps({"params": mm.PARAMS, "tasks": {"reach-v3": {"calibration": {"threshold": 0.02}}}}))
     out = tmp_path / "r.json"
     r = evaluate(url, out, "--episodes", "2", "--max-steps", "20", "--execute", "6", "--latency", "2", "--mode", "rtc", "--code", "1",
-                 "--strategies", "--strategy-calibration", str(calib), "--trace", "1")
+                 "--strategies", "--strategy-calibration", str(calib), "--trace", "1", "--reference-cache", str(tmp_path / "refs"))
     assert r.returncode == 0, r.stderr[-3000:]
     # per episode: episode_start, then a request every 6 steps (0, 6, 12, 18); all but the first guided
     first = [("request", {"latent_code": 1})]
@@ -84,6 +84,7 @@ def test_rtc_code_and_strategies(server, tmp_path):
     assert "trace" not in second and first["trace"]["actions"] == [[0.5, 0.0, 0.0, 0.0]] * 20
     assert [i for i, x in enumerate(first["trace"]["switch"]) if x] == [0, 8, 14]
     assert task["strategies"]["histogram"] == {"none": 2} and task["strategies"]["threshold"] == 0.02
+    assert len(list((tmp_path / "refs" / "reach-v3").iterdir())) == 2 * len(mm.combos("reach-v3"))  # kept for the next evaluation
 
 
 def test_schedule_error(server, tmp_path):

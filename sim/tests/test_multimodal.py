@@ -85,6 +85,25 @@ def test_reference_paths_differ_and_assignment_recovers_the_strategy():
         sim.env.close()
 
 
+def test_cached_reference_is_the_reference_and_keyed_by_start_state(tmp_path):
+    import metaworld
+
+    task = "pick-place-v3"
+    sim = mm.Env(metaworld.MT1(task, seed=0), task)
+    c = mm.combos(task)[4]
+    fresh = np.asarray(mm.reference(sim, task, 0, 11, c)[0])
+    first = mm.cached_reference(str(tmp_path), sim, task, 0, 11, c)  # computed and stored
+    stored = list((tmp_path / task).iterdir())
+    assert len(stored) == 1 and np.array_equal(first, fresh)
+    np.save(stored[0], fresh + 1.0)  # a hit reads the file instead of simulating
+    assert np.array_equal(mm.cached_reference(str(tmp_path), sim, task, 0, 11, c), fresh + 1.0)
+    for other in ((1, 11, c), (0, 12, c), (0, 11, mm.combos(task)[5])):  # another variation, reset seed, strategies
+        assert np.array_equal(mm.cached_reference(str(tmp_path), sim, task, *other), np.asarray(mm.reference(sim, task, *other)[0]))
+    assert len(list((tmp_path / task).iterdir())) == 4
+    assert np.array_equal(mm.cached_reference(None, sim, task, 0, 11, c), fresh)  # no cache: computed
+    sim.env.close()
+
+
 def test_assign_counts_switches_but_not_references_that_coincide():
     t = np.linspace(0, 1, 101)[:, None]
     line = np.hstack([t, np.zeros_like(t), np.zeros_like(t)])
