@@ -387,6 +387,7 @@ def discontinuity(raw, a, b, keys=RTC_KEYS):
 
 
 def render_rtc(raw, figures=None):
+    """The RTC page; `figures`: what rtc_figures() drew ({"folder", "switch_task"}), None for none."""
     L = ["# Real-time chunking in MetaWorld with simulated latency (issue 36)", "", RTC_DESIGN, "## Results", ""]
     planned = len(RTC_KEYS) * len(driver.MM_FEW) * len(driver.RTC_CELLS)
     L += [f"{len(raw['rtc'])} of {planned} evaluations in.", "", "Success rate (mean ± sd over seeds, seeds in brackets):", ""]
@@ -436,22 +437,23 @@ def render_rtc(raw, figures=None):
     if figures:
         L += ["", f"![success vs latency]({RTC_FIGURES}/success.png)", "",
               "Success vs the simulated latency D (S = 5; sync: D = 0; markers: the D = 4 variants); mean ± sd over seeds.", ""]
-        if os.path.exists(os.path.join(figures, "switch.png")):
+        if figures["switch_task"]:
             L += [f"![a switch, naive vs rtc]({RTC_FIGURES}/switch.png)", "",
-                  "Executed actions around the first chunk switch of episode 0 of the first task, policy seed 0, naive vs rtc at D = 4 "
-                  "(the rule was fixed before the traces existed; vertical lines: switches).", ""]
+                  f"Executed actions around the first chunk switch of episode 0 of the first task ({figures['switch_task']}), `fm` seed 0, "
+                  "naive vs rtc at D = 4 (the rule was fixed before the traces existed; vertical lines: switches).", ""]
     L += compute_lines([j for j in raw.get("jobs", []) if j["job"].startswith("mt10mm/rtc ")], raw)
     L += ["", "Reproduce: as docs/results/metaworld_mm.md (the `mt10mm/rtc` jobs of the same graph).", ""]
     return "\n".join(L) + "\n"
 
 
 def rtc_figures(raw, folder):
-    """success.png (success vs D per mode, per run) and, once traces exist, switch.png (naive vs rtc at D = 4)."""
+    """success.png (success vs D per mode, per run) and, once traces exist, switch.png (naive vs rtc at D = 4).
+    Returns None (no results yet) or {"folder", "switch_task": the switch figure's task or None}."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     if not raw["rtc"]:
-        return False
+        return None
     os.makedirs(folder, exist_ok=True)
     mean_sd = lambda c, k: (lambda v: (np.mean(v), np.std(v, ddof=1) if len(v) > 1 else 0.0) if v else (np.nan, 0.0))(
         [e["mean_success_rate"] for e in rtc_policies(raw, c, (k,)).values()])
@@ -474,11 +476,9 @@ def rtc_figures(raw, folder):
     fig.savefig(os.path.join(folder, "success.png"), dpi=110)
     plt.close(fig)
     traces = [rtc_policies(raw, c, (RTC_KEYS[0],)).get((RTC_KEYS[0], 0)) for c in ("naive_d4", "rtc_d4")]
-    if not all(traces):
-        return True
-    task = next((t for t in traces[0]["tasks"] if all("trace" in tr["tasks"][t]["episodes"][0] for tr in traces)), None)
+    task = next((t for t in traces[0]["tasks"] if all("trace" in tr["tasks"][t]["episodes"][0] for tr in traces)), None) if all(traces) else None
     if task is None:
-        return True
+        return {"folder": folder, "switch_task": None}
     fig, axes = plt.subplots(1, 2, figsize=(9, 3.2), sharey=True)
     for ax, tr, mode in zip(axes, traces, ("naive", "rtc")):
         t = tr["tasks"][task]["episodes"][0]["trace"]
@@ -497,7 +497,7 @@ def rtc_figures(raw, folder):
     fig.tight_layout()
     fig.savefig(os.path.join(folder, "switch.png"), dpi=110)
     plt.close(fig)
-    return True
+    return {"folder": folder, "switch_task": task}
 
 
 def compute_lines(jobs, raw):
@@ -538,7 +538,7 @@ def main():
     figures = os.path.join(a.out, RTC_FIGURES)
     brief = lambda evs: {k: without_episodes(v) for k, v in evs.items()}
     pages = (("metaworld_mm", render_mm(raw), {k: brief(v) if k == "evals" else v for k, v in raw.items() if k != "rtc"}),
-             ("rtc_metaworld", render_rtc(raw, figures if rtc_figures(raw, figures) else None), {"rtc": brief(raw["rtc"])}))
+             ("rtc_metaworld", render_rtc(raw, rtc_figures(raw, figures)), {"rtc": brief(raw["rtc"])}))
     for name, md, data in pages:
         base = os.path.join(a.out, name)
         with open(base + ".md", "w") as f:

@@ -111,16 +111,18 @@ class RtcReport(unittest.TestCase):
 
     def test_figures_need_results_and_the_switch_figure_needs_traces(self):
         with tempfile.TemporaryDirectory() as d:
-            self.assertFalse(mm_report.rtc_figures({"rtc": {}}, d))
+            self.assertIsNone(mm_report.rtc_figures({"rtc": {}}, d))
             rtc = {f"mt10mm/fm_s0_{c}": rtc_eval([[1, 0], [0, 1]], 0.1) for c in ("sync", "naive_d4", "rtc_d4")}
-            self.assertTrue(mm_report.rtc_figures({"rtc": rtc}, d))
+            self.assertEqual(mm_report.rtc_figures({"rtc": rtc}, d), {"folder": d, "switch_task": None})
             self.assertEqual(os.listdir(d), ["success.png"])
             for c in ("naive_d4", "rtc_d4"):
                 rtc[f"mt10mm/fm_s0_{c}"]["tasks"]["reach-v3"]["episodes"][0]["trace"] = {
                     "actions": [[0.1 * (i >= 5), 0, 0, 0] for i in range(12)], "switch": [int(i in (0, 5, 10)) for i in range(12)]}
-            mm_report.rtc_figures({"rtc": rtc}, d)
+            drawn = mm_report.rtc_figures({"rtc": rtc}, d)
             self.assertEqual(sorted(os.listdir(d)), ["success.png", "switch.png"])
-            md = mm_report.render_rtc({"rtc": rtc}, d)
+            self.assertEqual(drawn["switch_task"], "reach-v3")
+            md = mm_report.render_rtc({"rtc": rtc}, drawn)
+            self.assertIn("episode 0 of the first task (reach-v3)", md)
             self.assertIn("(rtc_metaworld_figures/success.png)", md)
             self.assertIn("(rtc_metaworld_figures/switch.png)", md)
 
