@@ -434,6 +434,7 @@ def render_rtc(raw, figures=None):
               + "; ".join(f"{v['label']}: {'beats' if v['beats'] else 'does not beat'} naive, "
                           f"{'unknown vs' if v['sync'] is None else 'within noise of or above' if v['sync'] else 'below'} sync, "
                           f"jump {'at most' if v['half'] else 'more than'} half" for v in verdicts) + "."]
+    L += rtc_per_task(raw)
     if figures:
         L += ["", f"![success vs latency]({RTC_FIGURES}/success.png)", "",
               "Success vs the simulated latency D (S = 5; sync: D = 0; markers: the D = 4 variants); mean ± sd over seeds.", ""]
@@ -444,6 +445,21 @@ def render_rtc(raw, figures=None):
     L += compute_lines([j for j in raw.get("jobs", []) if j["job"].startswith("mt10mm/rtc ")], raw)
     L += ["", "Reproduce: as docs/results/metaworld_mm.md (the `mt10mm/rtc` jobs of the same graph).", ""]
     return "\n".join(L) + "\n"
+
+
+def rtc_per_task(raw, cells=("sync", "naive_d2", "rtc_d2", "naive_d4", "rtc_d4")):
+    """Per task, over every policy: success per cell and rtc's episode-length change against naive (descriptive)."""
+    evs = {c: list(rtc_policies(raw, c).values()) for c in cells}
+    if not all(evs.values()):
+        return []
+    mean = lambda c, t, k: np.mean([e["tasks"][t][k] for e in evs[c]])
+    L = ["", "Per task (added after the results, descriptive only): success over the policies of each cell, and how many "
+         "steps longer rtc's episodes are than naive's.", "",
+         "| task | " + " | ".join(cells) + " | length rtc − naive, D = 2 / 4 |", "|---|" + "---|" * (len(cells) + 1)]
+    for t in evs[cells[0]][0]["tasks"]:
+        lengths = " / ".join(f"{mean(f'rtc_d{d}', t, 'mean_length') - mean(f'naive_d{d}', t, 'mean_length'):+.1f}" for d in (2, 4))
+        L.append(f"| {t} | " + " | ".join(f"{mean(c, t, 'success_rate'):.2f}" for c in cells) + f" | {lengths} |")
+    return L
 
 
 def rtc_figures(raw, folder):

@@ -71,7 +71,8 @@ def rtc_eval(success, switch, within=0.05, tasks=("reach-v3", "push-v3")):
     """One RTC cell's evaluation: `success` [T][V] 0/1 per task and start state; the same smoothness in every task."""
     sm = {"switch_delta": switch, "switch_steps": 10, "within_delta": within, "within_steps": 40}
     return {"mean_success_rate": float(np.mean(success)), "tasks": {
-        t: {"episodes": [{"success": bool(x), "rand_vec": [i, v]} for v, x in enumerate(row)], "smoothness": sm}
+        t: {"episodes": [{"success": bool(x), "rand_vec": [i, v]} for v, x in enumerate(row)], "smoothness": sm,
+            "success_rate": float(np.mean(row)), "mean_length": 100.0}
         for i, (t, row) in enumerate(zip(tasks, success))}}
 
 
@@ -108,6 +109,7 @@ class RtcReport(unittest.TestCase):
         self.assertIn("Target (at every D ≥ 2", md)
         self.assertIn("not all cells are in yet", md)
         self.assertIn("D = 4: beats naive, within noise of or above sync, jump more than half", md)
+        self.assertIn("| push-v3 | 1.00 | 0.50 | 1.00 | 0.50 | 1.00 | +0.0 / +0.0 |", md)
 
     def test_figures_need_results_and_the_switch_figure_needs_traces(self):
         with tempfile.TemporaryDirectory() as d:
@@ -125,6 +127,18 @@ class RtcReport(unittest.TestCase):
             self.assertIn("episode 0 of the first task (reach-v3)", md)
             self.assertIn("(rtc_metaworld_figures/success.png)", md)
             self.assertIn("(rtc_metaworld_figures/switch.png)", md)
+
+    def test_per_task_table_averages_policies_and_lengths(self):
+        rtc = {}
+        for s in range(2):
+            for c, ok in (("sync", 1), ("naive_d2", 1), ("rtc_d2", s), ("naive_d4", 0), ("rtc_d4", 0)):
+                e = rtc_eval([[ok, ok], [1, 1]], 0.1)
+                for r in e["tasks"].values():
+                    r["mean_length"] += 10 * s * c.startswith("rtc")
+                rtc[f"mt10mm/fm_s{s}_{c}"] = e
+        L = mm_report.rtc_per_task({"rtc": rtc})
+        self.assertIn("| reach-v3 | 1.00 | 1.00 | 0.50 | 0.00 | 0.00 | +5.0 / +5.0 |", L)
+        self.assertIn("| push-v3 | 1.00 | 1.00 | 1.00 | 1.00 | 1.00 | +5.0 / +5.0 |", L)
 
     def test_different_start_states_are_refused(self):
         rtc = {f"mt10mm/fm_s{s}_{c}": rtc_eval([[1, 0], [0, 1]], 0.1) for s in range(3) for c in ("rtc_d2", "naive_d2")}
