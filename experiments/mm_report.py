@@ -221,6 +221,9 @@ def render_mm(raw):
             it = interaction(*arrs)
             word = "positive" if it["lo"] > 0 else "negative" if it["hi"] < 0 else "within noise"
             L.append(f"- Interaction at {k} step(s): {it['diff'] * 100:+.1f} points (95 % interval {it['lo'] * 100:+.1f} to {it['hi'] * 100:+.1f}): {word}.")
+            for demos, (a, b) in (("MT10-MM", arrs[:2]), ("deterministic demos", arrs[2:])):
+                t = mr.paired_bootstrap(a, b)
+                L.append(f"  - {demos}: {mr.verdict(t, 'LAFM', 'FM')}: {mr.describe(t)}.")
         a, b = group(raw, "wallmm", "lafm_moments", driver.MM_SEEDS, k), group(raw, "wallmm", "fm", driver.MM_SEEDS, k)
         if len(a) >= mr.MIN_SEEDS and len(b) >= mr.MIN_SEEDS:
             tasks = list(next(iter(a.values()))["tasks"])
@@ -316,7 +319,7 @@ def per_task_table(raw):
             return " / ".join(f"{np.mean(m):.2f}" if m else "–" for m in ms)
 
         metrics = [("success", lambda r: r["success_rate"])]
-        if study != "det":
+        if any("strategies" in r for g in evs.values() for es in g.values() for e in es for r in e["tasks"].values()):
             metrics.append(("rollouts following no strategy", lambda r: r.get("strategies", {}).get("follows_no_strategy")))
         for what, value in metrics:
             L += ["", f"### Per task, {study}: {what} at {steps} Euler steps (mean over seeds)", "",

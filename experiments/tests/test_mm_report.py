@@ -60,6 +60,19 @@ class MmReport(unittest.TestCase):
         self.assertIn("| reach-v3 | 0.60 / – / – / 0.10 |", L)
         self.assertIn("### Per task, wallmm: rollouts following no strategy at 1 / 2 / 4 / 10 Euler steps (mean over seeds)", L)
 
+    def test_interaction_and_its_two_differences(self):
+        cell = lambda row: {"mean_success_rate": float(np.mean(row)), "tasks": {
+            "reach-v3": {"success_rate": float(np.mean(row)), "episodes": [{"success": bool(x), "rand_vec": [v]} for v, x in enumerate(row)]}}}
+        half = [1, 0] * 10
+        rates = {("mt10mm", "lafm_moments"): [1] * 20, ("mt10mm", "fm"): half, ("det", "lafm_moments"): half, ("det", "fm"): half}
+        evals = {f"{study}/{key}_s{s}_k10": cell(row) for (study, key), row in rates.items()
+                 for s in (range(3) if study == "mt10mm" else range(10, 13))}
+        md = mm_report.render_mm({"evals": evals, "offline": {}, "rtc": {}, "nmi": {}, "steering": {}})
+        self.assertIn("- Interaction at 10 step(s): +50.0 points", md)
+        self.assertIn("  - MT10-MM: LAFM beats FM: +50.0 points", md)
+        self.assertIn("  - deterministic demos: LAFM is within noise of FM: +0.0 points", md)
+        self.assertNotIn("rollouts following no strategy", md)  # no evaluation had --strategies
+
     def test_tables_without_results_are_empty(self):
         raw = {"evals": {}, "offline": {}, "rtc": {}}
         self.assertEqual(mm_report.mode_tables(raw), [])
