@@ -389,6 +389,21 @@ def discontinuity(raw, a, b, keys=RTC_KEYS):
     return {"pooled": ratio([pa[k] for k in common], [pb[k] for k in common]), "min": min(per), "max": max(per), "policies": len(common)}
 
 
+def rtc_results(raw):
+    """The page's tests: per RTC_TESTS label, rtc vs naive (pooled and per run), vs sync and the switch-jump ratio;
+    and the Jacobian vs the identity at D = 4."""
+    out = {"tests": {}}
+    for label, a, b in RTC_TESTS:
+        t = rtc_test(raw, a, b)
+        if t is not None:
+            out["tests"][label] = {"cells": [a, b], "test": t, "per_run": {k: rtc_test(raw, a, b, (k,)) for k in RTC_KEYS},
+                                   "vs_sync": rtc_test(raw, a, "sync"), "jump": discontinuity(raw, a, b)}
+    jac = rtc_test(raw, "rtc_d4", "rtcid_d4")
+    if jac:
+        out["jacobian"] = {"test": jac, "jump": discontinuity(raw, "rtc_d4", "rtcid_d4")}
+    return out
+
+
 def render_rtc(raw, figures=None):
     """The RTC page; `figures`: what rtc_figures() drew ({"folder", "switch_task"}), None for none."""
     L = ["# Real-time chunking in MetaWorld with simulated latency (issue 36)", "", RTC_DESIGN, "## Results", ""]
@@ -408,25 +423,21 @@ def render_rtc(raw, figures=None):
     L += ["", "### The test named in advance: rtc vs naive", "",
           "Paired over the same policies (FM and LAFM `moments`, seeds 0..2: 6 policies) and start states; each bootstrap draw "
           "resamples the policies and, per task, the start states, shared by both cells (10000 draws)."]
-    verdicts = []
+    res, verdicts = rtc_results(raw), []
     for label, a, b in RTC_TESTS:
-        t = rtc_test(raw, a, b)
-        if t is None:
+        r = res["tests"].get(label)
+        if r is None:
             L.append(f"- {label}: not enough policies in both cells yet.")
             continue
-        per = [(k, rtc_test(raw, a, b, (k,))) for k in RTC_KEYS]
+        t, sync, d = r["test"], r["vs_sync"], r["jump"]
         L.append(f"- {label}: {mr.verdict(t, a, b)}: {mr.describe(t)}; "
-                 + "; ".join(f"{k}: {mr.describe(x)}" for k, x in per if x) + ".")
-        sync = rtc_test(raw, a, "sync")
-        d = discontinuity(raw, a, b)
-        verdicts.append({"label": label, "beats": t["lo"] > 0, "sync": None if sync is None else sync["hi"] >= 0 and sync["lo"] <= 0 or sync["lo"] > 0,
-                         "half": d["pooled"] <= 0.5})
+                 + "; ".join(f"{k}: {mr.describe(x)}" for k, x in r["per_run"].items() if x) + ".")
+        verdicts.append({"label": label, "beats": t["lo"] > 0, "sync": None if sync is None else sync["hi"] >= 0, "half": d["pooled"] <= 0.5})
         if sync:
             L.append(f"  - {a} vs sync: {mr.verdict(sync, a, 'sync')}: {mr.describe(sync)}.")
         L.append(f"  - Switch jump of {a} over {b}'s: {d['pooled']:.2f} pooled (per policy {d['min']:.2f}-{d['max']:.2f}).")
-    jac = rtc_test(raw, "rtc_d4", "rtcid_d4")
-    if jac:
-        d = discontinuity(raw, "rtc_d4", "rtcid_d4")
+    if res.get("jacobian"):
+        jac, d = res["jacobian"]["test"], res["jacobian"]["jump"]
         L.append(f"- The Jacobian at D = 4: rtc (vector-Jacobian product) vs rtcid (identity, as LeRobot): "
                  f"{mr.verdict(jac, 'rtc_d4', 'rtcid_d4')}: {mr.describe(jac)}; switch jump ratio {d['pooled']:.2f}.")
     if verdicts:
@@ -557,7 +568,7 @@ def main():
     figures = os.path.join(a.out, RTC_FIGURES)
     brief = lambda evs: {k: without_episodes(v) for k, v in evs.items()}
     pages = (("metaworld_mm", render_mm(raw), {k: brief(v) if k == "evals" else v for k, v in raw.items() if k != "rtc"}),
-             ("rtc_metaworld", render_rtc(raw, rtc_figures(raw, figures)), {"rtc": brief(raw["rtc"])}))
+             ("rtc_metaworld", render_rtc(raw, rtc_figures(raw, figures)), {"results": rtc_results(raw), "rtc": brief(raw["rtc"])}))
     for name, md, data in pages:
         base = os.path.join(a.out, name)
         with open(base + ".md", "w") as f:
