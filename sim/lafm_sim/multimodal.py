@@ -360,7 +360,10 @@ def cached_reference(cache, sim, task, variation, reset_seed, strategies):
     h.update(sim.tasks[variation].data)
     path = os.path.join(cache, task, h.hexdigest()[:32] + ".npy")
     if os.path.exists(path):
-        return np.load(path)
+        try:
+            return np.load(path)
+        except (OSError, ValueError):  # unreadable: a cache entry is recomputed
+            pass
     hands = np.asarray(reference(sim, task, variation, reset_seed, strategies)[0], dtype=np.float64)
     os.makedirs(os.path.dirname(path), exist_ok=True)
     tmp = f"{path}.{os.getpid()}.tmp"

@@ -101,6 +101,9 @@ def test_cached_reference_is_the_reference_and_keyed_by_start_state(tmp_path):
         assert np.array_equal(mm.cached_reference(str(tmp_path), sim, task, *other), np.asarray(mm.reference(sim, task, *other)[0]))
     assert len(list((tmp_path / task).iterdir())) == 4
     assert np.array_equal(mm.cached_reference(None, sim, task, 0, 11, c), fresh)  # no cache: computed
+    stored[0].write_bytes(b"damaged")  # an unreadable entry is recomputed and replaced
+    assert np.array_equal(mm.cached_reference(str(tmp_path), sim, task, 0, 11, c), fresh)
+    assert np.array_equal(np.load(stored[0]), fresh)
     sim.env.close()
 
 
