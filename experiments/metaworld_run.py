@@ -570,9 +570,10 @@ def mm_plan(out, mt10_frames=None):
                           "mode": mode, "latency": d, "execute": s_, "jacobian": jac, "strategies": True,
                           "trace": RTC_TRACE if cell in ("naive_d4", "rtc_d4") else 0}
                     jobs.append(Job(f"mt10mm/rtc {name}_{cell}", "eval", ev, [f"mt10mm/train {name}"]))
-    # Train everything first, then the RTC cells (all issue 36 needs), the 10-step evaluations, the other step counts
-    # and steering.
-    order = lambda j: (0 if j.kind in ("demos", "lam", "label", "train") else 1 if "/rtc " in j.name else 2 if j.name.endswith("_k10") else 3)
+    # Train everything first, then the RTC cells (all issue 36 needs), the 10-step evaluations, steering and the other
+    # step counts.
+    order = lambda j: (0 if j.kind in ("demos", "lam", "label", "train") else 1 if "/rtc " in j.name else 2 if j.name.endswith("_k10")
+                       else 3 if "_code" in j.name else 4)
     return sorted(dedupe(jobs), key=order)
 
 
