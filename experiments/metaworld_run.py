@@ -116,6 +116,40 @@ def trained(run, steps):
         return json.load(f)["step"] >= steps
 
 
+def restore_trained(jobs, out):
+    """A policy whose run folder is missing but whose `keep` copy (restored from the archive) reached its planned step
+    count is restored from that copy and marked DONE: evaluations can serve it again without retraining. Returns the
+    restored job names."""
+    by_name, restored = {j.name: j for j in jobs}, []
+    for j in jobs:
+        keep = by_name.get(j.name.replace("train ", "keep ", 1))
+        if j.kind != "train" or keep is None or os.path.exists(j.args["out"]):
+            continue
+        if not (all(os.path.exists(os.path.join(keep.args["out"], f)) for f in KEPT) and trained(keep.args["out"], j.args["steps"])):
+            continue
+        tmp = j.args["out"] + ".restoring"
+        shutil.rmtree(tmp, ignore_errors=True)
+        for f in KEPT:
+            os.makedirs(os.path.dirname(os.path.join(tmp, f)), exist_ok=True)
+            shutil.copy(os.path.join(keep.args["out"], f), os.path.join(tmp, f))
+        open(os.path.join(tmp, "DONE"), "w").close()
+        os.replace(tmp, j.args["out"])
+        restored.append(j.name)
+    return restored
+
+
+def settled(jobs, out, todo, restored=()):
+    """The jobs not to run: those whose output exists, and those not needed (`todo`: what needed() left), except what a
+    restored policy's evaluations still read besides its checkpoint (its labelled dataset and what makes it)."""
+    by_name, data = {j.name: j for j in jobs}, set()
+    stack = [d for name in restored for d in by_name[name].deps]
+    while stack:
+        d = stack.pop()
+        data.add(d)
+        stack += by_name[d].deps
+    return {j.name for j in jobs if os.path.exists(done_path(j, out))} | {j.name for j in jobs if j.name not in set(todo) | data}
+
+
 def command(job):
     """The argv of a job, decided when it starts (training resumes when a checkpoint exists)."""
     a, lafm = job.args, lafm_bin()
@@ -570,10 +604,10 @@ def mm_plan(out, mt10_frames=None):
                           "mode": mode, "latency": d, "execute": s_, "jacobian": jac, "strategies": True,
                           "trace": RTC_TRACE if cell in ("naive_d4", "rtc_d4") else 0}
                     jobs.append(Job(f"mt10mm/rtc {name}_{cell}", "eval", ev, [f"mt10mm/train {name}"]))
-    # Train everything first, then the RTC cells (all issue 36 needs), the 10-step evaluations, steering and the other
-    # step counts.
-    order = lambda j: (0 if j.kind in ("demos", "lam", "label", "train") else 1 if "/rtc " in j.name else 2 if j.name.endswith("_k10")
-                       else 3 if "_code" in j.name else 4)
+    # Train everything first (with the seconds-long diagnostics and checkpoint copies), then the RTC cells (all issue 36
+    # needs), the 10-step evaluations, steering and the other step counts.
+    order = lambda j: (0 if j.kind in ("demos", "lam", "label", "train", "field", "keep") else 1 if "/rtc " in j.name
+                       else 2 if j.name.endswith("_k10") else 3 if "_code" in j.name else 4)
     return sorted(dedupe(jobs), key=order)
 
 
@@ -606,7 +640,10 @@ def run_plan(jobs, out, parallel, dry_run, archive=None, threads=1):
             state = "done " if j.name in done else "todo " if j.name in todo else "skip "
             print(f"{state} {j.name}: {shlex.join(command(j))}")
         return 0
-    done |= {j.name for j in jobs if j.name not in todo}  # not needed: everything downstream is archived
+    restored = restore_trained(jobs, out) if archive else []
+    for name in restored:
+        stamp(f"restored {name} from the archive's checkpoint")
+    done = settled(jobs, out, todo, restored)
     for d in ("logs", "runs", "evals", "videos", "offline", "priors", "field", "checkpoints", "rtc"):
         os.makedirs(f"{out}/{d}", exist_ok=True)
     if archive:

@@ -102,12 +102,37 @@ def files(dirs, pattern):
 
 
 def collect(out, archive):
-    raw = {"evals": {}, "offline": {}, "rtc": {}}
+    raw = {"evals": {}, "offline": {}, "rtc": {}, "field": {}}
     for prefix in ("mt10mm", "det", "wallmm"):
         for kind in ("evals", "offline", "rtc"):
             for rel, f in files([out, archive], f"{prefix}/{kind}/*.json").items():
                 raw[kind][f"{prefix}/{os.path.basename(f)[:-5]}"] = load(f)
+        for rel, f in files([out, archive], f"{prefix}/field/*/field.json").items():
+            raw["field"][f"{prefix}/{os.path.basename(os.path.dirname(f))}"] = load(f)[0]
     return raw
+
+
+def field_table(raw):
+    """`lafm analyze field` per run group with codes (mean over seeds): held-out code accuracy, code-swap
+    sensitivity and output change, prior separation."""
+    L = []
+    for study, key, seeds in ARMS + [("det", "lafm_moments", range(10, 15))]:
+        fs = [raw["field"][f"{study}/{key}_s{s}"] for s in seeds if f"{study}/{key}_s{s}" in raw.get("field", {})]
+        fs = [f for f in fs if f.get("code_swap")]
+        if not fs:
+            continue
+        sep = [f["prior_separation"]["median"] for f in fs if f.get("prior_separation")]
+        L.append(f"| {study} | {key} | {len(fs)} | {mr.fmt([f['ce_accuracy_heldout'] for f in fs], 2)} | "
+                 f"{mr.fmt([f['code_swap']['sensitivity'] for f in fs], 3)} | {mr.fmt([f['code_swap']['output_change'] for f in fs], 3)} | "
+                 f"{mr.fmt(sep, 3) if sep else '–'} |")
+    if not L:
+        return []
+    return ["", "### What the codes do (`lafm analyze field`, 1024 held-out frames per run)", "",
+            "Held-out accuracy of the predicted code; code swap: L1 with a wrong code minus with the predicted one "
+            "(sensitivity) and how far the sampled chunk moves (output change); prior separation: median ‖μ_j − μ_k‖ / σ "
+            "over code pairs (LAFM only). Mean ± sd over seeds.", "",
+            "| demos | run | seeds | code accuracy | code-swap sensitivity | output change | prior separation |",
+            "|---|---|---|---|---|---|---|"] + L
 
 
 def nmi(a, b):
@@ -229,7 +254,7 @@ def render_mm(raw):
             tasks = list(next(iter(a.values()))["tasks"])
             t = mr.paired_bootstrap(list(mr.successes(a, tasks).values()), list(mr.successes(b, tasks).values()))
             L.append(f"- Wall-MM at {k} step(s): {mr.verdict(t, 'LAFM', 'FM')}: {mr.describe(t)}.")
-    L += mode_tables(raw) + per_task_table(raw)
+    L += mode_tables(raw) + per_task_table(raw) + field_table(raw)
     if raw.get("steering"):
         L += ["", "### Steering by code (`lafm_style` seeds 0..2, `metaworld eval --code k`, 20 episodes per task)", "",
               "Fraction of episodes whose hand followed each approach strategy (nearest noise-free path; `none`: beyond the "

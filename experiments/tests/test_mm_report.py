@@ -73,6 +73,17 @@ class MmReport(unittest.TestCase):
         self.assertIn("  - deterministic demos: LAFM is within noise of FM: +0.0 points", md)
         self.assertNotIn("rollouts following no strategy", md)  # no evaluation had --strategies
 
+    def test_field_table_skips_runs_without_codes(self):
+        f = lambda acc, sep: {"ce_accuracy_heldout": acc, "code_swap": {"sensitivity": 0.01, "output_change": 0.02},
+                              "prior_separation": {"median": sep} if sep is not None else None}
+        raw = {"field": {"mt10mm/fm_s0": {"code_swap": None}, "mt10mm/lafm_style_s0": f(0.4, 0.05), "mt10mm/lafm_style_s1": f(0.6, 0.15),
+                         "mt10mm/fm_lac_s0": f(0.7, None)}}
+        L = mm_report.field_table(raw)
+        self.assertIn("| mt10mm | lafm_style | 2 | 0.50 ± 0.14 | 0.010 ± 0.000 | 0.020 ± 0.000 | 0.100 ± 0.071 |", L)
+        self.assertIn("| mt10mm | fm_lac | 1 | 0.70 | 0.010 | 0.020 | – |", L)
+        self.assertFalse(any(r.startswith("| mt10mm | fm |") for r in L))
+        self.assertEqual(mm_report.field_table({"field": {}}), [])
+
     def test_tables_without_results_are_empty(self):
         raw = {"evals": {}, "offline": {}, "rtc": {}}
         self.assertEqual(mm_report.mode_tables(raw), [])

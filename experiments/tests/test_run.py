@@ -44,6 +44,35 @@ class Resume(unittest.TestCase):
 
 
 class Order(unittest.TestCase):
+    def test_a_kept_checkpoint_at_its_planned_step_restores_the_run(self):
+        with tempfile.TemporaryDirectory() as out:
+            os.makedirs(f"{out}/mt10mm/demos/meta")  # the demos fix the training length
+            json.dump({"total_frames": 1000}, open(f"{out}/mt10mm/demos/meta/info.json", "w"))
+            jobs = driver.mm_plan(out, mt10_frames=1000)
+            by = {j.name: j for j in jobs}
+            train = by["mt10mm/train fm_s0"]
+            for name, step in (("fm_s0", train.args["steps"]), ("fm_s1", train.args["steps"] - 1)):
+                kept = by[f"mt10mm/keep {name}"].args["out"]
+                for f in driver.KEPT:
+                    os.makedirs(os.path.dirname(f"{kept}/{f}"), exist_ok=True)
+                    with open(f"{kept}/{f}", "w") as fh:
+                        fh.write(json.dumps({"step": step}) if f.endswith("state.json") else name)
+            os.makedirs(by["mt10mm/train fm_s2"].args["out"])  # an interrupted training: left alone
+            self.assertEqual(driver.restore_trained(jobs, out), ["mt10mm/train fm_s0"])
+            self.assertTrue(os.path.exists(driver.done_path(train, out)))
+            with open(f"{train.args['out']}/checkpoint/model.safetensors") as fh:
+                self.assertEqual(fh.read(), "fm_s0")
+            self.assertFalse(os.path.exists(by["mt10mm/train fm_s1"].args["out"]))  # its copy stopped short of the plan
+            self.assertEqual(os.listdir(by["mt10mm/train fm_s2"].args["out"]), [])
+            self.assertEqual(driver.restore_trained(jobs, out), [])  # once only
+            # On a fresh clone nothing but the evaluations is needed, yet the labelled dataset they read is still made.
+            todo = [j.name for j in jobs if j.kind in ("eval", "offline")]
+            done = driver.settled(jobs, out, todo, ["mt10mm/train fm_s0"])
+            self.assertIn("mt10mm/train fm_s0", done)
+            for data in ("mt10mm/labelled", "mt10mm/lam"):  # (its demos exist here)
+                self.assertNotIn(data, done)
+            self.assertIn("mt10mm/labelled", driver.settled(jobs, out, todo))  # nothing restored: not needed, skipped
+
     def test_confirmation_runs_before_the_fm_arms_of_the_screen(self):
         names = [j.name for j in driver.mt10_plan("/tmp/x", ["paper"])]
         lafm_screen = max(i for i, n in enumerate(names) if n.startswith("eval lafm_") and n.endswith("_s0") and n != "eval lafm_s0")
