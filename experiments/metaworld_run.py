@@ -12,7 +12,8 @@ skipped when that output exists; training resumes from its last checkpoint and `
 from its last finished task, so rerunning the same command after an interruption continues.
 The small final outputs (evaluations, offline metrics, prior statistics, videos, the job log) are
 also kept in `--archive` (default experiments/results/PLAN, committed): a fresh clone restores them
-and only runs what they do not cover (a policy whose every result is archived is not retrained). Jobs
+and only runs what they do not cover (a policy whose every result is archived is not retrained; one whose
+finished checkpoint is archived, a `keep` job's copy, is restored from it). Jobs
 run `--jobs` at a time (one thread each, at lower priority), in the order the plan lists them.
 The protocol (docs/results/metaworld_mt10.md, top): demos from benchmark seed 0; evaluation start
 states from a reserved benchmark seed (1000; confirmation 2000), checked disjoint from the demos';
