@@ -606,9 +606,15 @@ def mm_plan(out, mt10_frames=None):
                           "trace": RTC_TRACE if cell in ("naive_d4", "rtc_d4") else 0}
                     jobs.append(Job(f"mt10mm/rtc {name}_{cell}", "eval", ev, [f"mt10mm/train {name}"]))
     # Train everything first (with the seconds-long diagnostics and checkpoint copies), then the RTC cells (all issue 36
-    # needs), the 10-step evaluations, steering and the other step counts.
-    order = lambda j: (0 if j.kind in ("demos", "lam", "label", "train", "field", "keep") else 1 if "/rtc " in j.name
-                       else 2 if j.name.endswith("_k10") else 3 if "_code" in j.name else 4)
+    # needs), the 10-step evaluations, steering, then 1, 2 and 4 steps, each first for the named questions' runs.
+    def order(j):
+        if j.kind in ("demos", "lam", "label", "train", "field", "keep"):
+            return (0, 0)
+        if "/rtc " in j.name:
+            return (1, 0)
+        named = 0 if any(f" {key}_s" in j.name for key in ("fm", "lafm_moments")) else 1
+        k = next((k for k in MM_STEPS if j.name.endswith(f"_k{k}")), None)
+        return (2, 0) if k == 10 else (3, 0) if k is None else (4 + MM_STEPS.index(k), named)
     return sorted(dedupe(jobs), key=order)
 
 
