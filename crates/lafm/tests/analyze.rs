@@ -62,6 +62,21 @@ fn tsne_keeps_clusters_together() {
 }
 
 #[test]
+fn fewer_than_four_prior_means_are_embedded_by_pca() {
+    // Three codes (a strategy label's C = 3): t-SNE is undefined, the principal components keep the distances.
+    let pts = vec![vec![0.0, 0.0, 0.0], vec![3.0, 0.0, 0.0], vec![0.0, 4.0, 0.0]];
+    let (y, projection) = stats::embed2(&pts, 0).unwrap();
+    assert_eq!(projection, "PCA");
+    let d = |a: (f64, f64), b: (f64, f64)| ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt();
+    for (i, j, want) in [(0, 1, 3.0), (0, 2, 4.0), (1, 2, 5.0)] {
+        assert!((d(y[i], y[j]) - want).abs() < 1e-9, "{i}-{j}: {} vs {want}", d(y[i], y[j]));
+    }
+    let four: Vec<Vec<f64>> = (0..4).map(|k| vec![k as f64, 0.0, 1.0]).collect();
+    assert_eq!(stats::embed2(&four, 0).unwrap().1, "t-SNE");
+    assert!(stats::embed2(&pts[..1], 0).is_err(), "one code is an error, not a panic");
+}
+
+#[test]
 fn expected_transport_matches_monte_carlo() {
     let mut rng = ChaCha8Rng::seed_from_u64(2);
     let n = Normal::new(0.0, 1.0).unwrap();
@@ -123,7 +138,7 @@ fn every_analysis_runs_on_synthetic_checkpoints() {
     assert_eq!(rows.len(), 8);
     assert_eq!(rows.iter().map(|r| r.usage).sum::<usize>(), 4096, "every training frame is counted once");
     assert!(rows[4..].iter().all(|r| r.usage == 0), "synthetic:modes labels only codes 0..4");
-    assert!(rows.iter().all(|r| r.trace_sigma.is_finite() && r.trace_sigma > 0.0 && r.tsne.0.is_finite()));
+    assert!(rows.iter().all(|r| r.trace_sigma.is_finite() && r.trace_sigma > 0.0 && r.embedding.0.is_finite() && r.projection == "t-SNE"));
     png_ok(&out.join("priors.png"));
     let e = viz::priors(&fm, None, &out, 0).unwrap_err();
     assert!(format!("{e:#}").contains("no learned priors"), "{e:#}");

@@ -20,7 +20,7 @@ use crate::nn::randn;
 use crate::policy::SampleNoise;
 use crate::policy::{Loaded, Policy};
 use crate::policy::{Method, PriorShape};
-use stats::{Pca, expected_transport, tsne};
+use stats::{Pca, embed2, expected_transport};
 
 /// A white PNG canvas; the plots' one font (Ubuntu Light, crate `epaint_default_fonts`) is inside
 /// the binary, so text renders on a machine without fonts or fontconfig.
@@ -85,10 +85,12 @@ pub struct PriorRow {
     pub usage: usize,
     pub mean_norm: f64,
     pub trace_sigma: f64,
-    pub tsne: (f64, f64),
+    /// The mean's 2-D embedding: t-SNE (Fig. 5), or PCA below 4 codes, where t-SNE is undefined.
+    pub embedding: (f64, f64),
+    pub projection: &'static str,
 }
 
-/// t-SNE of the learned prior means, coloured and sized by trace(Sigma_k), usage annotated.
+/// t-SNE (PCA below 4 codes) of the learned prior means, coloured and sized by trace(Sigma_k), usage annotated.
 pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyhow::Result<Vec<PriorRow>> {
     let m = Policy::load(ckpt, &Device::Cpu)?;
     let Some(p) = &m.policy.priors else {
@@ -104,21 +106,22 @@ pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyh
         }
     }
     let points: Vec<Vec<f64>> = mu.iter().map(|r| r.iter().map(|&x| x as f64).collect()).collect();
-    let xy = tsne(&points, seed)?;
+    let (xy, projection) = embed2(&points, seed)?;
     let rows: Vec<PriorRow> = (0..mu.len())
         .map(|k| PriorRow {
             code: k,
             usage: usage[k],
             mean_norm: mu[k].iter().map(|x| (x * x) as f64).sum::<f64>().sqrt(),
             trace_sigma: sigma2[k].iter().map(|&x| x as f64).sum(),
-            tsne: xy[k],
+            embedding: xy[k],
+            projection,
         })
         .collect();
     fs::create_dir_all(out)?;
     write_json(&out.join("priors.json"), &rows)?;
-    let mut csv = String::from("code,usage,mean_norm,trace_sigma,tsne_x,tsne_y\n");
+    let mut csv = String::from("code,usage,mean_norm,trace_sigma,projection,x,y\n");
     for r in &rows {
-        csv += &format!("{},{},{},{},{},{}\n", r.code, r.usage, r.mean_norm, r.trace_sigma, r.tsne.0, r.tsne.1);
+        csv += &format!("{},{},{},{},{},{},{}\n", r.code, r.usage, r.mean_norm, r.trace_sigma, projection, r.embedding.0, r.embedding.1);
     }
     fs::write(out.join("priors.csv"), csv)?;
 
@@ -127,25 +130,25 @@ pub fn priors(ckpt: &Path, dataset: Option<&str>, out: &Path, seed: u64) -> anyh
     let path = out.join("priors.png");
     let root = canvas(&path, (900, 760))?;
     let mut chart = ChartBuilder::on(&root)
-        .caption(format!("learned prior means, t-SNE ({} codes)", rows.len()), ("sans-serif", 24))
+        .caption(format!("prior means, {projection} ({} codes)", rows.len()), ("sans-serif", 24))
         .margin(20)
         .x_label_area_size(40)
         .y_label_area_size(50)
-        .build_cartesian_2d(range(rows.iter().map(|r| r.tsne.0)), range(rows.iter().map(|r| r.tsne.1)))
+        .build_cartesian_2d(range(rows.iter().map(|r| r.embedding.0)), range(rows.iter().map(|r| r.embedding.1)))
         .map_err(plot_err)?;
-    chart.configure_mesh().x_desc("t-SNE 1").y_desc("t-SNE 2").draw().map_err(plot_err)?;
+    chart.configure_mesh().x_desc(format!("{projection} 1")).y_desc(format!("{projection} 2")).draw().map_err(plot_err)?;
     chart
         .draw_series(rows.iter().map(|r| {
             let c = ViridisRGB::get_color(norm(r.trace_sigma) as f32);
             let style = if r.usage > 0 { c.mix(0.8).filled() } else { RGBColor(170, 170, 170).mix(0.5).filled() };
-            Circle::new(r.tsne, 5 + (20.0 * norm(r.trace_sigma)) as i32, style)
+            Circle::new(r.embedding, 5 + (20.0 * norm(r.trace_sigma)) as i32, style)
         }))
         .map_err(plot_err)?;
     chart
         .draw_series(
             rows.iter()
                 .filter(|r| r.usage > 0)
-                .map(|r| Text::new(format!("{} (n={})", r.code, r.usage), (r.tsne.0, r.tsne.1), ("sans-serif", 14).into_font())),
+                .map(|r| Text::new(format!("{} (n={})", r.code, r.usage), (r.embedding.0, r.embedding.1), ("sans-serif", 14).into_font())),
         )
         .map_err(plot_err)?;
     root.draw(&Text::new(

@@ -59,6 +59,15 @@ pub fn tsne(points: &[Vec<f64>], seed: u64) -> anyhow::Result<Vec<(f64, f64)>> {
     Ok(y.chunks(2).map(|c| (c[0], c[1])).collect())
 }
 
+/// 2-D embedding of a few points: t-SNE from 4 points on (Fig. 5), else their first two principal components.
+pub fn embed2(points: &[Vec<f64>], seed: u64) -> anyhow::Result<(Vec<(f64, f64)>, &'static str)> {
+    if points.len() >= 4 {
+        return Ok((tsne(points, seed)?, "t-SNE"));
+    }
+    let pca = Pca::fit(points)?;
+    Ok((points.iter().map(|p| pca.project2(p)).collect(), "PCA"))
+}
+
 /// Expected transport cost E_eps ||A - eps||^2 over the `valid` entries, for eps ~ N(mu, diag sigma^2):
 /// sum (A - mu)^2 + sum sigma^2 (closed form; N(0, I) is mu = 0, sigma = 1).
 pub fn expected_transport(actions: &[f32], mu: &[f32], sigma2: &[f32], valid: &[bool]) -> f64 {
