@@ -530,7 +530,10 @@ MM_ARMS = {
     "moments": ("train.prior_lr_scale=1", "model.prior_fit=\"moments\""),
     "style": ("train.prior_lr_scale=1", "model.prior_fit=\"moments\"", "data.label_column=\"style\"", "model.num_codes=3"),
     "paper": ("train.prior_lr_scale=1",),
+    # The steering amendment (FM+LAC only): the decoder is conditioned on the recorded strategy in training.
+    "style_label": ("data.label_column=\"style\"", "model.num_codes=3", "model.code_train=\"label\""),
 }
+STEER = ("lafm_style", "fm_lac_style_label")  # the pre-registered steering runs, then the amendment's
 MM_STEPS = (1, 2, 4, 10)  # Euler steps every policy is evaluated at (evaluation only)
 MM_EPISODES = 50
 MM_SEEDS, MM_FEW = range(5), range(3)
@@ -541,10 +544,10 @@ RTC_CELLS = [("sync", "sync", 0, 5, True), ("naive_d2", "naive", 2, 5, True), ("
 RTC_TRACE = 2  # naive_d4 and rtc_d4 keep the first 2 episodes' actions per task (the page's trajectory figure)
 
 
-def mm_study(out, prefix, tasks, benchmark, ref_frames, methods, multimodal=True):
+def mm_study(out, prefix, tasks, benchmark, ref_frames, methods, multimodal=True, steps_at=MM_STEPS):
     """One demo set of issue 35: demos, LAM, labels, then every (method, arm, seeds) of `methods`, trained for the
     passes over the data of MT10's 9000-step runs (`ref_frames` frames) and evaluated at each Euler-step count on
-    benchmark seed 2000 (50 episodes per task; with --strategies on multimodal demos)."""
+    benchmark seed 2000 (50 episodes per task; with --strategies on multimodal demos) at each of `steps_at`."""
     base = f"{out}/{prefix}"
     demos = {"tasks": tasks, "episodes": 20, "out": f"{base}/demos"} | ({"style": "multimodal"} if multimodal else {}) \
         | ({"benchmark": benchmark} if benchmark else {})
@@ -559,11 +562,11 @@ def mm_study(out, prefix, tasks, benchmark, ref_frames, methods, multimodal=True
             js = policy_jobs(base, method, a if arm else Arm("", (method,), steps=steps), seed, CONFIRM_EVAL_SEED, MM_EPISODES, tasks)
             name = run_name(method, arm, seed)
             train = next(j for j in js if j.kind == "train")
-            if arm == "style":  # the strategy column's C, not the LAM's
+            if arm in ("style", "style_label"):  # the strategy column's C, not the LAM's
                 train.args.pop("codes_from", None)
             jobs.append(train)
             jobs += [j for j in js if j.kind == "priors"]
-            for k in MM_STEPS:
+            for k in steps_at:
                 ev = dict(next(j for j in js if j.kind == "eval").args, result=f"{base}/evals/{name}_k{k}.json", steps=k,
                           strategies=multimodal)
                 if benchmark:
@@ -588,14 +591,14 @@ def mm_plan(out, mt10_frames=None):
     jobs = mm_study(out, "mt10mm", "mt10", None, ref, main)
     jobs += mm_study(out, "det", "mt10", None, ref, [("fm", None, range(10, 15)), ("lafm", "moments", range(10, 15))], multimodal=False)
     jobs += mm_study(out, "wallmm", "wall", "mt50", ref, [("fm", None, MM_SEEDS), ("lafm", "moments", MM_SEEDS), ("lafm", "style", MM_SEEDS)])
+    jobs += mm_study(out, "mt10mm", "mt10", None, ref, [("fm_lac", "style_label", MM_FEW)], steps_at=(10,))
     base = f"{out}/mt10mm"
     if any(j.name == "mt10mm/train lafm_style_s0" for j in jobs):
-        for seed in MM_FEW:  # steering: command each strategy's code
-            for k in range(3):
-                name = f"lafm_style_s{seed}"
-                ev = {"run": f"{base}/runs/{name}", "result": f"{base}/evals/{name}_code{k}.json", "seed": seed, "benchmark_seed": CONFIRM_EVAL_SEED,
-                      "episodes": 20, "tasks": "mt10", "demos": f"{base}/demos", "code": k, "strategies": True}
-                jobs.append(Job(f"mt10mm/eval {name}_code{k}", "eval", ev, [f"mt10mm/train {name}"]))
+        for seed, run, k in ((s, r, k) for r in STEER for s in MM_FEW for k in range(3)):  # steering: command each code
+            name = f"{run}_s{seed}"
+            ev = {"run": f"{base}/runs/{name}", "result": f"{base}/evals/{name}_code{k}.json", "seed": seed, "benchmark_seed": CONFIRM_EVAL_SEED,
+                  "episodes": 20, "tasks": "mt10", "demos": f"{base}/demos", "code": k, "strategies": True}
+            jobs.append(Job(f"mt10mm/eval {name}_code{k}", "eval", ev, [f"mt10mm/train {name}"]))
         for method, arm in (("fm", None), ("lafm", "moments")):
             for seed in MM_FEW:
                 name = run_name(method, arm, seed)
@@ -606,8 +609,11 @@ def mm_plan(out, mt10_frames=None):
                           "trace": RTC_TRACE if cell in ("naive_d4", "rtc_d4") else 0}
                     jobs.append(Job(f"mt10mm/rtc {name}_{cell}", "eval", ev, [f"mt10mm/train {name}"]))
     # Train everything first (with the seconds-long diagnostics and checkpoint copies), then the RTC cells (all issue 36
-    # needs), the 10-step evaluations, steering, then 1, 2 and 4 steps, each first for the named questions' runs.
+    # needs), the 10-step evaluations, steering, then 1, 2 and 4 steps, each first for the named questions' runs; the
+    # steering amendment (added after the pre-registered steering result) comes last.
     def order(j):
+        if "_style_label_s" in j.name:
+            return (9, 0)
         if j.kind in ("demos", "lam", "label", "train", "field", "keep"):
             return (0, 0)
         if "/rtc " in j.name:

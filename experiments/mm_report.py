@@ -63,6 +63,17 @@ Written into this page before the first policy of this study was trained. Nothin
   [metaworld_mm_strategies/](metaworld_mm_strategies/).
 - **Steering**: `lafm_style` seeds 0..2 evaluated with `--code k` for k = 0, 1, 2 (20 episodes per task): the
   confusion table of commanded code vs executed strategy.
+- **Amendment: steering through the decoder** (written 2026-12-24, after the steering result below and before any
+  of its policies trained; it is not part of the named questions). `lafm_style` cannot be steered: its
+  moment-fitted priors are almost one point (*What the codes do*) and LAFM's decoder does not see the code; it also
+  trained with the default `model.code_train = "argmax"`, so its training prior was the classifier's pick (42 %
+  right), not the recorded strategy. The amendment asks whether the strategy code steers once it reaches the
+  decoder: `fm_lac_style_label`, FM+LAC trained on `style` (C = 3) with `model.code_train = "label"` (the decoder is
+  conditioned on the recorded strategy in training), MT10-MM, seeds 0..2, the same training length; evaluated with
+  `--code k`, k = 0, 1, 2 (20 episodes per task, 10 Euler steps) and unsteered at 10 steps (50 episodes per task,
+  descriptive). Its rule: the code steers if, for every k, strategy k is the nearest approach strategy (no distance
+  limit; chance 1/3) in more than half of the episodes commanded k; the calibrated-distance table is reported
+  beside it. A positive answer is about FM+LAC's conditioning, not LAFM's prior.
 """
 
 RTC_DESIGN = """## Pre-registered design
@@ -172,9 +183,9 @@ def lam_nmi(out):
     return res
 
 
-def steering(raw):
-    """Commanded code k -> which approach strategy the rollout's hand followed (the first decision's name), summed
-    over tasks and seeds; and how often every decision followed strategy k."""
+def steering(raw, run):
+    """Run group `run`'s commanded code k -> which approach strategy the rollout's hand followed (the first
+    decision's name), summed over tasks and seeds; and how often every decision followed strategy k."""
     import lafm_sim.multimodal as mm
     names = list(mm.OFFSET_NAMES)
     table = {}
@@ -182,7 +193,7 @@ def steering(raw):
         counts, total, every = {n: 0 for n in names + ["none"]}, 0, 0
         nearest = {n: 0 for n in names}
         for key, ev in raw["evals"].items():
-            if not (key.startswith("mt10mm/lafm_style_s") and key.endswith(f"_code{k}")):
+            if not (key.startswith(f"mt10mm/{run}_s") and key.endswith(f"_code{k}")):
                 continue
             for task in ev["tasks"].values():
                 for label, c in task.get("strategies", {}).get("histogram", {}).items():
@@ -199,6 +210,37 @@ def steering(raw):
                                "every_decision": round(every / total, 3),
                                "nearest": {x: round(c / n, 3) for x, c in nearest.items()} if n else None}
     return table
+
+
+def steering_lines(run, table):
+    """The commanded-code tables of `run`; the amendment's rule (fixed before its runs) decides its verdict."""
+    if not table:
+        return []
+    amendment = run != "lafm_style"
+    L = ["", f"### Steering by code (`{run}` seeds 0..2, `metaworld eval --code k`, 20 episodes per task"
+         + (", the amendment)" if amendment else ")"), "",
+         "Fraction of episodes whose hand followed each approach strategy (nearest noise-free path; `none`: beyond the "
+         "calibrated distance); last column: every decision of the episode took strategy k.", "",
+         "| commanded | episodes | left | right | above | none | every decision k |", "|---|---|---|---|---|---|---|"]
+    for k, r in table.items():
+        f = r["fractions"]
+        L.append(f"| {k} | {r['episodes']} | {f['left']:.2f} | {f['right']:.2f} | {f['above']:.2f} | {f['none']:.2f} | {r['every_decision']:.2f} |")
+    hits = [r["fractions"][k] for k, r in table.items()]
+    L += ["", f"- Commanding code k yields strategy k in {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes "
+          f"({'most' if min(hits) > 0.5 else 'not most'} episodes for every k)."]
+    near = {k: r["nearest"] for k, r in table.items() if r.get("nearest")}
+    if near:
+        L += ["", ("The amendment's rule" if amendment else "Added after the design, descriptive only (most rollouts follow no "
+                   "strategy within the calibrated distance, see *Modes*)") + ": the approach strategy whose noise-free path is "
+              "nearest, with no distance limit (chance: 1/3).", "", "| commanded | left | right | above |", "|---|---|---|---|"]
+        L += [f"| {k} | {f['left']:.2f} | {f['right']:.2f} | {f['above']:.2f} |" for k, f in near.items()]
+        hits = [f[k] for k, f in near.items()]
+        L += ["", f"- Nearest to strategy k when commanding code k: {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes."]
+        if amendment:
+            works = len(near) == 3 and min(hits) > 0.5
+            L.append(f"- By the amendment's rule (more than half for every k), the code {'steers' if works else 'does not steer'} "
+                     f"`{run}`{'' if len(near) == 3 else ' (not every code evaluated yet)'}.")
+    return L
 
 
 def group(raw, study, key, seeds, k):
@@ -228,7 +270,8 @@ def render_mm(raw):
     L += ["## Results", "", f"{done} evaluations in."]
     rows = []
     for study, key, seeds in [("mt10mm", "fm", driver.MM_SEEDS), ("mt10mm", "lafm_moments", driver.MM_SEEDS), ("mt10mm", "lafm_style", driver.MM_SEEDS),
-                              ("mt10mm", "lafm_paper", driver.MM_FEW), ("mt10mm", "fm_lac", driver.MM_FEW), ("det", "fm", range(10, 15)),
+                              ("mt10mm", "lafm_paper", driver.MM_FEW), ("mt10mm", "fm_lac", driver.MM_FEW),
+                              ("mt10mm", "fm_lac_style_label", driver.MM_FEW), ("det", "fm", range(10, 15)),
                               ("det", "lafm_moments", range(10, 15)), ("wallmm", "fm", driver.MM_SEEDS), ("wallmm", "lafm_moments", driver.MM_SEEDS),
                               ("wallmm", "lafm_style", driver.MM_SEEDS)]:
         cells = []
@@ -255,26 +298,8 @@ def render_mm(raw):
             t = mr.paired_bootstrap(list(mr.successes(a, tasks).values()), list(mr.successes(b, tasks).values()))
             L.append(f"- Wall-MM at {k} step(s): {mr.verdict(t, 'LAFM', 'FM')}: {mr.describe(t)}.")
     L += mode_tables(raw) + per_task_table(raw) + field_table(raw)
-    if raw.get("steering"):
-        L += ["", "### Steering by code (`lafm_style` seeds 0..2, `metaworld eval --code k`, 20 episodes per task)", "",
-              "Fraction of episodes whose hand followed each approach strategy (nearest noise-free path; `none`: beyond the "
-              "calibrated distance); last column: every decision of the episode took strategy k.", "",
-              "| commanded | episodes | left | right | above | none | every decision k |", "|---|---|---|---|---|---|---|"]
-        for k, r in raw["steering"].items():
-            f = r["fractions"]
-            L.append(f"| {k} | {r['episodes']} | {f['left']:.2f} | {f['right']:.2f} | {f['above']:.2f} | {f['none']:.2f} | {r['every_decision']:.2f} |")
-        hits = [r["fractions"][k] for k, r in raw["steering"].items()]
-        L.append("")
-        L.append(f"- Commanding code k yields strategy k in {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes "
-                 f"({'most' if min(hits) > 0.5 else 'not most'} episodes for every k).")
-        near = {k: r["nearest"] for k, r in raw["steering"].items() if r.get("nearest")}
-        if near:
-            L += ["", "Added after the design, descriptive only (most rollouts follow no strategy within the calibrated distance, "
-                  "see *Modes*): the approach strategy whose noise-free path is nearest, with no distance limit (chance: 1/3).", "",
-                  "| commanded | left | right | above |", "|---|---|---|---|"]
-            L += [f"| {k} | {f['left']:.2f} | {f['right']:.2f} | {f['above']:.2f} |" for k, f in near.items()]
-            hits = [f[k] for k, f in near.items()]
-            L += ["", f"- Nearest to strategy k when commanding code k: {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes."]
+    for run, table in raw.get("steering", {}).items():
+        L += steering_lines(run, table)
     if raw.get("nmi"):
         L += ["", "### The LAM's codes and the strategies", "",
               "Normalised mutual information of the LAM's label with `style` (0: independent; 1: the same partition).", "",
@@ -289,7 +314,8 @@ def render_mm(raw):
 
 
 ARMS = [("mt10mm", "fm", driver.MM_SEEDS), ("mt10mm", "lafm_moments", driver.MM_SEEDS), ("mt10mm", "lafm_style", driver.MM_SEEDS),
-        ("mt10mm", "lafm_paper", driver.MM_FEW), ("mt10mm", "fm_lac", driver.MM_FEW), ("wallmm", "fm", driver.MM_SEEDS),
+        ("mt10mm", "lafm_paper", driver.MM_FEW), ("mt10mm", "fm_lac", driver.MM_FEW), ("mt10mm", "fm_lac_style_label", driver.MM_FEW),
+        ("wallmm", "fm", driver.MM_SEEDS),
         ("wallmm", "lafm_moments", driver.MM_SEEDS), ("wallmm", "lafm_style", driver.MM_SEEDS)]
 
 
@@ -583,7 +609,7 @@ def main():
     a = ap.parse_args()
     raw = collect(a.out, a.archive)
     raw["nmi"] = lam_nmi(a.out)
-    raw["steering"] = steering(raw)
+    raw["steering"] = {run: steering(raw, run) for run in driver.STEER}
     log = next((f for f in (os.path.join(a.archive, "jobs.jsonl"), os.path.join(a.out, "jobs.jsonl")) if os.path.exists(f)), None)
     raw["jobs"] = [json.loads(line) for line in open(log) if line.strip()] if log else []  # the archive's spans every session
     raw["versions"] = mr.versions()

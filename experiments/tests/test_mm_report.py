@@ -29,7 +29,7 @@ class MmReport(unittest.TestCase):
                          "mt10mm/lafm_style_s1_code0": ev({"left/left": 6, "left/above": 2, "above/above": 2}),
                          "mt10mm/lafm_style_s0_code2": ev({"above": 10}),
                          "mt10mm/lafm_moments_s0_k10": ev({"right": 10})}}
-        t = mm_report.steering(raw)
+        t = mm_report.steering(raw, "lafm_style")
         self.assertEqual(set(t), {"left", "above"})  # code 1 was not evaluated: no row
         self.assertEqual(t["left"]["episodes"], 20)
         self.assertEqual(t["left"]["fractions"], {"left": 0.8, "right": 0.05, "above": 0.1, "none": 0.05})
@@ -38,7 +38,25 @@ class MmReport(unittest.TestCase):
         self.assertIsNone(t["left"]["nearest"])  # no per-episode records
         raw["evals"]["mt10mm/lafm_style_s0_code2"]["tasks"]["reach-v3"]["episodes"] = [
             {"strategy": "above/left"}, {"strategy": "above"}, {"strategy": "left"}, {"strategy": "right"}]
-        self.assertEqual(mm_report.steering(raw)["above"]["nearest"], {"left": 0.25, "right": 0.25, "above": 0.5})
+        self.assertEqual(mm_report.steering(raw, "lafm_style")["above"]["nearest"], {"left": 0.25, "right": 0.25, "above": 0.5})
+
+    def test_amendment_rule_needs_every_code_nearest_in_more_than_half(self):
+        eps = lambda names: [{"strategy": n} for n in names]
+        raw = {"evals": {}}
+        for k, own in enumerate(("left", "right", "above")):
+            e = ev({"none": 4})
+            e["tasks"]["reach-v3"]["episodes"] = eps([own, own, own, "left" if own != "left" else "right"])
+            raw["evals"][f"mt10mm/fm_lac_style_label_s0_code{k}"] = e
+        L = mm_report.steering_lines("fm_lac_style_label", mm_report.steering(raw, "fm_lac_style_label"))
+        self.assertIn("- By the amendment's rule (more than half for every k), the code steers `fm_lac_style_label`.", L)
+        self.assertIn("| right | 4 | 0.00 | 0.00 | 0.00 | 1.00 | 0.00 |", L)  # every episode beyond the calibrated distance
+        raw["evals"]["mt10mm/fm_lac_style_label_s0_code2"]["tasks"]["reach-v3"]["episodes"] = eps(["above", "above", "left", "right"])
+        L = mm_report.steering_lines("fm_lac_style_label", mm_report.steering(raw, "fm_lac_style_label"))
+        self.assertIn("- By the amendment's rule (more than half for every k), the code does not steer `fm_lac_style_label`.", L)
+        del raw["evals"]["mt10mm/fm_lac_style_label_s0_code1"]
+        L = mm_report.steering_lines("fm_lac_style_label", mm_report.steering(raw, "fm_lac_style_label"))
+        self.assertTrue(any("not every code evaluated yet" in x for x in L))
+        self.assertFalse(any("amendment's rule (more" in x for x in mm_report.steering_lines("lafm_style", mm_report.steering(raw, "fm_lac_style_label"))))
 
     def test_mode_table_averages_over_seeds_and_marks_what_is_missing(self):
         modes = lambda tv: [{"kind": 0, "tv_distance": tv, "averaging": 0.2, "averaging_demos": 0.05}]

@@ -159,13 +159,20 @@ class Multimodal(unittest.TestCase):
                 json.dump({"total_frames": 15116}, open(f"{out}/{p}/demos/meta/info.json", "w"))
             jobs = driver.mm_plan(out, mt10_frames=15116)
             trains = [j for j in jobs if j.kind == "train"]
-            self.assertEqual(len(trains), 5 * 3 + 3 * 2 + 5 * 2 + 5 * 3)
+            self.assertEqual(len(trains), 5 * 3 + 3 * 2 + 5 * 2 + 5 * 3 + 3)  # + the steering amendment's 3
             self.assertTrue(all(j.args["steps"] == 9000 for j in trains))
             evals = [j for j in jobs if j.kind == "eval" and "_k" in j.name]
-            self.assertEqual(len(evals), 4 * len(trains))
+            self.assertEqual(len(evals), 4 * (len(trains) - 3) + 3)  # the amendment: 10 steps only
+            steer = [j for j in jobs if j.kind == "eval" and "_code" in j.name]
+            self.assertEqual({(j.args["run"].rsplit("/", 1)[1], j.args["code"]) for j in steer},
+                             {(f"{r}_s{s}", k) for r in driver.STEER for s in range(3) for k in range(3)})
+            amend = next(j for j in trains if j.name == "mt10mm/train fm_lac_style_label_s0")
+            self.assertIn('model.code_train="label"', amend.args["argv"])
+            self.assertNotIn("codes_from", amend.args)
+            first = min(i for i, j in enumerate(jobs) if "_style_label_s" in j.name)
+            self.assertTrue(all("_style_label_s" in j.name for j in jobs[first:]))  # the amendment runs after the design's jobs
             self.assertEqual({j.args["benchmark_seed"] for j in jobs if j.kind == "eval"}, {driver.CONFIRM_EVAL_SEED})
             style = next(j for j in trains if j.name == "mt10mm/train lafm_style_s0")
             self.assertIn('data.label_column="style"', style.args["argv"])
             self.assertNotIn("codes_from", style.args)
-            order = [j.kind for j in jobs]
-            self.assertLess(max(i for i, k in enumerate(order) if k == "train"), min(i for i, j in enumerate(jobs) if "/rtc " in j.name))
+            self.assertLess(max(i for i, j in enumerate(jobs) if j.kind == "train" and "_style_label_s" not in j.name), min(i for i, j in enumerate(jobs) if "/rtc " in j.name))
