@@ -212,6 +212,24 @@ def steering(raw, run):
     return table
 
 
+def target_lines(met):
+    """The target, worded from the tests: {steps: [interaction positive, Wall-MM >= +3 points and significant]}
+    (None: that test has no result yet)."""
+    if not met:
+        return []
+    both = [k for k, (i, w) in met.items() if i and w]
+    part = {what: [k for k, m in met.items() if m[j]] for j, what in enumerate(("the interaction", "Wall-MM"))}
+    pending = [k for k in driver.MM_STEPS if k not in met or None in met[k]]
+    line = (f"- **Target** (LAFM ≥ FM + 3 points on Wall-MM and a positive interaction, significant): "
+            + (f"met at {', '.join(map(str, both))} Euler step(s)" if both else "not met at any step count tested"))
+    extra = [f"{what} alone at {', '.join(map(str, ks))}" for what, ks in part.items() if ks and set(ks) - set(both)]
+    if extra:
+        line += f" ({'; '.join(extra)})"
+    if pending:
+        line += f"; pending at {', '.join(map(str, pending))} step(s)"
+    return ["", line + "."]
+
+
 def steering_lines(run, table):
     """The commanded-code tables of `run`; the amendment's rule (fixed before its runs) decides its verdict."""
     if not table:
@@ -280,6 +298,7 @@ def render_mm(raw):
             cells.append(mr.fmt([e["mean_success_rate"] for e in g.values()]) + f" ({len(g)})" if g else "–")
         rows.append(f"| {study} | {key} | " + " | ".join(cells) + " |")
     L += ["", "| demos | run | 1 step | 2 steps | 4 steps | 10 steps |", "|---|---|---|---|---|---|"] + rows + [""]
+    met = {}  # Euler steps -> (interaction positive, Wall-MM >= +3 points and significant)
     for k in driver.MM_STEPS:
         parts = [group(raw, "mt10mm", "lafm_moments", driver.MM_SEEDS, k), group(raw, "mt10mm", "fm", driver.MM_SEEDS, k),
                  group(raw, "det", "lafm_moments", range(10, 15), k), group(raw, "det", "fm", range(10, 15), k)]
@@ -288,6 +307,7 @@ def render_mm(raw):
             arrs = [list(mr.successes(p, tasks).values()) for p in parts]
             it = interaction(*arrs)
             word = "positive" if it["lo"] > 0 else "negative" if it["hi"] < 0 else "within noise"
+            met[k] = [it["lo"] > 0, None]
             L.append(f"- Interaction at {k} step(s): {it['diff'] * 100:+.1f} points (95 % interval {it['lo'] * 100:+.1f} to {it['hi'] * 100:+.1f}): {word}.")
             for demos, (a, b) in (("MT10-MM", arrs[:2]), ("deterministic demos", arrs[2:])):
                 t = mr.paired_bootstrap(a, b)
@@ -297,7 +317,8 @@ def render_mm(raw):
             tasks = list(next(iter(a.values()))["tasks"])
             t = mr.paired_bootstrap(list(mr.successes(a, tasks).values()), list(mr.successes(b, tasks).values()))
             L.append(f"- Wall-MM at {k} step(s): {mr.verdict(t, 'LAFM', 'FM')}: {mr.describe(t)}.")
-    L += mode_tables(raw) + per_task_table(raw) + field_table(raw)
+            met.setdefault(k, [None, None])[1] = t["lo"] > 0 and t["diff"] >= 0.03
+    L += target_lines(met) + mode_tables(raw) + per_task_table(raw) + field_table(raw)
     for run, table in raw.get("steering", {}).items():
         L += steering_lines(run, table)
     if raw.get("nmi"):

@@ -40,6 +40,13 @@ class MmReport(unittest.TestCase):
             {"strategy": "above/left"}, {"strategy": "above"}, {"strategy": "left"}, {"strategy": "right"}]
         self.assertEqual(mm_report.steering(raw, "lafm_style")["above"]["nearest"], {"left": 0.25, "right": 0.25, "above": 0.5})
 
+    def test_target_needs_both_tests_at_one_step_count(self):
+        self.assertEqual(mm_report.target_lines({}), [])
+        line = mm_report.target_lines({1: [True, False], 2: [False, False], 4: [False, True], 10: [False, False]})[1]
+        self.assertIn("not met at any step count tested (the interaction alone at 1; Wall-MM alone at 4).", line)
+        line = mm_report.target_lines({1: [True, True], 10: [False, None]})[1]
+        self.assertIn("met at 1 Euler step(s); pending at 2, 4, 10 step(s).", line)
+
     def test_amendment_rule_needs_every_code_nearest_in_more_than_half(self):
         eps = lambda names: [{"strategy": n} for n in names]
         raw = {"evals": {}}
