@@ -190,11 +190,13 @@ def steering(raw, run):
     names = list(mm.OFFSET_NAMES)
     table = {}
     for k in range(3):
-        counts, total, every = {n: 0 for n in names + ["none"]}, 0, 0
+        counts, total, every, seeds, success = {n: 0 for n in names + ["none"]}, 0, 0, [], []
         nearest = {n: 0 for n in names}
         for key, ev in raw["evals"].items():
             if not (key.startswith(f"mt10mm/{run}_s") and key.endswith(f"_code{k}")):
                 continue
+            seeds.append(int(key[len(f"mt10mm/{run}_s"):-len(f"_code{k}")]))
+            success.append(ev["mean_success_rate"])
             for task in ev["tasks"].values():
                 for label, c in task.get("strategies", {}).get("histogram", {}).items():
                     parts = label.split("/")
@@ -206,7 +208,7 @@ def steering(raw, run):
                         nearest[ep["strategy"].split("/")[0]] += 1
         if total:
             n = sum(nearest.values())
-            table[names[k]] = {"episodes": total, "fractions": {n: round(c / total, 3) for n, c in counts.items()},
+            table[names[k]] = {"episodes": total, "seeds": sorted(seeds), "success": round(float(np.mean(success)), 3), "fractions": {n: round(c / total, 3) for n, c in counts.items()},
                                "every_decision": round(every / total, 3),
                                "nearest": {x: round(c / n, 3) for x, c in nearest.items()} if n else None}
     return table
@@ -245,7 +247,8 @@ def steering_lines(run, table):
         L.append(f"| {k} | {r['episodes']} | {f['left']:.2f} | {f['right']:.2f} | {f['above']:.2f} | {f['none']:.2f} | {r['every_decision']:.2f} |")
     hits = [r["fractions"][k] for k, r in table.items()]
     L += ["", f"- Commanding code k yields strategy k in {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes "
-          f"({'most' if min(hits) > 0.5 else 'not most'} episodes for every k)."]
+          f"({'most' if min(hits) > 0.5 else 'not most'} episodes for every k).",
+          "- Success while commanded (mean over seeds): " + ", ".join(f"{k} {r['success']:.3f}" for k, r in table.items()) + "."]
     near = {k: r["nearest"] for k, r in table.items() if r.get("nearest")}
     if near:
         L += ["", ("The amendment's rule" if amendment else "Added after the design, descriptive only (most rollouts follow no "
@@ -255,9 +258,9 @@ def steering_lines(run, table):
         hits = [f[k] for k, f in near.items()]
         L += ["", f"- Nearest to strategy k when commanding code k: {min(hits) * 100:.0f}-{max(hits) * 100:.0f} % of episodes."]
         if amendment:
-            works = len(near) == 3 and min(hits) > 0.5
-            L.append(f"- By the amendment's rule (more than half for every k), the code {'steers' if works else 'does not steer'} "
-                     f"`{run}`{'' if len(near) == 3 else ' (not every code evaluated yet)'}.")
+            complete = len(near) == 3 and all(r["seeds"] == list(driver.MM_FEW) for r in table.values())
+            L.append(f"- By the amendment's rule (more than half for every k), the code {'steers' if min(hits) > 0.5 else 'does not steer'} "
+                     f"`{run}`{'' if complete else ' (not every code and seed evaluated yet)'}.")
     return L
 
 

@@ -53,16 +53,24 @@ class MmReport(unittest.TestCase):
         for k, own in enumerate(("left", "right", "above")):
             e = ev({"none": 4})
             e["tasks"]["reach-v3"]["episodes"] = eps([own, own, own, "left" if own != "left" else "right"])
-            raw["evals"][f"mt10mm/fm_lac_style_label_s0_code{k}"] = e
+            for seed in range(3):
+                raw["evals"][f"mt10mm/fm_lac_style_label_s{seed}_code{k}"] = e
         L = mm_report.steering_lines("fm_lac_style_label", mm_report.steering(raw, "fm_lac_style_label"))
         self.assertIn("- By the amendment's rule (more than half for every k), the code steers `fm_lac_style_label`.", L)
-        self.assertIn("| right | 4 | 0.00 | 0.00 | 0.00 | 1.00 | 0.00 |", L)  # every episode beyond the calibrated distance
-        raw["evals"]["mt10mm/fm_lac_style_label_s0_code2"]["tasks"]["reach-v3"]["episodes"] = eps(["above", "above", "left", "right"])
+        self.assertIn("| right | 12 | 0.00 | 0.00 | 0.00 | 1.00 | 0.00 |", L)  # every episode beyond the calibrated distance
+        del raw["evals"]["mt10mm/fm_lac_style_label_s2_code0"]
+        L = mm_report.steering_lines("fm_lac_style_label", mm_report.steering(raw, "fm_lac_style_label"))
+        self.assertTrue(any("steers `fm_lac_style_label` (not every code and seed evaluated yet)" in x for x in L))
+        raw["evals"]["mt10mm/fm_lac_style_label_s2_code0"] = raw["evals"]["mt10mm/fm_lac_style_label_s0_code0"]
+        for seed in range(3):  # code 2: nearest to "above" in 2 of 4 episodes, not more than half
+            raw["evals"][f"mt10mm/fm_lac_style_label_s{seed}_code2"] = {"mean_success_rate": 0.2 * seed, "tasks": {"reach-v3": {
+                "strategies": {"histogram": {"none": 4}}, "episodes": eps(["above", "above", "left", "right"])}}}
         L = mm_report.steering_lines("fm_lac_style_label", mm_report.steering(raw, "fm_lac_style_label"))
         self.assertIn("- By the amendment's rule (more than half for every k), the code does not steer `fm_lac_style_label`.", L)
+        self.assertIn("- Success while commanded (mean over seeds): left 0.500, right 0.500, above 0.200.", L)
         del raw["evals"]["mt10mm/fm_lac_style_label_s0_code1"]
         L = mm_report.steering_lines("fm_lac_style_label", mm_report.steering(raw, "fm_lac_style_label"))
-        self.assertTrue(any("not every code evaluated yet" in x for x in L))
+        self.assertTrue(any("not every code and seed evaluated yet" in x for x in L))
         self.assertFalse(any("amendment's rule (more" in x for x in mm_report.steering_lines("lafm_style", mm_report.steering(raw, "fm_lac_style_label"))))
 
     def test_mode_table_averages_over_seeds_and_marks_what_is_missing(self):
